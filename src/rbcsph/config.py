@@ -1,0 +1,203 @@
+"""Typed, frozen configuration of a run, loaded from TOML case files.
+
+Every field documents its meaning, unit and default (the case-file reference in ``docs/case-files.md`` is
+generated from these models, so it cannot drift). Unknown keys are refused. Lengths are metres, times
+seconds, densities kg/m^3, pressures Pa. The models only check each value on its own and the simple
+relations between them; the geometric checks (a fluid block inside the tank, clear of obstacles) and the
+stability limits are in :func:`validate_case`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal, Optional
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+Vec3 = tuple[float, float, float]
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True)
+
+
+class Tank(_Frozen):
+    """The tank: the box [origin, origin + size], its six walls reflective (the top one optional)."""
+
+    size: tuple[float, float, float] = Field(description="tank lengths (x, y, z) [m]; each > 0")
+    origin: Vec3 = Field((0.0, 0.0, 0.0), description="corner of the tank with the smallest coordinates [m]")
+    open_top: bool = Field(False, description="true: no wall at the top (z = origin + size_z)")
+
+    @model_validator(mode="after")
+    def _positive(self):
+        for axis, length in zip("xyz", self.size):
+            if not length > 0:
+                raise ValueError(f"tank.size[{axis}] = {length} must be > 0")
+        return self
+
+
+class FluidBlock(_Frozen):
+    """A box of fluid filled with particles on a cubic lattice, the first at lo + spacing/2."""
+
+    lo: Vec3 = Field(description="lower corner of the block [m]")
+    hi: Vec3 = Field(description="upper corner of the block [m]")
+    spacing: float = Field(gt=0, description="distance between neighbouring particles [m]")
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        for axis, a, b in zip("xyz", self.lo, self.hi):
+            if not b > a:
+                raise ValueError(f"hi[{axis}] = {b} must be > lo[{axis}] = {a}")
+        return self
+
+
+class BoxObstacle(_Frozen):
+    """A solid box inside the tank (fluid flows around it; its faces are reflective walls)."""
+
+    lo: Vec3 = Field(description="lower corner [m]")
+    hi: Vec3 = Field(description="upper corner [m]")
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        for axis, a, b in zip("xyz", self.lo, self.hi):
+            if not b > a:
+                raise ValueError(f"hi[{axis}] = {b} must be > lo[{axis}] = {a}")
+        return self
+
+
+class Plane(_Frozen):
+    """An extra reflective wall plane (e.g. an inclined floor): a point of it and its normal into the fluid."""
+
+    point: Vec3 = Field(description="a point of the plane [m]")
+    normal: Vec3 = Field(description="normal pointing into the fluid (normalised by the program)")
+
+    @model_validator(mode="after")
+    def _nonzero(self):
+        if math.hypot(*self.normal) == 0.0:
+            raise ValueError("normal = (0, 0, 0) has no direction")
+        return self
+
+
+class Physics(_Frozen):
+    """Physical constants of the fluid."""
+
+    rho0: float = Field(1000.0, gt=0, description="reference density [kg/m^3] (water at 20 C)")
+    nu: float = Field(1.0e-6, ge=0, description="kinematic viscosity [m^2/s] (water at 20 C)")
+    gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravitational acceleration [m/s^2]")
+
+
+class ArtificialViscosity(_Frozen):
+    """Monaghan's artificial viscosity Pi_ab (Monaghan 1992; Liu & Liu 2003 eq. 4.xx)."""
+
+    alpha: float = Field(0.04, ge=0, description="linear coefficient alpha_pi (paper: 0.04)")
+    beta: float = Field(0.0, ge=0, description="quadratic coefficient beta_pi (paper: 0.0)")
+
+
+class ArtificialPressure(_Frozen):
+    """Monaghan (2000) artificial pressure against the tensile instability."""
+
+    enabled: bool = Field(True, description="apply the term R_ab (W_ab / W(delta_p))^n")
+    epsilon: float = Field(0.1, ge=0, le=1, description="epsilon (paper: 0.1)")
+    n: float = Field(4.0, gt=0, description="exponent n (Monaghan 2000: 4)")
+    delta_p: Optional[float] = Field(None, gt=0, description="delta p [m]; default: the initial spacing")
+
+
+class DeltaSPH(_Frozen):
+    """Density diffusion of Molteni & Colagrossi (2009), 'delta-SPH' (beyond the paper)."""
+
+    delta: float = Field(0.0, ge=0, le=1, description="coefficient delta; 0 switches it off (typical 0.1)")
+
+
+class Solver(_Frozen):
+    """Numerical options. Defaults are the paper's dam-break settings (section 3.2)."""
+
+    kernel: Literal["cubic", "wendland-c2", "quintic"] = Field("cubic", description="interpolation function")
+    h_factor: float = Field(1.2, gt=0.5, le=3.0, description="initial smoothing length h = h_factor x spacing")
+    formulation: Literal["standard", "modified"] = Field(
+        "standard", description="momentum equation: 'standard' eq. (4) or 'modified' pressure eq. (3)")
+    pressure_gradient: Literal["symmetric", "difference"] = Field(
+        "symmetric", description="standard form pressure term: 'symmetric' as eq. (4), or the "
+        "consistent 'difference' form sum (m_b/rho_b)(P_b - P_a) grad W / rho_a")
+    integrator: Literal["euler", "symplectic"] = Field(
+        "euler", description="'euler': first order as the paper; 'symplectic': second-order kick-drift-kick")
+    dt: float = Field(1.0e-4, gt=0, description="time step [s]")
+    t_end: float = Field(0.6, gt=0, description="end time [s]")
+    c0: Optional[float] = Field(None, gt=0, description="speed of sound [m/s]; default c0_factor x sqrt(2 g H)")
+    c0_factor: float = Field(10.0, ge=1, description="c0 = c0_factor x the largest expected speed")
+    gamma: float = Field(7.0, gt=1, description="Tait exponent")
+    cr: float = Field(1.0, ge=0, le=1, description="coefficient of restitution CR at the walls")
+    cf: float = Field(0.0, ge=0, le=1, description="coefficient of friction CF at the walls")
+    radius: Optional[float] = Field(None, gt=0, description="particle radius for the walls [m]; default spacing/2")
+    variable_h: bool = Field(True, description="evolve h by dh/dt = -(h / (3 rho)) drho/dt (Liu & Liu 2003)")
+    free_surface_zero_pressure: bool = Field(
+        True, description="mark the free-surface particles at t = 0 and keep their pressure at 0 (paper 3.2)")
+    shepard_every: int = Field(30, ge=0, description="Shepard density renormalisation every N steps (0: never)")
+    kernel_correction: Literal["walls", "all", "off"] = Field(
+        "walls", description="kernel-gradient correction L^-1 grad W: for particles whose support reaches a "
+        "wall ('walls'), for all particles ('all'), or never ('off')")
+    artificial_viscosity: ArtificialViscosity = ArtificialViscosity()
+    artificial_pressure: ArtificialPressure = ArtificialPressure()
+    delta_sph: DeltaSPH = DeltaSPH()
+    skin: float = Field(0.2, ge=0, le=2, description="neighbour-list skin, in units of the initial spacing")
+    max_collision_passes: int = Field(64, ge=1, description="bound on collision passes per particle per step")
+
+    @model_validator(mode="after")
+    def _times(self):
+        if self.dt > self.t_end:
+            raise ValueError(f"dt = {self.dt} must not exceed t_end = {self.t_end}")
+        return self
+
+
+class Output(_Frozen):
+    """What is written and how often."""
+
+    snapshot_every: float = Field(0.02, gt=0, description="interval between snapshots (VTK, HDF5) [s]")
+    timeseries_every: float = Field(0.005, gt=0, description="interval between time-series rows [s]")
+    vtk: bool = Field(True, description="write the ParaView series (.pvd + .vtu)")
+    hdf5: bool = Field(True, description="write snapshots.h5 (also used by --resume)")
+    figures: bool = Field(True, description="draw the case's figures at the end")
+
+
+class GaugeProbe(_Frozen):
+    """Water-height gauge at (x, y): the free-surface height there."""
+
+    name: str = Field(description="column name in probes.csv")
+    x: float = Field(description="x of the gauge [m]")
+    y: float = Field(description="y of the gauge [m]")
+
+
+class PressureProbe(_Frozen):
+    """Pressure probe at a point (on a wall or obstacle face, or inside the fluid)."""
+
+    name: str = Field(description="column name in probes.csv")
+    point: Vec3 = Field(description="position [m]")
+
+
+class Probes(_Frozen):
+    """Probes sampled into probes.csv."""
+
+    every: float = Field(0.005, gt=0, description="sampling interval [s]")
+    gauges: tuple[GaugeProbe, ...] = Field((), description="water-height gauges")
+    pressure: tuple[PressureProbe, ...] = Field((), description="pressure probes")
+
+
+class Case(_Frozen):
+    """A whole case: geometry, fluid, physics, numerics, output, probes."""
+
+    name: str = Field(description="case name (used in file names and summaries)")
+    description: str = Field("", description="one line saying what the case is")
+    kind: Literal["generic", "hydrostatic", "dam-break"] = Field(
+        "generic", description="which checks and figures to produce at the end")
+    tank: Tank
+    fluid: tuple[FluidBlock, ...] = Field(min_length=1, description="fluid blocks")
+    obstacles: tuple[BoxObstacle, ...] = Field((), description="solid boxes inside the tank")
+    planes: tuple[Plane, ...] = Field((), description="extra reflective planes")
+    physics: Physics = Physics()
+    solver: Solver = Solver()
+    output: Output = Output()
+    probes: Probes = Probes()
+
+    @property
+    def spacing(self) -> float:
+        """The smallest initial spacing of the fluid blocks [m]."""
+        return min(block.spacing for block in self.fluid)

@@ -1,0 +1,101 @@
+r"""Numerical corrections used with the SPH equations (paper section 3.2).
+
+- Artificial viscosity (Monaghan 1992; Liu & Liu 2003, sect. 4.4.2):
+
+  .. math:: \Pi_{ab} = \frac{-\alpha_\pi \bar c_{ab}\mu_{ab} + \beta_\pi \mu_{ab}^2}{\bar\rho_{ab}}
+            \ \text{if}\ \mathbf{v}_{ab}\cdot\mathbf{x}_{ab} < 0,\ \text{else } 0,\qquad
+            \mu_{ab} = \frac{h_{ab}\,\mathbf{v}_{ab}\cdot\mathbf{x}_{ab}}{|\mathbf{x}_{ab}|^2 + 0.01 h_{ab}^2}.
+
+- Artificial pressure (Monaghan 2000, *SPH without tensile instability*): the pressure term of a pair gains
+  :math:`R_{ab} f_{ab}^n`, :math:`f_{ab} = W(r_{ab}) / W(\Delta p)`, :math:`R_{ab} = R_a + R_b` with
+  :math:`R_i = \epsilon |P_i| / \rho_i^2` for :math:`P_i < 0` and :math:`R_i = 0.01\,P_i/\rho_i^2` otherwise
+  (the small positive-pressure value Monaghan (2000) recommends).
+
+- Shepard density renormalisation (Shepard 1968; Colagrossi & Landrini 2003):
+  :math:`\rho_a = \sum_b m_b W_{ab} / \sum_b (m_b/\rho_b) W_{ab}`, the self term included.
+
+- Kernel-gradient correction (Bonet & Lok 1999; Randles & Libersky 1996):
+  :math:`\tilde\nabla W_{ab} = \mathbf{L}_a^{-1}\nabla W_{ab}`,
+  :math:`\mathbf{L}_a = \sum_b (m_b/\rho_b)\,\nabla W_{ab}\otimes(\mathbf{x}_b - \mathbf{x}_a)`, which makes
+  the gradient of a linear field exact where the support is truncated (at walls, without wall particles).
+  Where :math:`\mathbf{L}_a` is close to singular (too few or coplanar neighbours) the uncorrected gradient
+  is used: see :func:`invert_correction`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rbcsph.jit import njit, pnjit, prange
+from rbcsph.kernels import kernel_w
+
+# L is used only if det(L) / (trace(L)/3)^3 exceeds this (a scale-free measure of how far L is from
+# singular: 1 for L proportional to I, 0 for neighbours on a plane) and trace(L)/3 exceeds TRACE_MIN.
+SHAPE_MIN = 0.01
+TRACE_MIN = 0.05
+
+
+@njit(inline="always")
+def artificial_viscosity(vr, r2, hab, cbar, rhobar, alpha, beta):
+    """Monaghan's Pi_ab for a pair with v_ab . x_ab = vr and |x_ab|^2 = r2 (zero when separating)."""
+    if vr >= 0.0:
+        return 0.0
+    mu = hab * vr / (r2 + 0.01 * hab * hab)
+    return (-alpha * cbar * mu + beta * mu * mu) / rhobar
+
+
+@njit(inline="always")
+def artificial_pressure_coefficient(p, rho, epsilon):
+    """R_i = epsilon |P_i| / rho_i^2 if P_i < 0, else 0.01 P_i / rho_i^2 (Monaghan 2000)."""
+    if p < 0.0:
+        return -epsilon * p / (rho * rho)
+    return 0.01 * p / (rho * rho)
+
+
+@njit(inline="always")
+def invert_correction(l00, l01, l02, l10, l11, l12, l20, l21, l22):
+    """Inverse of the 3x3 correction matrix L (row-major), or the identity where L is near singular.
+
+    Returns the nine entries of L^-1 and a flag (1.0 if corrected, 0.0 if the identity was used).
+    """
+    det = (l00 * (l11 * l22 - l12 * l21) - l01 * (l10 * l22 - l12 * l20) + l02 * (l10 * l21 - l11 * l20))
+    tr3 = (l00 + l11 + l22) / 3.0
+    if tr3 < TRACE_MIN or det <= SHAPE_MIN * tr3 * tr3 * tr3:
+        return 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0
+    inv = 1.0 / det
+    return ((l11 * l22 - l12 * l21) * inv, (l02 * l21 - l01 * l22) * inv, (l01 * l12 - l02 * l11) * inv,
+            (l12 * l20 - l10 * l22) * inv, (l00 * l22 - l02 * l20) * inv, (l02 * l10 - l00 * l12) * inv,
+            (l10 * l21 - l11 * l20) * inv, (l01 * l20 - l00 * l21) * inv, (l00 * l11 - l01 * l10) * inv,
+            1.0)
+
+
+@pnjit
+def shepard_filter(pos, rho, mass, h, offsets, indices, kid, support, rho_out):
+    """Shepard-renormalised density into ``rho_out`` (gather loop; the self term W(0) included)."""
+    n = pos.shape[0]
+    for a in prange(n):
+        w0 = kernel_w(kid, 0.0, h[a])
+        num = mass[a] * w0
+        den = mass[a] / rho[a] * w0
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            dx = pos[a, 0] - pos[b, 0]
+            dy = pos[a, 1] - pos[b, 1]
+            dz = pos[a, 2] - pos[b, 2]
+            r2 = dx * dx + dy * dy + dz * dz
+            hab = 0.5 * (h[a] + h[b])
+            if r2 >= (support * hab) ** 2:
+                continue
+            w = kernel_w(kid, math.sqrt(r2), hab)
+            num += mass[b] * w
+            den += mass[b] / rho[b] * w
+        rho_out[a] = num / den
+
+
+def shepard_density(pos, rho, mass, h, offsets, indices, kid, support) -> np.ndarray:
+    """Convenience wrapper returning a new array (tests, scripts)."""
+    out = np.empty_like(rho)
+    shepard_filter(pos, rho, mass, h, offsets, indices, kid, support, out)
+    return out

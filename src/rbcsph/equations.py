@@ -1,0 +1,177 @@
+r"""The SPH rates of change: mass and momentum conservation (paper eqs. 2-4).
+
+For every particle *a* and its neighbours *b* (:math:`\mathbf{x}_{ab} = \mathbf{x}_a - \mathbf{x}_b`,
+:math:`\mathbf{v}_{ab} = \mathbf{v}_a - \mathbf{v}_b`, :math:`h_{ab} = (h_a + h_b)/2`, :math:`\nabla W` the
+gradient with respect to :math:`\mathbf{x}_a`, corrected by :math:`\mathbf{L}_a^{-1}` where asked):
+
+Continuity, eq. (2):
+    :math:`\dot\rho_a = \sum_b m_b\,\mathbf{v}_{ab}\cdot\nabla W_{ab}`
+    (+ optional delta-SPH diffusion :math:`\delta h c_0 \sum_b 2(\rho_b-\rho_a)
+    \frac{\mathbf{x}_{ab}\cdot\nabla W_{ab}}{|\mathbf{x}_{ab}|^2 + 0.01h^2}\frac{m_b}{\rho_b}`,
+    Molteni & Colagrossi 2009, sign such that density is smoothed).
+
+Momentum, standard form, eq. (4):
+    :math:`\dot{\mathbf{v}}_a = -\sum_b m_b\left(\frac{P_a}{\rho_a^2} + \frac{P_b}{\rho_b^2} + \Pi_{ab}
+    + R_{ab}f_{ab}^n\right)\nabla W_{ab} + \sum_b m_b\,\frac{2\nu\,\mathbf{x}_{ab}\cdot\nabla W_{ab}}
+    {\rho_b(|\mathbf{x}_{ab}|^2 + 0.01h_{ab}^2)}\,\mathbf{v}_{ab} + \mathbf{g}`
+    ('symmetric'), or ('difference') with the pressure term of the particles whose kernel gradient is
+    corrected (support truncated by a wall) in the consistent difference form
+    :math:`-\frac{1}{\rho_a}\sum_b \frac{m_b}{\rho_b}(P_b - P_a)\tilde\nabla W_{ab}`, which is exact for a
+    linear pressure field even where the support is truncated; the other particles keep the symmetric form
+    (which conserves momentum and keeps the particles ordered).
+
+Momentum, modified-pressure form, eq. (3) with :math:`P_{mod} = (P-P_0) - \rho g (H - z)` (eq. 1):
+    :math:`\dot{\mathbf{v}}_a = -\frac{1}{\rho_a}\sum_b \frac{m_b}{\rho_b}(P_{mod,b} - P_{mod,a})
+    \nabla W_{ab} + (\text{viscous term as above})`, no gravity term (it is absorbed into
+    :math:`P_{mod}`). The paper prints this term as :math:`+\frac{1}{\rho_a}\sum_b m_b (P_{mod,b}-P_{mod,a})
+    \nabla W`: we add the volume :math:`1/\rho_b` that makes it an acceleration and take the sign for
+    :math:`\nabla` with respect to :math:`\mathbf{x}_a` (docs/formulation.md).
+
+Smoothing length, variable (Liu & Liu 2003, sect. 4.5): :math:`\dot h_a = -\frac{h_a}{3\rho_a}\dot\rho_a`.
+
+All in one gather loop over particles (:func:`compute_rates`): for each particle the correction matrix is
+summed first over its neighbours, then the rates in a second sweep of the same neighbours (still in cache).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+from rbcsph.corrections import (artificial_pressure_coefficient, artificial_viscosity,
+                                invert_correction)
+from rbcsph.eos import local_sound_speed
+from rbcsph.jit import pnjit, prange
+from rbcsph.kernels import kernel_f, kernel_w
+
+STANDARD_SYMMETRIC = 0
+STANDARD_DIFFERENCE = 1
+MODIFIED = 2
+
+RateParams = namedtuple("RateParams", [
+    "kid",          # kernel id (rbcsph.kernels)
+    "support",      # kernel support in units of h
+    "form",         # STANDARD_SYMMETRIC, STANDARD_DIFFERENCE or MODIFIED
+    "rho0",         # reference density [kg/m^3]
+    "c0",           # reference speed of sound [m/s]
+    "gamma",        # Tait exponent
+    "nu",           # kinematic viscosity [m^2/s]
+    "gx", "gy", "gz",  # gravity [m/s^2] (not used in the modified form)
+    "alpha", "beta",   # artificial viscosity
+    "ap_epsilon",   # artificial pressure epsilon (0: off)
+    "ap_n",         # artificial pressure exponent
+    "ap_dp",        # artificial pressure delta p [m]
+    "delta",        # delta-SPH coefficient (0: off)
+    "variable_h",   # 1: evolve h
+])
+
+
+@pnjit
+def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drho, acc, dh, corrected):
+    """Rates of every particle; see the module docstring for the equations. Gather-style, no allocation."""
+    n = pos.shape[0]
+    kid = prm.kid
+    support = prm.support
+    for a in prange(n):
+        xa = pos[a, 0]
+        ya = pos[a, 1]
+        za = pos[a, 2]
+        ha = h[a]
+        rhoa = rho[a]
+        # --- 1. kernel-gradient correction matrix L_a = sum_b V_b gradW_ab (x) (x_b - x_a)
+        m00, m01, m02, m10, m11, m12, m20, m21, m22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+        flag = 0.0
+        if correct[a]:
+            l00 = l01 = l02 = l11 = l12 = l22 = 0.0
+            for k in range(offsets[a], offsets[a + 1]):
+                b = indices[k]
+                dx = xa - pos[b, 0]
+                dy = ya - pos[b, 1]
+                dz = za - pos[b, 2]
+                r2 = dx * dx + dy * dy + dz * dz
+                hab = 0.5 * (ha + h[b])
+                if r2 >= (support * hab) ** 2:
+                    continue
+                # gradW = F x_ab and x_b - x_a = -x_ab, so L = -sum V_b F x_ab x_ab^T (symmetric)
+                f = -kernel_f(kid, math.sqrt(r2), hab) * mass[b] / rho[b]
+                l00 += f * dx * dx
+                l01 += f * dx * dy
+                l02 += f * dx * dz
+                l11 += f * dy * dy
+                l12 += f * dy * dz
+                l22 += f * dz * dz
+            m00, m01, m02, m10, m11, m12, m20, m21, m22, flag = invert_correction(
+                l00, l01, l02, l01, l11, l12, l02, l12, l22)
+        corrected[a] = 1 if flag > 0.0 else 0
+        # --- 2. rates
+        vxa = vel[a, 0]
+        vya = vel[a, 1]
+        vza = vel[a, 2]
+        pa = p[a]
+        pa_rho2 = pa / (rhoa * rhoa)
+        ca = local_sound_speed(rhoa, prm.rho0, prm.c0, prm.gamma)
+        ra = artificial_pressure_coefficient(pa, rhoa, prm.ap_epsilon)
+        sdrho = 0.0
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            dx = xa - pos[b, 0]
+            dy = ya - pos[b, 1]
+            dz = za - pos[b, 2]
+            r2 = dx * dx + dy * dy + dz * dz
+            hab = 0.5 * (ha + h[b])
+            if r2 >= (support * hab) ** 2:
+                continue
+            r = math.sqrt(r2)
+            f = kernel_f(kid, r, hab)
+            gx0 = f * dx
+            gy0 = f * dy
+            gz0 = f * dz
+            gx = m00 * gx0 + m01 * gy0 + m02 * gz0
+            gy = m10 * gx0 + m11 * gy0 + m12 * gz0
+            gz = m20 * gx0 + m21 * gy0 + m22 * gz0
+            mb = mass[b]
+            rhob = rho[b]
+            vbx = vxa - vel[b, 0]
+            vby = vya - vel[b, 1]
+            vbz = vza - vel[b, 2]
+            vdotg = vbx * gx + vby * gy + vbz * gz
+            # continuity, eq. (2)
+            sdrho += mb * vdotg
+            eta2 = 0.01 * hab * hab
+            xdotg = dx * gx + dy * gy + dz * gz
+            if prm.delta > 0.0:
+                sdrho += prm.delta * hab * prm.c0 * 2.0 * (rhob - rhoa) * (-xdotg) / (r2 + eta2) * mb / rhob
+            # pressure term (coefficient of gradW, with the minus sign of the momentum equation)
+            pb = p[b]
+            if prm.form == STANDARD_SYMMETRIC or (prm.form == STANDARD_DIFFERENCE and flag == 0.0):
+                coef = -mb * (pa_rho2 + pb / (rhob * rhob))
+            else:  # consistent difference form (standard) or modified pressure, eq. (3)
+                coef = -mb / rhob * (pb - pa) / rhoa
+            vr = vbx * dx + vby * dy + vbz * dz
+            if vr < 0.0 and prm.alpha + prm.beta > 0.0:
+                cbar = 0.5 * (ca + local_sound_speed(rhob, prm.rho0, prm.c0, prm.gamma))
+                coef -= mb * artificial_viscosity(vr, r2, hab, cbar, 0.5 * (rhoa + rhob),
+                                                  prm.alpha, prm.beta)
+            if prm.form != MODIFIED:
+                if prm.ap_epsilon > 0.0:
+                    rab = ra + artificial_pressure_coefficient(pb, rhob, prm.ap_epsilon)
+                    fab = kernel_w(kid, r, hab) / kernel_w(kid, prm.ap_dp, hab)
+                    coef -= mb * rab * fab ** prm.ap_n
+            # laminar viscosity of eq. (4): 2 nu m_b (x_ab . gradW) / (rho_b (r^2 + eta^2)) v_ab
+            visc = 2.0 * prm.nu * mb * xdotg / (rhob * (r2 + eta2))
+            sx += coef * gx + visc * vbx
+            sy += coef * gy + visc * vby
+            sz += coef * gz + visc * vbz
+        drho[a] = sdrho
+        if prm.form == MODIFIED:
+            acc[a, 0] = sx
+            acc[a, 1] = sy
+            acc[a, 2] = sz
+        else:
+            acc[a, 0] = sx + prm.gx
+            acc[a, 1] = sy + prm.gy
+            acc[a, 2] = sz + prm.gz
+        dh[a] = -ha / (3.0 * rhoa) * sdrho if prm.variable_h else 0.0

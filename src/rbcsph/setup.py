@@ -1,0 +1,131 @@
+"""From a :class:`~rbcsph.config.Case` to the initial particles, walls and constants of a run.
+
+- Particles fill each fluid block on a cubic lattice, the first centre at ``lo + spacing/2``; mass
+  ``rho0 * spacing^3``; smoothing length ``h_factor * spacing``; particle radius (for the walls)
+  ``spacing / 2`` unless set.
+- Density starts hydrostatic for the standard form: the Tait density of the pressure ``rho0 g (H - z)``,
+  H the top of the particle's block (its free surface). For the modified-pressure form the density starts
+  at ``rho0`` and the hydrostatic part is carried analytically (eq. 1), so ``P_mod`` starts at 0.
+- ``c0`` defaults to ``c0_factor * sqrt(2 g H_max)``, H_max the largest fluid height above the floor.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rbcsph import walls
+from rbcsph.config import Case
+from rbcsph.eos import hydrostatic_density, tait_coefficient
+from rbcsph.errors import InputError
+from rbcsph.free_surface import mark_free_surface
+from rbcsph.kernels import kernel_info
+from rbcsph.state import ParticleState
+
+# Courant number above which the run is refused: dt <= COURANT_MAX * h / c0 (section "stability" of
+# docs/formulation.md: the Euler scheme was seen to blow up above about 0.5 in the dam break).
+COURANT_MAX = 0.5
+VISCOUS_MAX = 0.125   # dt <= 0.125 h^2 / nu          (Morris et al. 1997)
+FORCE_MAX = 0.25      # dt <= 0.25 sqrt(h / |g|)      (Monaghan 1992)
+
+
+@dataclass(frozen=True)
+class Constants:
+    """Derived constants of a run."""
+
+    spacing: float        # initial spacing [m]
+    h0: float             # initial smoothing length [m]
+    radius: float         # particle radius for the walls [m]
+    c0: float             # speed of sound [m/s]
+    b: float              # Tait coefficient [Pa]
+    g: float              # |gravity| [m/s^2]
+    support: float        # kernel support in units of h
+    kid: int              # kernel id
+    fluid_height: float   # largest fluid height above the tank floor [m]
+    dt_limit: float       # the largest stable dt by the rules above [s]
+
+
+def lattice(block) -> np.ndarray:
+    """Centres of a block's lattice: spacing/2 from each face, as many as fit (rounded to nearest)."""
+    axes = []
+    for a, b in zip(block.lo, block.hi):
+        count = max(1, int(round((b - a) / block.spacing)))
+        axes.append(a + block.spacing * (0.5 + np.arange(count)))
+    grid = np.meshgrid(*axes, indexing="ij")
+    return np.stack([g.ravel() for g in grid], axis=1)
+
+
+def wall_arrays(case: Case) -> tuple[np.ndarray, np.ndarray]:
+    """The planes (tank walls and extra planes) and the obstacle boxes of a case."""
+    t = case.tank
+    planes = walls.tank_planes(*t.size, open_top=t.open_top, origin=t.origin)
+    if case.planes:
+        extra = walls.make_planes([p.point for p in case.planes], [p.normal for p in case.planes])
+        planes = np.vstack([planes, extra])
+    boxes = np.array([list(o.lo) + list(o.hi) for o in case.obstacles], dtype=float).reshape(-1, 6)
+    return np.ascontiguousarray(planes), np.ascontiguousarray(boxes)
+
+
+def derived_constants(case: Case) -> Constants:
+    """Spacing, h, radius, c0, B and the stability limit of a case."""
+    s = case.solver
+    spacing = case.spacing
+    info = kernel_info(s.kernel)
+    g = math.sqrt(sum(c * c for c in case.physics.gravity))
+    floor = case.tank.origin[2]
+    height = max(block.hi[2] for block in case.fluid) - floor
+    speed = math.sqrt(2.0 * max(g, 1e-12) * max(height, spacing))
+    c0 = s.c0 if s.c0 is not None else s.c0_factor * speed
+    h0 = s.h_factor * spacing
+    limits = [COURANT_MAX * h0 / c0]
+    if case.physics.nu > 0:
+        limits.append(VISCOUS_MAX * h0 * h0 / case.physics.nu)
+    if g > 0:
+        limits.append(FORCE_MAX * math.sqrt(h0 / g))
+    return Constants(spacing=spacing, h0=h0, radius=s.radius if s.radius is not None else 0.5 * spacing,
+                     c0=c0, b=tait_coefficient(case.physics.rho0, c0, s.gamma), g=g,
+                     support=info.support, kid=info.kid, fluid_height=height, dt_limit=min(limits))
+
+
+def check_stability(case: Case, const: Constants) -> None:
+    """Refuse a time step above the stability limit, naming the limit that is broken."""
+    dt = case.solver.dt
+    if dt > const.dt_limit:
+        raise InputError(
+            f"solver.dt = {dt:g} s is above the stability limit {const.dt_limit:.3g} s "
+            f"(Courant: dt <= {COURANT_MAX} h/c0 with h = {const.h0:.4g} m, c0 = {const.c0:.4g} m/s; "
+            f"viscous: dt <= {VISCOUS_MAX} h^2/nu; body force: dt <= {FORCE_MAX} sqrt(h/g))")
+
+
+def initial_particles(case: Case, const: Constants, planes: np.ndarray, boxes: np.ndarray) -> ParticleState:
+    """The particles at t = 0 (see the module docstring)."""
+    s = case.solver
+    rho0 = case.physics.rho0
+    blocks = [lattice(block) for block in case.fluid]
+    pos = np.ascontiguousarray(np.vstack(blocks))
+    tops = np.concatenate([np.full(len(b), block.hi[2]) for b, block in zip(blocks, case.fluid)])
+    bad = walls.clearance_violations(pos, const.radius, planes, boxes)
+    if len(bad):
+        raise InputError(f"{len(bad)} particle(s) start closer than the radius {const.radius:g} m to a wall "
+                         f"or inside an obstacle (first: particle {bad[0]} at {pos[bad[0]].tolist()}); "
+                         "check the fluid blocks against the tank and obstacles")
+    n = len(pos)
+    if s.formulation == "standard":
+        rho = hydrostatic_density(np.maximum(tops - pos[:, 2], 0.0), rho0, const.b, const.g, s.gamma)
+    else:
+        rho = np.full(n, rho0)
+    if s.free_surface_zero_pressure:
+        p_fixed = mark_free_surface(pos, const.spacing, const.radius, planes, boxes).astype(np.uint8)
+    else:
+        p_fixed = np.zeros(n, dtype=np.uint8)
+    return ParticleState(ids=np.arange(n, dtype=np.int64), pos=pos, vel=np.zeros((n, 3)),
+                         rho=np.ascontiguousarray(rho, dtype=float), h=np.full(n, const.h0),
+                         mass=np.full(n, rho0 * const.spacing ** 3), p_fixed=p_fixed)
+
+
+def hydrostatic_reference(case: Case, pos: np.ndarray, const: Constants) -> np.ndarray:
+    """rho0 g (H - z) with H the top of the fluid (largest block top) [Pa]."""
+    top = max(block.hi[2] for block in case.fluid)
+    return case.physics.rho0 * const.g * (top - pos[:, 2])

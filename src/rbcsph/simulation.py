@@ -1,0 +1,289 @@
+"""The time loop: one SPH step in the paper's order, and a run with callbacks.
+
+One step of the paper's scheme (:meth:`Simulation.step`, integrator ``euler``):
+
+1. neighbour list (cell-linked list; rebuilt only when a particle has moved half the skin);
+2. Shepard density renormalisation, every ``shepard_every`` steps;
+3. pressure from the Tait equation (zero for the free-surface particles marked at t = 0);
+4. which particles need the kernel-gradient correction (support reaching a wall);
+5. rates: continuity, momentum (standard or modified form), smoothing length — one gather loop;
+6. kick: v, rho, h advanced by dt (Euler);
+7. drift with the reflective boundary conditions: the collision engine moves every centre and reflects
+   it at the walls (paper section 2);
+8. checks: no NaN, no blow-up; the time advances.
+
+The ``symplectic`` integrator splits 6 into two half kicks around 7 (see :mod:`rbcsph.integrators`).
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+from typing import Callable, Iterable
+
+import numpy as np
+
+from rbcsph import walls
+from rbcsph.config import Case
+from rbcsph.equations import MODIFIED, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC, RateParams, compute_rates
+from rbcsph.corrections import shepard_filter
+from rbcsph.errors import CollisionError, SimulationError
+from rbcsph.integrators import kick, predict
+from rbcsph.neighbours import VerletList, cell_order
+from rbcsph.setup import (Constants, check_stability, derived_constants, initial_particles,
+                          wall_arrays)
+from rbcsph.state import ParticleState, first_invalid, flag_near_walls, update_pressure
+
+#: Particles are re-sorted by cell (memory locality) every this many steps.
+REORDER_EVERY = 100
+#: A particle faster than this many times c0 means the run has blown up.
+BLOWUP_SPEED = 2.0
+
+_CORRECTION_MODE = {"off": 0, "walls": 1, "all": 2}
+
+
+def rate_params(case: Case, const: Constants) -> RateParams:
+    """The constants of the rate loop, from the case."""
+    s = case.solver
+    if s.formulation == "modified":
+        form = MODIFIED
+    elif s.pressure_gradient == "difference":
+        form = STANDARD_DIFFERENCE
+    else:
+        form = STANDARD_SYMMETRIC
+    ap = s.artificial_pressure
+    gx, gy, gz = case.physics.gravity
+    return RateParams(
+        kid=const.kid, support=const.support, form=form, rho0=case.physics.rho0, c0=const.c0,
+        gamma=s.gamma, nu=case.physics.nu, gx=gx, gy=gy, gz=gz,
+        alpha=s.artificial_viscosity.alpha, beta=s.artificial_viscosity.beta,
+        ap_epsilon=ap.epsilon if ap.enabled else 0.0, ap_n=ap.n,
+        ap_dp=ap.delta_p if ap.delta_p is not None else const.spacing,
+        delta=s.delta_sph.delta, variable_h=1 if s.variable_h else 0)
+
+
+@dataclass
+class StepTimers:
+    """Wall time spent in each phase of the step [s] (for the benchmark)."""
+
+    neighbours: float = 0.0
+    rates: float = 0.0
+    walls: float = 0.0
+    other: float = 0.0
+
+    def as_dict(self) -> dict:
+        return dict(neighbours=self.neighbours, rates=self.rates, walls=self.walls, other=self.other)
+
+
+@dataclass
+class Simulation:
+    """A run of one case: the particles, the walls, and the step.
+
+    >>> sim = Simulation.from_case(case)      # doctest: +SKIP
+    >>> sim.run(t_end=0.1)                    # doctest: +SKIP
+    """
+
+    case: Case
+    const: Constants
+    planes: np.ndarray
+    boxes: np.ndarray
+    state: ParticleState
+    params: RateParams
+    neighbours: VerletList
+    step_count: int = 0
+    timers: StepTimers = field(default_factory=StepTimers)
+    _rates_fresh: bool = False  # symplectic: rates of the current state are in state.acc/drho/dh
+
+    # ----------------------------------------------------------------------------------------------
+    @classmethod
+    def from_case(cls, case: Case) -> "Simulation":
+        """Set up a case at t = 0 (refusing unstable time steps and particles outside the domain)."""
+        const = derived_constants(case)
+        check_stability(case, const)
+        planes, boxes = wall_arrays(case)
+        state = initial_particles(case, const, planes, boxes)
+        return cls(case=case, const=const, planes=planes, boxes=boxes, state=state,
+                   params=rate_params(case, const),
+                   neighbours=VerletList(skin=case.solver.skin * const.spacing))
+
+    @classmethod
+    def from_snapshot(cls, case: Case, step: int, arrays: dict) -> "Simulation":
+        """Rebuild a run from a snapshot written by :meth:`snapshot_arrays` (for ``--resume``)."""
+        sim = cls.from_case(case)
+        sim.state = ParticleState.from_arrays(arrays)
+        sim.step_count = int(step)
+        sim._rates_fresh = sim.case.solver.integrator == "symplectic" and step > 0
+        sim.neighbours.invalidate()
+        return sim
+
+    # ----------------------------------------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        return self.case.solver.dt
+
+    @property
+    def time(self) -> float:
+        """Simulated time t = step × dt [s] (no accumulated round-off)."""
+        return self.step_count * self.dt
+
+    def snapshot_arrays(self) -> dict[str, np.ndarray]:
+        """Everything needed to resume this run bit for bit (internal order, with ``ids``)."""
+        return self.state.arrays()
+
+    # ----------------------------------------------------------------------------------------------
+    def _refresh_neighbours(self) -> None:
+        st = self.state
+        if self.step_count % REORDER_EVERY == 0:
+            perm = cell_order(st.pos, self.const.support * float(st.h.max()))
+            st.permute(perm)
+            self.neighbours.invalidate()
+        self.neighbours.update(st.pos, self.const.support * float(st.h.max()))
+
+    def _pressure_and_flags(self, rho: np.ndarray, h: np.ndarray) -> None:
+        st = self.state
+        update_pressure(rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma, st.p)
+        flag_near_walls(st.pos, h, self.const.support, self.planes, self.boxes,
+                        _CORRECTION_MODE[self.case.solver.kernel_correction], st.correct)
+
+    def _rates(self, vel: np.ndarray, rho: np.ndarray, h: np.ndarray) -> None:
+        st = self.state
+        nb = self.neighbours
+        compute_rates(st.pos, vel, rho, st.mass, h, st.p, st.correct, nb.offsets, nb.indices,
+                      self.params, st.drho, st.acc, st.dh, st.corrected)
+
+    def _shepard(self) -> None:
+        st = self.state
+        every = self.case.solver.shepard_every
+        if every and self.step_count > 0 and self.step_count % every == 0:
+            out = st.scratch("rho_shepard", st.rho)
+            nb = self.neighbours
+            shepard_filter(st.pos, st.rho, st.mass, st.h, nb.offsets, nb.indices, self.const.kid,
+                           self.const.support, out)
+            st.rho[:] = out
+
+    def _drift(self) -> None:
+        st = self.state
+        s = self.case.solver
+        bad = walls.collide_particles(st.pos, st.vel, self.dt, self.const.radius, self.planes, self.boxes,
+                                      s.cr, s.cf, s.max_collision_passes, st.ncoll)
+        if bad >= 0:
+            raise CollisionError(
+                f"particle {st.ids[bad]} needed more than {s.max_collision_passes} collision passes in step "
+                f"{self.step_count + 1} (t = {self.time + self.dt:.6g} s) at {st.pos[bad].tolist()}: "
+                "the step is too long for the domain (reduce solver.dt)")
+
+    def _check(self) -> None:
+        st = self.state
+        bad = first_invalid(st.pos, st.vel, st.rho, st.h)
+        if bad < 0:
+            speed2 = np.einsum("ij,ij->i", st.vel, st.vel) if self.step_count % 10 == 0 else None
+            if speed2 is None or speed2.max() <= (BLOWUP_SPEED * self.const.c0) ** 2:
+                return
+            bad = int(np.argmax(speed2))
+            what = f"speed {math.sqrt(speed2[bad]):.4g} m/s above {BLOWUP_SPEED} c0 (blow-up)"
+        else:
+            what = "a non-finite or non-positive value (NaN/inf, density or h <= 0)"
+        raise SimulationError(
+            f"step {self.step_count} (t = {self.time:.6g} s): particle {st.ids[bad]} has {what}; "
+            f"position {st.pos[bad].tolist()}, velocity {st.vel[bad].tolist()}, density {st.rho[bad]:.6g}")
+
+    # ----------------------------------------------------------------------------------------------
+    def step(self) -> None:
+        """Advance one time step (see the module docstring for the order)."""
+        if self.case.solver.integrator == "symplectic":
+            self._step_symplectic()
+        else:
+            self._step_euler()
+        self._check()
+
+    def _step_euler(self) -> None:
+        st = self.state
+        t0 = _time.perf_counter()
+        self._refresh_neighbours()
+        t1 = _time.perf_counter()
+        self._shepard()
+        self._pressure_and_flags(st.rho, st.h)
+        t2 = _time.perf_counter()
+        self._rates(st.vel, st.rho, st.h)
+        t3 = _time.perf_counter()
+        kick(st.vel, st.rho, st.h, st.acc, st.drho, st.dh, self.dt)
+        t4 = _time.perf_counter()
+        self._drift()
+        t5 = _time.perf_counter()
+        self.step_count += 1
+        self._account(t1 - t0, t3 - t2, t5 - t4, (t2 - t1) + (t4 - t3))
+
+    def _step_symplectic(self) -> None:
+        st = self.state
+        dt = self.dt
+        t0 = _time.perf_counter()
+        if not self._rates_fresh:  # first step: rates of the initial state
+            self._refresh_neighbours()
+            self._pressure_and_flags(st.rho, st.h)
+            self._rates(st.vel, st.rho, st.h)
+        kick(st.vel, st.rho, st.h, st.acc, st.drho, st.dh, 0.5 * dt)
+        t1 = _time.perf_counter()
+        self._drift()
+        t2 = _time.perf_counter()
+        self.step_count += 1
+        self._refresh_neighbours()
+        t3 = _time.perf_counter()
+        vel_p = st.scratch("vel_pred", st.vel)
+        rho_p = st.scratch("rho_pred", st.rho)
+        h_p = st.scratch("h_pred", st.h)
+        predict(st.vel, st.rho, st.h, st.acc, st.drho, st.dh, 0.5 * dt, vel_p, rho_p, h_p)
+        self._pressure_and_flags(rho_p, h_p)
+        t4 = _time.perf_counter()
+        self._rates(vel_p, rho_p, h_p)
+        t5 = _time.perf_counter()
+        kick(st.vel, st.rho, st.h, st.acc, st.drho, st.dh, 0.5 * dt)
+        self._shepard()
+        self._rates_fresh = True
+        t6 = _time.perf_counter()
+        self._account(t3 - t2, t5 - t4, t2 - t1, (t1 - t0) + (t4 - t3) + (t6 - t5))
+
+    def _account(self, nb: float, rates: float, wall: float, other: float) -> None:
+        self.timers.neighbours += nb
+        self.timers.rates += rates
+        self.timers.walls += wall
+        self.timers.other += other
+
+    # ----------------------------------------------------------------------------------------------
+    def run(self, t_end: float | None = None, callbacks: Iterable[Callable[["Simulation"], None]] = (),
+            progress: Callable[["Simulation"], None] | None = None) -> None:
+        """Step until ``t_end`` (default: the case's), calling each callback after every step."""
+        t_end = self.case.solver.t_end if t_end is None else t_end
+        n_end = int(round(t_end / self.dt))
+        callbacks = list(callbacks)
+        while self.step_count < n_end:
+            self.step()
+            for cb in callbacks:
+                cb(self)
+            if progress is not None:
+                progress(self)
+
+    # ----------------------------------------------------------------------------------------------
+    def fields(self) -> dict[str, np.ndarray]:
+        """Output fields in the original particle order (``ids`` 0..N-1), SI units."""
+        st = self.state
+        order = np.argsort(st.ids, kind="stable")
+        speed = np.sqrt(np.einsum("ij,ij->i", st.vel, st.vel))
+        p = np.empty_like(st.rho)
+        update_pressure(st.rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma, p)
+        out = {
+            "velocity": st.vel[order], "speed": speed[order], "density": st.rho[order],
+            "smoothing_length": st.h[order], "free_surface": st.p_fixed[order].astype(np.int32),
+            "collisions": st.ncoll[order], "kernel_corrected": st.corrected[order].astype(np.int32),
+        }
+        pos = st.pos[order]
+        top = max(block.hi[2] for block in self.case.fluid)
+        hydro = self.case.physics.rho0 * self.const.g * (top - pos[:, 2])
+        if self.case.solver.formulation == "modified":
+            out["modified_pressure"] = p[order]
+            out["pressure"] = p[order] + hydro
+        else:
+            out["pressure"] = p[order]
+            out["modified_pressure"] = p[order] - hydro
+        out["position"] = pos
+        return out

@@ -1,0 +1,137 @@
+"""Per-particle arrays of a run (state and work arrays), and the loops that refresh derived fields.
+
+``ParticleState`` groups the arrays so that functions take one object instead of fifteen arrays; the
+Numba loops below take the arrays themselves.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from rbcsph.eos import tait_pressure
+from rbcsph.jit import pnjit, prange
+
+# fields saved in snapshots and restored on resume (in the solver's internal order)
+STATE_FIELDS = ("ids", "pos", "vel", "rho", "h", "mass", "p_fixed", "acc", "drho", "dh")
+
+
+@dataclass
+class ParticleState:
+    """All per-particle arrays (SI units). Internal order may be re-sorted by cell; ``ids`` maps back."""
+
+    ids: np.ndarray          # (N,) int64: particle number at t = 0
+    pos: np.ndarray          # (N, 3) centre of mass [m]
+    vel: np.ndarray          # (N, 3) velocity [m/s]
+    rho: np.ndarray          # (N,) density [kg/m^3]
+    h: np.ndarray            # (N,) smoothing length [m]
+    mass: np.ndarray         # (N,) mass [kg]
+    p_fixed: np.ndarray      # (N,) uint8: 1 = free-surface particle marked at t = 0, pressure kept at 0
+    p: np.ndarray = None     # (N,) gauge pressure used in the forces [Pa] (P_mod in the modified form)
+    acc: np.ndarray = None   # (N, 3) acceleration [m/s^2]
+    drho: np.ndarray = None  # (N,) density rate [kg/m^3/s]
+    dh: np.ndarray = None    # (N,) smoothing-length rate [m/s]
+    correct: np.ndarray = None    # (N,) uint8: kernel-gradient correction asked for
+    corrected: np.ndarray = None  # (N,) uint8: correction applied (L not singular)
+    ncoll: np.ndarray = None      # (N,) int32: wall collisions in the last step
+    work: dict = field(default_factory=dict)  # scratch arrays (predictor, Shepard output)
+
+    def __post_init__(self):
+        n = len(self.ids)
+        for name, shape, dtype in (("p", (n,), float), ("acc", (n, 3), float), ("drho", (n,), float),
+                                   ("dh", (n,), float), ("correct", (n,), np.uint8),
+                                   ("corrected", (n,), np.uint8), ("ncoll", (n,), np.int32)):
+            if getattr(self, name) is None:
+                setattr(self, name, np.zeros(shape, dtype=dtype))
+
+    @property
+    def n(self) -> int:
+        return len(self.ids)
+
+    def scratch(self, name: str, like: np.ndarray) -> np.ndarray:
+        """A work array kept between steps (allocated once)."""
+        arr = self.work.get(name)
+        if arr is None or arr.shape != like.shape:
+            arr = np.empty_like(like)
+            self.work[name] = arr
+        return arr
+
+    def permute(self, perm: np.ndarray) -> None:
+        """Re-order every per-particle array by ``perm`` (e.g. sorted by cell for memory locality)."""
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                setattr(self, f.name, np.ascontiguousarray(value[perm]))
+        self.work.clear()
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The arrays needed to restart, by name (internal order)."""
+        return {name: getattr(self, name) for name in STATE_FIELDS}
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> "ParticleState":
+        return cls(**{name: np.ascontiguousarray(arrays[name]) for name in STATE_FIELDS})
+
+
+@pnjit
+def update_pressure(rho, p_fixed, rho0, b, gamma, p):
+    """p = Tait(rho), and 0 for the marked free-surface particles (paper 3.2)."""
+    for a in prange(rho.shape[0]):
+        p[a] = 0.0 if p_fixed[a] else tait_pressure(rho[a], rho0, b, gamma)
+
+
+@pnjit
+def flag_near_walls(pos, h, support, planes, boxes, mode, correct):
+    """correct[a] = 1 where the kernel support of a reaches a wall or obstacle (mode 1) or always (mode 2)."""
+    for a in prange(pos.shape[0]):
+        if mode == 2:
+            correct[a] = 1
+            continue
+        if mode == 0:
+            correct[a] = 0
+            continue
+        reach = support * h[a]
+        near = False
+        for k in range(planes.shape[0]):
+            d = ((pos[a, 0] - planes[k, 0]) * planes[k, 3] + (pos[a, 1] - planes[k, 1]) * planes[k, 4]
+                 + (pos[a, 2] - planes[k, 2]) * planes[k, 5])
+            if d < reach:
+                near = True
+        for k in range(boxes.shape[0]):
+            # distance from the point to the box (0 inside)
+            s = 0.0
+            for i in range(3):
+                lo = boxes[k, i] - pos[a, i]
+                hi = pos[a, i] - boxes[k, 3 + i]
+                e = max(lo, hi, 0.0)
+                s += e * e
+            if math.sqrt(s) < reach:
+                near = True
+        correct[a] = 1 if near else 0
+
+
+@pnjit
+def first_invalid(pos, vel, rho, h):
+    """Index of the first particle with a non-finite value or a non-positive density or h; -1 if none."""
+    n = pos.shape[0]
+    first = n
+    for a in prange(n):
+        ok = (math.isfinite(pos[a, 0]) and math.isfinite(pos[a, 1]) and math.isfinite(pos[a, 2])
+              and math.isfinite(vel[a, 0]) and math.isfinite(vel[a, 1]) and math.isfinite(vel[a, 2])
+              and math.isfinite(rho[a]) and rho[a] > 0.0 and math.isfinite(h[a]) and h[a] > 0.0)
+        first = min(first, n if ok else a)
+    return -1 if first == n else first
+
+
+@pnjit
+def max_displacement_sq(pos, pos_ref):
+    """Largest |pos - pos_ref|^2 (for the hydrostatic check)."""
+    best = 0.0
+    for a in prange(pos.shape[0]):
+        dx = pos[a, 0] - pos_ref[a, 0]
+        dy = pos[a, 1] - pos_ref[a, 1]
+        dz = pos[a, 2] - pos_ref[a, 2]
+        best = max(best, dx * dx + dy * dy + dz * dz)
+    return best
