@@ -201,3 +201,9 @@ class Case(_Frozen):
     def spacing(self) -> float:
         """The smallest initial spacing of the fluid blocks [m]."""
         return min(block.spacing for block in self.fluid)
+
+
+def with_spacing(case: Case, spacing: float) -> Case:
+    """A copy of ``case`` with every fluid block at the given particle spacing [m] (``--spacing``)."""
+    blocks = tuple(block.model_copy(update={"spacing": float(spacing)}) for block in case.fluid)
+    return Case.model_validate({**case.model_dump(), "fluid": [b.model_dump() for b in blocks]})

@@ -2,12 +2,36 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import sys
 
 import typer
+from typer.core import TyperGroup
 
 from rbcsph.errors import RbcsphError
+
+
+def _click_exception_types() -> tuple[type[Exception], ...]:
+    """click's ``ClickException``: Typer >= 0.2x raises that of its own copy of click, older Typer
+    that of click itself; catch both where present."""
+    found: list[type[Exception]] = []
+    try:
+        from typer._click.exceptions import ClickException as typer_click_exception
+
+        found.append(typer_click_exception)
+    except ImportError:
+        pass
+    try:
+        import click
+
+        found.append(click.ClickException)
+    except ImportError:
+        pass
+    return tuple(found)
+
+
+_CLICK_ERRORS = _click_exception_types()
 
 
 def fail(message: str, code: int = 2) -> None:
@@ -30,3 +54,27 @@ def user_errors(func):
             sys.exit(130)
 
     return wrapper
+
+
+@contextlib.contextmanager
+def _one_line_click_errors():
+    try:
+        yield
+    except _CLICK_ERRORS as exc:
+        if type(exc).__name__ == "NoArgsIsHelpError":  # ``rbcsph`` alone: show the help as usual
+            raise
+        fail(" ".join(exc.format_message().split()), code=exc.exit_code)
+
+
+class OneLineErrorsGroup(TyperGroup):
+    """Top-level command group whose usage errors (a missing option, a non-number, an unknown command)
+    print as one line ``error: ...`` on stderr with exit status 2, instead of click's usage text or
+    Typer's boxed panel. Errors of sub-commands and sub-groups surface through :meth:`invoke`."""
+
+    def make_context(self, info_name, args, parent=None, **extra):
+        with _one_line_click_errors():
+            return super().make_context(info_name, args, parent=parent, **extra)
+
+    def invoke(self, ctx):
+        with _one_line_click_errors():
+            return super().invoke(ctx)

@@ -14,7 +14,10 @@ from __future__ import annotations
 
 import typer
 
+from rbcsph.cli._common import OneLineErrorsGroup
+
 app = typer.Typer(
+    cls=OneLineErrorsGroup,  # usage errors as one line "error: ..." with exit status 2
     name="rbcsph",
     help=(
         "3-D SPH with physical reflective boundary conditions (Fraga Filho et al.).\n\n"

@@ -1,0 +1,41 @@
+"""Post-processing of the paper's two cases: measurements, comparisons with experiment, figures.
+
+- :mod:`rbcsph.analysis.dam_break`: surge front and residual column of the 3-D dam break, the
+  Martin & Moyce (1952) reference tables, the comparison metrics and the dam-break figures.
+- :mod:`rbcsph.analysis.hydrostatic`: pressure errors of the still-water reservoir and the
+  Fig. 10-like pressure figures.
+
+Pure NumPy/SciPy/matplotlib (object API, Agg): nothing here needs the solver.
+"""
+
+from rbcsph.analysis.dam_break import (
+    column_height,
+    compare_with_experiment,
+    front_position,
+    load_reference,
+    make_animation,
+    plot_front_height,
+    plot_resolution_study,
+    plot_side_views,
+)
+from rbcsph.analysis.hydrostatic import (
+    hydrostatic_pressure,
+    plot_pressure_fields,
+    plot_pressure_vs_depth,
+    pressure_errors,
+)
+
+__all__ = [
+    "column_height",
+    "compare_with_experiment",
+    "front_position",
+    "hydrostatic_pressure",
+    "load_reference",
+    "make_animation",
+    "plot_front_height",
+    "plot_pressure_fields",
+    "plot_pressure_vs_depth",
+    "plot_resolution_study",
+    "plot_side_views",
+    "pressure_errors",
+]

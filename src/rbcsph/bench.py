@@ -1,0 +1,94 @@
+"""Performance benchmark of the dam-break step loop (``rbcsph bench``).
+
+Each measurement runs in a fresh subprocess, so that its peak memory (``ru_maxrss``) and its start-up are
+its own:
+
+- the paper's dam break (all its corrections on) at a spacing chosen to give about N particles
+  (N = 32,000 at the paper's 5.7 mm), dt = min(1e-4 s, 0.8 x the stability limit);
+- ``warmup`` steps, then ``steps`` timed steps: median, min and max time per step, particle-steps per
+  second, and the share of the phases (neighbour search, neighbour loops, walls, other);
+- start-up: time from process start to the end of the first step, with the Numba cache warm;
+  compile time: the same with an empty cache directory (``NUMBA_CACHE_DIR``), measured once.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+PAPER_SPACING = 0.0057
+PAPER_PARTICLES = 32_000
+
+
+def spacing_for(n: int) -> float:
+    """Spacing that fills the paper's water column with about n particles [m]."""
+    return PAPER_SPACING * (PAPER_PARTICLES / n) ** (1.0 / 3.0)
+
+
+def _worker(n: int, steps: int, warmup: int, threads: int | None) -> dict:
+    t_proc = time.perf_counter()
+    import resource
+
+    from rbcsph.case_files import load_case
+    from rbcsph.config import with_spacing
+    from rbcsph.jit import set_threads
+    from rbcsph.setup import derived_constants
+    from rbcsph.simulation import Simulation
+
+    used = set_threads(threads)
+    dx = spacing_for(n)
+    case = with_spacing(load_case("dam-break"), dx)
+    limit = derived_constants(case).dt_limit
+    dt = min(1e-4, 0.8 * limit)
+    case = case.model_copy(update={"solver": case.solver.model_copy(update={"dt": dt})})
+    sim = Simulation.from_case(case)
+    sim.step()
+    startup = time.perf_counter() - t_proc
+    for _ in range(max(0, warmup - 1)):
+        sim.step()
+    before = sim.timers.as_dict()
+    builds0 = sim.neighbours.n_builds
+    times = []
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        sim.step()
+        times.append(time.perf_counter() - t0)
+    after = sim.timers.as_dict()
+    total = sum(times)
+    share = {k: (after[k] - before[k]) / total for k in after}
+    med = statistics.median(times)
+    return {"particles": sim.state.n, "spacing_m": dx, "dt_s": dt, "threads": used, "steps": steps,
+            "step_median_s": med, "step_min_s": min(times), "step_max_s": max(times),
+            "particle_steps_per_s": sim.state.n / med, "phase_share": share,
+            "neighbour_builds": sim.neighbours.n_builds - builds0,
+            "peak_memory_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+            "bytes_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / sim.state.n,
+            "startup_to_first_step_s": startup}
+
+
+def run_worker(n: int, steps: int, warmup: int, threads: int | None, cache_dir: str | None = None) -> dict:
+    """Run :func:`_worker` in a subprocess and return its result."""
+    env = dict(os.environ)
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = cache_dir
+    args = json.dumps({"n": n, "steps": steps, "warmup": warmup, "threads": threads})
+    out = subprocess.run([sys.executable, "-m", "rbcsph.bench", args], env=env, capture_output=True, text=True)
+    if out.returncode != 0:
+        raise RuntimeError(f"benchmark worker failed for n = {n}:\n{out.stderr[-2000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def cold_start(threads: int | None) -> float:
+    """Seconds to the end of the first step with an empty Numba cache (compilation included)."""
+    with tempfile.TemporaryDirectory() as cache:
+        return run_worker(4000, 1, 1, threads, cache_dir=cache)["startup_to_first_step_s"]
+
+
+if __name__ == "__main__":
+    a = json.loads(sys.argv[1])
+    print(json.dumps(_worker(a["n"], a["steps"], a["warmup"], a["threads"])))

@@ -1,0 +1,557 @@
+"""Case files: the built-in cases, loading a TOML case (with ``--set`` overrides) and checking it.
+
+A case file is TOML whose tables mirror the models of :mod:`rbcsph.config` (``[tank]``, ``[[fluid]]``,
+``[solver]``, ``[solver.artificial_viscosity]``, ...; the reference is ``docs/case-files.md``). Loading
+goes in four steps, each failing with a one-line :class:`~rbcsph.errors.InputError` that names the key
+path, the value given and the rule broken:
+
+1. read the TOML (a syntax error names the file and the line);
+2. apply the overrides ``KEY=VALUE`` in order (``solver.dt=5e-5``, ``tank.open_top=true``,
+   ``fluid[0].spacing=0.01``, ``tank.size[2]=0.5``); VALUE is read as a TOML value and, if it is not one,
+   taken as a string (``solver.kernel=quintic``); a KEY the models do not have is refused;
+3. build the frozen :class:`~rbcsph.config.Case` (pydantic checks each value and the simple relations);
+4. :func:`validate_case`: the geometry (fluid blocks inside the tank, clear of obstacles and planes,
+   probes in the tank), finite numbers, and the time step against the stability limit of
+   :func:`rbcsph.setup.check_stability`.
+
+:func:`case_to_toml` writes a case back (without comments); reading that text gives the same case.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+import re
+import tomllib
+import types
+import typing
+from collections.abc import Mapping, Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any, Union
+
+import tomli_w
+from pydantic import BaseModel, ValidationError
+
+from rbcsph.config import Case
+from rbcsph.errors import InputError
+
+__all__ = ["builtin_cases", "load_case", "case_from_dict", "validate_case", "case_to_toml", "particle_count"]
+
+_AXES = "xyz"
+
+
+# --------------------------------------------------------------------------------------------------
+# Built-in cases
+# --------------------------------------------------------------------------------------------------
+def builtin_cases() -> dict[str, Path]:
+    """The built-in case files shipped in ``rbcsph/cases/``, by name (the file name without ``.toml``)."""
+    root = resources.files("rbcsph.cases")
+    found = {Path(entry.name).stem: Path(str(entry)) for entry in root.iterdir()
+             if entry.name.endswith(".toml") and entry.is_file()}
+    return dict(sorted(found.items()))
+
+
+def _resolve(name_or_path: str | os.PathLike) -> Path:
+    text = os.fspath(name_or_path)
+    cases = builtin_cases()
+    is_name = isinstance(name_or_path, str) and "/" not in text and os.sep not in text \
+        and not text.endswith(".toml")
+    if is_name and text in cases:
+        return cases[text]
+    path = Path(text)
+    if path.is_file():
+        return path
+    hint = ""
+    if is_name:
+        close = difflib.get_close_matches(text, cases, n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+    raise InputError(f"no built-in case or case file '{text}'{hint}; built-in cases: {', '.join(cases)}")
+
+
+# --------------------------------------------------------------------------------------------------
+# Loading
+# --------------------------------------------------------------------------------------------------
+def load_case(name_or_path: str | os.PathLike, overrides: Sequence[str] = ()) -> Case:
+    """Load a built-in case by name, or a TOML case file by path, apply ``overrides`` and validate it.
+
+    ``overrides`` are ``KEY=VALUE`` strings as given to ``--set`` (see the module docstring). A case file
+    without ``name`` is named after the file. Every problem raises :class:`InputError` (one line, naming
+    the key, the value and the file).
+    """
+    path = _resolve(name_or_path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: {_toml_error(exc)}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read the case file {path}: {exc}") from None
+    data.setdefault("name", path.stem)
+    return case_from_dict(data, overrides, source=path.name)
+
+
+def case_from_dict(data: Mapping[str, Any], overrides: Sequence[str] = (), source: str | None = None) -> Case:
+    """Build and validate a case from TOML-like data (nested dicts and lists), applying ``overrides``.
+
+    ``source`` (a file name) is added to error messages.
+    """
+    data = _deep_copy(data)
+    set_by: dict[str, str] = {}
+    for override in overrides:
+        key, value = _parse_override(override)
+        _apply_override(data, key, value, override)
+        set_by[_dotted(key)] = override
+    where = f" (in {source})" if source else ""
+    try:
+        case = Case.model_validate(data)
+    except ValidationError as exc:
+        messages = [_explain(err, set_by) for err in exc.errors() if not _spurious(err)]
+        raise InputError("; ".join(dict.fromkeys(messages)) + where) from None
+    try:
+        validate_case(case)
+    except InputError as exc:
+        raise InputError(f"{exc}{where}") from None
+    return case
+
+
+def _toml_error(exc: tomllib.TOMLDecodeError) -> str:
+    text = str(exc)
+    m = re.search(r"\(at line (\d+), column (\d+)\)", text)
+    if m:
+        return f"line {m.group(1)}, column {m.group(2)}: invalid TOML: {text[:m.start()].strip()}"
+    return f"invalid TOML: {text}"
+
+
+def _deep_copy(value):
+    if isinstance(value, Mapping):
+        return {k: _deep_copy(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_deep_copy(v) for v in value]
+    return value
+
+
+# --------------------------------------------------------------------------------------------------
+# Overrides
+# --------------------------------------------------------------------------------------------------
+_SEGMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
+_SYNTAX = "expected KEY=VALUE, e.g. solver.dt=5e-5 or fluid[0].spacing=0.01"
+
+Key = tuple[Union[str, int], ...]
+
+
+def _parse_override(text: str) -> tuple[Key, Any]:
+    """``'fluid[0].spacing=0.01'`` -> ``(('fluid', 0, 'spacing'), 0.01)``."""
+    if not isinstance(text, str) or "=" not in text:
+        raise InputError(f"bad override '{text}': {_SYNTAX}")
+    left, right = text.split("=", 1)
+    parts: list[str | int] = []
+    for segment in left.strip().split("."):
+        m = _SEGMENT.match(segment.strip())
+        if m is None:
+            if segment.strip().isdigit() and parts:  # fluid.0.spacing, the dotted form of fluid[0]
+                parts.append(int(segment))
+                continue
+            raise InputError(f"bad override '{text}': '{segment.strip()}' is not a key; {_SYNTAX}")
+        parts.append(m.group(1))
+        parts.extend(int(i) for i in re.findall(r"\[(\d+)\]", m.group(2)))
+    return tuple(parts), _parse_value(right.strip())
+
+
+def _parse_value(text: str) -> Any:
+    """A TOML value (``5e-5``, ``true``, ``[1, 2, 3]``, ``"a b"``, ``{alpha = 0.1}``), else the string."""
+    try:
+        doc = tomllib.loads(f"v = {text}")
+    except tomllib.TOMLDecodeError:
+        return text
+    return doc["v"] if list(doc) == ["v"] else text
+
+
+def _apply_override(data: dict, key: Key, value: Any, text: str) -> None:
+    """Set ``data`` at ``key`` after checking the key against the models of :mod:`rbcsph.config`."""
+    model: type[BaseModel] | None = Case
+    annotation: Any = None
+    node: Any = data
+    for depth, part in enumerate(key):
+        here = _dotted(key[:depth + 1])
+        last = depth == len(key) - 1
+        if isinstance(part, str):
+            if model is None:
+                raise InputError(f"--set {text}: '{_dotted(key[:depth])}' is not a table, it has no key '{part}'")
+            if part not in model.model_fields:
+                raise InputError(f"--set {text}: {_unknown_key(here, part, model)}")
+            annotation = model.model_fields[part].annotation
+            if last:
+                node[part] = value
+                return
+            model = _model_of(annotation)
+            if part not in node:
+                if model is None or _is_sequence(annotation):
+                    raise InputError(f"--set {text}: '{here}' is not set in the case, so it has no items; "
+                                     f"give the whole value, e.g. {here}=[...]")
+                node[part] = {}
+            node = node[part]
+            if model is not None and not _is_sequence(annotation) and not isinstance(node, dict):
+                raise InputError(f"--set {text}: '{here}' is not a table in the case")
+        else:
+            if not (_is_sequence(annotation) or _fixed_tuple(annotation)):
+                raise InputError(f"--set {text}: '{_dotted(key[:depth])}' is not an array, it has no [{part}]")
+            if not isinstance(node, list) or part >= len(node):
+                size = len(node) if isinstance(node, list) else 0
+                raise InputError(f"--set {text}: '{here}' does not exist ('{_dotted(key[:depth])}' has "
+                                 f"{size} item(s), from [0])")
+            annotation = None
+            if last:
+                node[part] = value
+                return
+            node = node[part]
+            if model is not None and not isinstance(node, dict):
+                raise InputError(f"--set {text}: '{here}' is not a table in the case")
+
+
+# --------------------------------------------------------------------------------------------------
+# Pydantic errors -> one line naming the key, the value and the rule
+# --------------------------------------------------------------------------------------------------
+_TYPE_RULES = {
+    "float_parsing": "must be a number", "float_type": "must be a number",
+    "int_parsing": "must be an integer", "int_type": "must be an integer",
+    "int_from_float": "must be an integer", "bool_parsing": "must be true or false",
+    "bool_type": "must be true or false", "string_type": "must be a string",
+    "tuple_type": "must be an array", "list_type": "must be an array",
+    "model_type": "must be a table", "dict_type": "must be a table",
+    "model_attributes_type": "must be a table", "finite_number": "must be a finite number",
+}
+
+
+def _spurious(err) -> bool:
+    # pydantic also reports a too-short tuple when one of its items failed; the item's error says it all
+    if err["type"] == "too_short":
+        given = err.get("input")
+        return isinstance(given, (list, tuple)) and len(given) >= err["ctx"]["min_length"]
+    return False
+
+
+def _explain(err, set_by: Mapping[str, str]) -> str:
+    loc = tuple(err["loc"])
+    path = _dotted(loc)
+    kind = err["type"]
+    ctx = err.get("ctx") or {}
+    given = err.get("input")
+    if kind == "extra_forbidden":
+        message = _unknown_key(path, loc[-1], _model_at(loc[:-1]))
+    elif kind == "missing" and loc and isinstance(loc[-1], int):
+        parent = _dotted(loc[:-1])
+        message = f"{parent} = {_fmt(given)}: needs {_tuple_length(loc[:-1]) or 'more'} items"
+    elif kind == "missing":
+        field = _field_at(loc)
+        about = f" ({field.description})" if field is not None and field.description else ""
+        message = f"missing key '{path}'{about}"
+    elif kind == "value_error":
+        text = str(ctx.get("error", err["msg"]))
+        if path and not text.startswith(path.split(".")[0] + "."):
+            joiner = "." if re.match(r"[a-z_]+(\[\w+\])* = ", text) else ": "
+            text = f"{path}{joiner}{text}"
+        message = text
+    else:
+        rule = {"greater_than": lambda: f"must be > {_num(ctx.get('gt'))}",
+                "greater_than_equal": lambda: f"must be >= {_num(ctx.get('ge'))}",
+                "less_than": lambda: f"must be < {_num(ctx.get('lt'))}",
+                "less_than_equal": lambda: f"must be <= {_num(ctx.get('le'))}",
+                "too_short": lambda: f"needs at least {ctx.get('min_length')} item(s)",
+                "too_long": lambda: f"has {ctx.get('actual_length')} items, at most {ctx.get('max_length')} allowed",
+                "literal_error": lambda: _literal_rule(given, ctx.get("expected", "")),
+                }.get(kind, lambda: _TYPE_RULES.get(kind, err["msg"]))()
+        message = f"{path} = {_fmt(given)}: {rule}"
+    origin = next((o for p, o in set_by.items() if _within(path, p) or _within(p, path)), None)
+    return f"{message} (from --set {origin})" if origin else message
+
+
+def _within(path: str, prefix: str) -> bool:
+    """``path`` is ``prefix`` or a key below it (``solver.dt`` is within ``solver``)."""
+    return path == prefix or path.startswith(prefix + ".") or path.startswith(prefix + "[")
+
+
+def _literal_rule(given, expected: str) -> str:
+    choices = re.findall(r"'([^']*)'", expected)
+    close = difflib.get_close_matches(str(given), choices, n=1) if isinstance(given, str) else []
+    hint = f" (did you mean '{close[0]}'?)" if close else ""
+    return f"must be one of {', '.join(repr(c) for c in choices)}{hint}"
+
+
+def _unknown_key(path: str, key, model: type[BaseModel] | None) -> str:
+    known = list(model.model_fields) if model is not None else []
+    close = difflib.get_close_matches(str(key), known, n=1)
+    if close:
+        return f"unknown key '{path}' (did you mean '{close[0]}'?)"
+    return f"unknown key '{path}'" + (f" (known keys here: {', '.join(known)})" if known else "")
+
+
+def _dotted(loc: Sequence) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def _num(x) -> str:
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
+def _fmt(value, limit: int = 80) -> str:
+    """A value as TOML would write it (short)."""
+    if isinstance(value, bool):
+        text = "true" if value else "false"
+    elif isinstance(value, float):
+        text = repr(value) if math.isfinite(value) else ("nan" if math.isnan(value) else
+                                                        ("inf" if value > 0 else "-inf"))
+    elif isinstance(value, str):
+        text = tomli_w.dumps({"v": value})[4:].strip()
+    elif isinstance(value, (list, tuple)):
+        text = "[" + ", ".join(_fmt(v, limit) for v in value) + "]"
+    elif isinstance(value, Mapping):
+        text = "{" + ", ".join(f"{k} = {_fmt(v, limit)}" for k, v in value.items()) + "}"
+    else:
+        text = str(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+# --------------------------------------------------------------------------------------------------
+# Walking the models by key path
+# --------------------------------------------------------------------------------------------------
+def _unwrap_optional(annotation):
+    origin = typing.get_origin(annotation)
+    if origin in (Union, types.UnionType):
+        args = [a for a in typing.get_args(annotation) if a is not type(None)]
+        if len(args) == 1:
+            return args[0]
+    return annotation
+
+
+def _is_sequence(annotation) -> bool:
+    """``tuple[X, ...]``: an array of any length."""
+    annotation = _unwrap_optional(annotation)
+    args = typing.get_args(annotation)
+    return typing.get_origin(annotation) is tuple and len(args) == 2 and args[1] is Ellipsis
+
+
+def _fixed_tuple(annotation) -> int:
+    """Length of ``tuple[A, B, C]`` (0 for anything else)."""
+    annotation = _unwrap_optional(annotation)
+    args = typing.get_args(annotation)
+    if typing.get_origin(annotation) is tuple and args and Ellipsis not in args:
+        return len(args)
+    return 0
+
+
+def _model_of(annotation) -> type[BaseModel] | None:
+    """The model of a field: ``Solver``, or the item model of ``tuple[FluidBlock, ...]``."""
+    annotation = _unwrap_optional(annotation)
+    if _is_sequence(annotation):
+        annotation = typing.get_args(annotation)[0]
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    return None
+
+
+def _model_at(loc: Sequence) -> type[BaseModel] | None:
+    model: type[BaseModel] | None = Case
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        if model is None or part not in model.model_fields:
+            return None
+        model = _model_of(model.model_fields[part].annotation)
+    return model
+
+
+def _field_at(loc: Sequence):
+    names = [p for p in loc if isinstance(p, str)]
+    if not names:
+        return None
+    model = _model_at(loc[:max(i for i, p in enumerate(loc) if isinstance(p, str))])
+    return model.model_fields.get(names[-1]) if model is not None else None
+
+
+def _tuple_length(loc: Sequence) -> int:
+    field = _field_at(loc)
+    return _fixed_tuple(field.annotation) if field is not None else 0
+
+
+# --------------------------------------------------------------------------------------------------
+# Geometric and physical checks
+# --------------------------------------------------------------------------------------------------
+def _lattice_axes(block) -> list[list[float]]:
+    """Per axis, the particle centres of a block (as :func:`rbcsph.setup.lattice` places them)."""
+    axes = []
+    for a, b in zip(block.lo, block.hi):
+        count = max(1, int(round((b - a) / block.spacing)))
+        axes.append([a + block.spacing * (0.5 + i) for i in range(count)])
+    return axes
+
+
+def particle_count(case: Case) -> int:
+    """Number of fluid particles the case starts with."""
+    return sum(math.prod(len(axis) for axis in _lattice_axes(block)) for block in case.fluid)
+
+
+def _check_finite(value, path: str) -> None:
+    if isinstance(value, float) and not math.isfinite(value):
+        raise InputError(f"{path} = {_fmt(value)}: must be a finite number")
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            _check_finite(v, f"{path}.{k}" if path else k)
+    elif isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            _check_finite(v, f"{path}[{i}]")
+
+
+def _overlap(lo1, hi1, lo2, hi2, tol: float) -> bool:
+    """Open boxes that share a volume (touching faces do not count)."""
+    return all(a_lo < b_hi - tol and b_lo < a_hi - tol for a_lo, a_hi, b_lo, b_hi in zip(lo1, hi1, lo2, hi2))
+
+
+def validate_case(case: Case) -> None:
+    """Geometric and physical checks of a case; raises :class:`InputError` naming the key and value.
+
+    - all numbers finite;
+    - each fluid block and obstacle inside the tank; the particles of each block (spacing/2 from its
+      faces) at least the particle radius from the tank walls, the extra planes and the obstacles;
+    - no fluid block overlapping an obstacle or another fluid block;
+    - probes inside the tank (gauges over its floor), pressure probes not inside an obstacle;
+      probe names unique;
+    - ``solver.dt`` at most the stability limit (:func:`rbcsph.setup.check_stability`).
+    """
+    from rbcsph.setup import check_stability, derived_constants  # numerics; keeps this module light
+
+    _check_finite(case.model_dump(), "")
+    t = case.tank
+    lo_t = tuple(t.origin)
+    hi_t = tuple(o + s for o, s in zip(t.origin, t.size))
+    tol = 1e-9 * max(max(t.size), 1.0)
+
+    def inside(path: str, lo, hi) -> None:
+        for corner, values in (("lo", lo), ("hi", hi)):
+            for i, v in enumerate(values):
+                if not lo_t[i] - tol <= v <= hi_t[i] + tol:
+                    where = f"size {_AXES[i]} = {_num(t.size[i])}"
+                    if t.origin[i] != 0.0:
+                        where += f", origin {_AXES[i]} = {_num(t.origin[i])}"
+                    raise InputError(f"{path}.{corner}[{i}] = {_num(v)} is outside the tank ({where})")
+
+    for k, obstacle in enumerate(case.obstacles):
+        inside(f"obstacles[{k}]", obstacle.lo, obstacle.hi)
+
+    radius = case.solver.radius if case.solver.radius is not None else 0.5 * case.spacing
+    radius_note = "solver.radius" if case.solver.radius is not None else "half the smallest spacing"
+    for j, block in enumerate(case.fluid):
+        name = f"fluid[{j}]"
+        inside(name, block.lo, block.hi)
+        axes = _lattice_axes(block)
+        for k, obstacle in enumerate(case.obstacles):
+            if _overlap(block.lo, block.hi, obstacle.lo, obstacle.hi, tol):
+                raise InputError(f"{name} (lo = {_fmt(block.lo)}, hi = {_fmt(block.hi)}) overlaps "
+                                 f"obstacles[{k}] (lo = {_fmt(obstacle.lo)}, hi = {_fmt(obstacle.hi)})")
+            if all(any(o_lo - radius + tol < c < o_hi + radius - tol for c in axis)
+                   for axis, o_lo, o_hi in zip(axes, obstacle.lo, obstacle.hi)):
+                raise InputError(f"{name}: particles would start closer than the particle radius "
+                                 f"{radius:g} m ({radius_note}) to obstacles[{k}] "
+                                 f"(lo = {_fmt(obstacle.lo)}, hi = {_fmt(obstacle.hi)})")
+        for m, other in enumerate(case.fluid[:j]):
+            if _overlap(block.lo, block.hi, other.lo, other.hi, tol):
+                raise InputError(f"{name} (lo = {_fmt(block.lo)}, hi = {_fmt(block.hi)}) overlaps "
+                                 f"fluid[{m}] (lo = {_fmt(other.lo)}, hi = {_fmt(other.hi)})")
+        walls_of_tank = [(i, lo_t[i], +1.0) for i in range(3)] + \
+            [(i, hi_t[i], -1.0) for i in range(3) if not (i == 2 and t.open_top)]
+        for i, wall, sign in walls_of_tank:
+            gap = min(sign * (c - wall) for c in axes[i])
+            if gap < radius - tol:
+                raise InputError(f"{name}: its particles next to the tank wall {_AXES[i]} = {_num(wall)} "
+                                 f"would start {gap:.4g} m from it, less than the particle radius "
+                                 f"{radius:g} m ({radius_note}); check {name}.lo, {name}.hi and "
+                                 f"{name}.spacing = {_num(block.spacing)}")
+        corners = [(x, y, z) for x in (axes[0][0], axes[0][-1]) for y in (axes[1][0], axes[1][-1])
+                   for z in (axes[2][0], axes[2][-1])]
+        for k, plane in enumerate(case.planes):
+            norm = math.hypot(*plane.normal)
+            gap = min(sum((c[i] - plane.point[i]) * plane.normal[i] for i in range(3)) / norm for c in corners)
+            if gap < radius - tol:
+                where = (f"{-gap:.4g} m behind it" if gap < 0 else
+                         f"{gap:.4g} m from it, less than the particle radius {radius:g} m ({radius_note})")
+                raise InputError(f"{name}: some of its particles would start {where}: planes[{k}] "
+                                 f"(point = {_fmt(plane.point)}, normal = {_fmt(plane.normal)}); the normal "
+                                 "must point into the fluid")
+
+    names: set[str] = set()
+    for k, gauge in enumerate(case.probes.gauges):
+        for i, v in enumerate((gauge.x, gauge.y)):
+            if not lo_t[i] - tol <= v <= hi_t[i] + tol:
+                raise InputError(f"probes.gauges[{k}].{_AXES[i]} = {_num(v)} is outside the tank "
+                                 f"({_AXES[i]} from {_num(lo_t[i])} to {_num(hi_t[i])})")
+    for k, probe in enumerate(case.probes.pressure):
+        path = f"probes.pressure[{k}].point"
+        for i, v in enumerate(probe.point):
+            if not lo_t[i] - tol <= v <= hi_t[i] + tol:
+                raise InputError(f"{path}[{i}] = {_num(v)} is outside the tank "
+                                 f"({_AXES[i]} from {_num(lo_t[i])} to {_num(hi_t[i])})")
+        for m, obstacle in enumerate(case.obstacles):
+            if all(a + tol < v < b - tol for v, a, b in zip(probe.point, obstacle.lo, obstacle.hi)):
+                raise InputError(f"{path} = {_fmt(probe.point)} is inside obstacles[{m}] "
+                                 f"(lo = {_fmt(obstacle.lo)}, hi = {_fmt(obstacle.hi)}); put it on a face")
+    for k, probe in [(f"gauges[{k}]", p) for k, p in enumerate(case.probes.gauges)] + \
+            [(f"pressure[{k}]", p) for k, p in enumerate(case.probes.pressure)]:
+        if probe.name in names:
+            raise InputError(f"probes.{k}.name = {_fmt(probe.name)}: another probe has this name")
+        names.add(probe.name)
+
+    check_stability(case, derived_constants(case))
+
+
+# --------------------------------------------------------------------------------------------------
+# Writing a case back
+# --------------------------------------------------------------------------------------------------
+def case_to_toml(case: Case) -> str:
+    """The case as TOML (every key, unset optional keys left out; no comments).
+
+    ``load_case`` of this text, or ``Case.model_validate(tomllib.loads(text))``, gives back ``case``.
+    """
+    return _emit_table(_plain(case.model_dump(exclude_none=True)), []).lstrip("\n")
+
+
+def _plain(value):
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _is_table_array(value) -> bool:
+    return isinstance(value, list) and bool(value) and all(isinstance(v, dict) for v in value)
+
+
+def _value(value) -> str:
+    if isinstance(value, list):
+        return "[" + ", ".join(_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{_key(k)} = {_value(v)}" for k, v in value.items()) + "}"
+    return tomli_w.dumps({"v": value})[4:].rstrip("\n")
+
+
+def _key(name: str) -> str:
+    return name if re.fullmatch(r"[A-Za-z0-9_-]+", name) else tomli_w.dumps({name: 0}).split(" = ")[0]
+
+
+def _emit_table(table: dict, prefix: list[str], header: str | None = None) -> str:
+    lines = [] if header is None else ["", header]
+    for k, v in table.items():
+        if not isinstance(v, dict) and not _is_table_array(v):
+            lines.append(f"{_key(k)} = {_value(v)}")
+    text = "\n".join(lines)
+    for k, v in table.items():
+        path = prefix + [_key(k)]
+        if isinstance(v, dict):
+            text += "\n" + _emit_table(v, path, f"[{'.'.join(path)}]")
+        elif _is_table_array(v):
+            for item in v:
+                text += "\n" + _emit_table(item, path, f"[[{'.'.join(path)}]]")
+    return text

@@ -1,0 +1,55 @@
+"""``rbcsph bench``: the dam-break step loop at several sizes and thread counts."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from rbcsph.cli._common import user_errors
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("bench")
+    @user_errors
+    def bench(
+        sizes: list[int] = typer.Option([4000, 32000, 256000, 1000000], "--sizes",
+                                        help="particle counts (repeatable)"),
+        steps: int = typer.Option(20, "--steps", help="timed steps per size"),
+        warmup: int = typer.Option(5, "--warmup", help="untimed steps first"),
+        threads: list[int] = typer.Option([], "--threads", help="thread counts to compare (repeatable) [default: all]"),
+        json_out: Optional[Path] = typer.Option(None, "--json", help="write the results to this JSON file"),
+        cold: bool = typer.Option(True, "--cold/--no-cold", help="also measure a start with an empty Numba cache"),
+    ) -> None:
+        """Time the paper's dam-break step (all corrections on) and report particle-steps per second."""
+        from rich.console import Console
+        from rich.table import Table
+
+        from rbcsph.bench import cold_start, run_worker
+
+        console = Console()
+        results = []
+        thread_list = threads or [None]
+        for n in sizes:
+            for t in thread_list:
+                console.print(f"measuring {n} particles, threads = {t or 'all'} ...")
+                results.append(run_worker(n, steps, warmup, t))
+        compile_s = cold_start(thread_list[0]) if cold else None
+        table = Table(title="rbcsph bench: dam-break step loop")
+        for col in ("particles", "threads", "step [ms] median (min-max)", "particle-steps/s", "neighbours",
+                    "loops", "walls", "other", "peak MB", "B/particle", "start-up [s]"):
+            table.add_column(col, justify="right")
+        for r in results:
+            s = r["phase_share"]
+            table.add_row(f"{r['particles']:,}", str(r["threads"]),
+                          f"{r['step_median_s'] * 1e3:.2f} ({r['step_min_s'] * 1e3:.2f}-{r['step_max_s'] * 1e3:.2f})",
+                          f"{r['particle_steps_per_s']:,.0f}", f"{s['neighbours']:.0%}", f"{s['rates']:.0%}",
+                          f"{s['walls']:.0%}", f"{s['other']:.0%}", f"{r['peak_memory_MB']:.0f}",
+                          f"{r['bytes_per_particle']:.0f}", f"{r['startup_to_first_step_s']:.1f}")
+        console.print(table)
+        if compile_s is not None:
+            console.print(f"first-ever start (empty Numba cache, compilation included): {compile_s:.1f} s")
+        if json_out:
+            json_out.write_text(json.dumps({"results": results, "cold_start_s": compile_s}, indent=2))

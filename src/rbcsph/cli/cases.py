@@ -1,0 +1,70 @@
+"""``rbcsph cases`` and ``rbcsph case show``: list the built-in cases and print their TOML files.
+
+The files document themselves (every key with its meaning, unit, default and the paper's value), so the
+way to a new case is::
+
+    rbcsph case show dam-break > my.toml      # edit my.toml, then
+    rbcsph run my.toml
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from rbcsph.case_files import builtin_cases, case_to_toml, load_case, particle_count
+from rbcsph.cli._common import fail, user_errors
+from rbcsph.errors import InputError
+
+case_app = typer.Typer(name="case", help="Show a built-in case file (rbcsph case show NAME > my.toml).",
+                       no_args_is_help=True, add_completion=False)
+
+
+@user_errors
+def list_cases() -> None:
+    """List the built-in cases: name, kind, number of particles and what each is."""
+    table = Table(title="built-in cases  (rbcsph case show NAME > my.toml;  rbcsph run NAME)")
+    table.add_column("name", style="bold")
+    table.add_column("kind")
+    table.add_column("particles", justify="right")
+    table.add_column("description")
+    for name in builtin_cases():
+        case = load_case(name)
+        table.add_row(name, case.kind, f"{particle_count(case):,}", case.description)
+    Console(width=max(Console().width, 100)).print(table)
+
+
+@case_app.command("show")
+@user_errors
+def show(
+    name: Annotated[str, typer.Argument(help="Name of a built-in case (see: rbcsph cases).")],
+    set_: Annotated[Optional[list[str]], typer.Option(
+        "--set", metavar="KEY=VALUE",
+        help="Override a key (repeatable), e.g. --set solver.dt=5e-5; the case is then printed as "
+             "resolved TOML, without the comments.")] = None,
+) -> None:
+    """Print a built-in case file verbatim, with its comments (redirect it to a file to edit it)."""
+    cases = builtin_cases()
+    if name not in cases:
+        import difflib
+
+        close = difflib.get_close_matches(name, cases, n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        fail(f"no built-in case '{name}'{hint}; built-in cases: {', '.join(cases)}")
+    if set_:
+        typer.echo(case_to_toml(load_case(name, set_)), nl=False)
+        return
+    try:
+        text = cases[name].read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"cannot read the built-in case {name}: {exc}") from None
+    typer.echo(text, nl=False)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``rbcsph cases`` and ``rbcsph case show`` to the command line."""
+    app.command("cases", help="List the built-in cases (name, kind, particles, description).")(list_cases)
+    app.add_typer(case_app, name="case")

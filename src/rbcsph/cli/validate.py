@@ -1,0 +1,79 @@
+"""``rbcsph validate ...``: the paper's validations.
+
+- ``rbcsph validate collisions [--out DIR]``: Tables I-IX and Figures 1-9 (section 2), the collision
+  engine against the printed results; exit status 0 if every value and collision count matches.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from rbcsph.cli._common import user_errors
+
+validate_app = typer.Typer(
+    name="validate",
+    help="Reproduce the paper's validations (collision tables I-IX, ...).",
+    no_args_is_help=True,
+)
+
+
+def _vec(v, decimals: int = 2) -> str:
+    width = decimals + 3
+    return " ".join(f"{x:{width}.{decimals}f}" for x in v)
+
+
+def _console():
+    from rich.console import Console
+
+    console = Console()
+    if not console.is_terminal and console.width < 160:
+        console = Console(width=160)
+    return console
+
+
+@validate_app.command("collisions")
+@user_errors
+def collisions(
+    out: Annotated[Path, typer.Option("--out", help="Directory for the figures fig01..fig09.")] = Path(
+        "runs/validation/collisions"),
+) -> None:
+    """Tables I-IX and Figures 1-9: one particle (r = 0.01 m) in a 0.5 m box, dt = 0.25 s, 5 steps."""
+    from rich.table import Table
+
+    from rbcsph.validation.collisions import MATCH_TOL, QUANTITIES, run_all, write_figures
+
+    results = run_all()
+    console = _console()
+    for res in results:
+        table = Table(title=(f"Table {res.table}: C0 = ({_vec(res.c0)}), V0 = ({_vec(res.v0)}), "
+                             f"CR = {res.cr:.2f}, CF = {res.cf:.2f}"), title_justify="left")
+        for name in ("t [s]", "", "V0", "C0", "C1", "Cf", "Vf", "coll.", "max |diff|", ""):
+            table.add_column(name, justify="right", no_wrap=True)
+        for s in res.steps:
+            mark = "[green]ok[/]" if s.ok else "[bold red]DIFFERS[/]"
+            table.add_row(f"{s.t:.2f}", "rbcsph", *(_vec(s.computed[q], 3) for q in QUANTITIES),
+                          str(s.collisions), f"{s.max_diff:.4f}", mark)
+            table.add_row("", "[dim]paper[/]", *(f"[dim]{_vec(s.printed[q])}[/]" for q in QUANTITIES),
+                          f"[dim]{s.printed_collisions}[/]", "", "", end_section=True)
+        console.print(table)
+    figures = write_figures(results, out)
+    n_ok = sum(r.ok for r in results)
+    worst = max(r.max_diff for r in results)
+    console.print(f"largest difference over all tables: {worst:.4f} (match if <= {MATCH_TOL:.3f}); "
+                  f"collision counts: {sum(s.collisions_match for r in results for s in r.steps)}"
+                  f"/{sum(len(r.steps) for r in results)} steps as in the paper")
+    console.print(f"figures: {len(figures)} PNG files in {out}")
+    if n_ok == len(results):
+        console.print(f"[green]all {len(results)} tables reproduced[/]")
+        return
+    bad = ", ".join(r.table for r in results if not r.ok)
+    console.print(f"[bold red]{len(results) - n_ok} of {len(results)} tables differ: {bad}[/]")
+    raise typer.Exit(1)
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``validate`` command group to the main app."""
+    app.add_typer(validate_app, name="validate")

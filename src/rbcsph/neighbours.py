@@ -1,0 +1,547 @@
+"""Neighbour search: a cell-linked list, particles sorted by cell, a CSR neighbour list with a skin.
+
+What
+----
+For particles at positions ``pos`` (``(N, 3)`` float64) and a radius ``r``, the neighbour list holds, for
+every particle ``a``, all particles ``b != a`` with
+
+.. math:: |x_a - x_b|^2 < r^2
+
+(strict ``<`` on squared distances computed in float64, so no square root is taken and a pair exactly at
+distance ``r`` is *not* a neighbour). It is stored in CSR form: the neighbours of ``a`` are
+``indices[offsets[a]:offsets[a + 1]]``, sorted by ``b`` ascending.
+
+Algorithm (one build)
+---------------------
+1. *Bounding box* of the particles (a parallel min/max reduction), computed at every build, so particles
+   may be anywhere (negative coordinates too) and the grid follows them.
+2. *Cell grid* over the box, cell size ``s >= r`` (``r`` times ``1 + 1e-8`` so that rounding in the cell
+   index can never put two particles closer than ``r`` two cells apart; it is enlarged further if the grid
+   would have more cells than ``N + 1024``, which bounds its memory for sparse or far-flung particles).
+   Cell ``(ix, iy, iz)`` has the linear index ``(ix * ny + iy) * nz + iz``.
+3. *Counting sort* of the particles by linear cell index (serial, stable: ties keep index order). It gives
+   ``order`` (the particle indices sorted by cell), ``cell_start`` (cell ``c`` holds the sorted slots
+   ``cell_start[c]:cell_start[c + 1]``) and a copy of the positions in sorted order, stored as three
+   contiguous coordinate rows so that the candidate loop reads memory linearly (and vectorises).
+4. *Count pass* (``prange`` over particles): for particle ``a`` in cell ``(ix, iy, iz)``, scan the 3 x 3
+   columns ``(ix + dx, iy + dy)``; in each column the cells ``iz - 1 .. iz + 1`` are consecutive linear
+   indices, hence one contiguous range of sorted slots. Count the candidates with ``d^2 < r^2``.
+5. *Prefix sum* of the counts into ``offsets``.
+6. *Fill pass* (``prange``): the same scan again, writing each neighbour into row ``a``.
+7. *Row sort*: the 9 ranges are visited in increasing linear cell index and each cell lists its particles
+   in increasing index, so a row is already sorted whenever the particle indices are in cell order (the
+   solver keeps them so by re-sorting its arrays with :func:`cell_order`); otherwise an adaptive insertion
+   sort (quicksort for badly shuffled rows) sorts it in place.
+
+Determinism
+-----------
+Every parallel loop is gather-style: iteration ``a`` writes only ``offsets[a + 1]`` (count pass) or row
+``a`` of ``indices`` (fill and sort). The set of neighbours of ``a`` is a pure function of the positions
+(the squared-distance test is exact float64 arithmetic, the same whichever thread runs it), and the row is
+sorted by ``b``, so the arrays are bit-for-bit independent of the number of threads and of the grid. The
+reductions (bounding box, displacement check) are min/max/integer counts, which are exact in any order.
+
+Verlet skin
+-----------
+:class:`VerletList` builds the list with the radius ``R = cutoff_build + skin`` and reuses it while it is
+provably complete. A pair with current distance ``d < cutoff`` had, at the build, distance
+``d0 <= d + |dx_a| + |dx_b| < cutoff + 2 m`` where ``m`` is the largest displacement of any particle since
+the build, so the list still holds it while ``cutoff + 2 m <= R``, i.e.
+
+.. math:: m \\le (R - \\mathrm{cutoff}) / 2 .
+
+With an unchanged cutoff this is the classic ``m <= skin / 2``; a slowly growing smoothing length eats into
+the skin instead of forcing a rebuild at every step, and ``cutoff > R`` always rebuilds. The check is one
+parallel pass over the particles, without allocation, against a copy of the positions kept at the build.
+The list may hold pairs farther apart than ``cutoff`` (up to ``R``): the solver's kernels must return zero
+beyond their support, as SPH kernels do.
+
+Memory (bytes per particle, ``k`` = neighbours per particle within ``R``)
+-------------------------------------------------------------------------
+- neighbour list: ``4 k`` (int32 ``indices``, up to 25 % spare capacity after growth) + 8 (``offsets``);
+- build workspace: 24 (sorted positions) + 8 (``order``) + 4 (cell index) + at most 8 (``cell_start``, at
+  most ``N + 1024`` cells);
+- :class:`VerletList`: + 24 (positions at the build).
+
+With spacing 1, cutoff 2.6 and skin 0.2 (``k ~ 91``) this is about 430 B/particle (up to ~520 B with
+spare capacity). Buffers are reused across builds and grow by 25 % when too small; they never shrink.
+Particle indices are int32, so ``N < 2**31``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rbcsph.errors import InputError
+from rbcsph.jit import njit, pnjit, prange
+
+__all__ = [
+    "CellGrid",
+    "NeighbourBuffers",
+    "VerletList",
+    "build_neighbour_list",
+    "cell_grid",
+    "cell_order",
+]
+
+#: Relative margin added to the cell size, far above the rounding error of the cell index
+#: (about ``1e-16`` times the number of cells along an axis, itself at most ``N + 1024``).
+CELL_MARGIN = 1e-8
+#: The grid never has more than ``N + EXTRA_CELLS`` cells (memory bound for sparse particles).
+EXTRA_CELLS = 1024
+#: Spare capacity factor when a buffer must grow.
+GROWTH = 1.25
+#: Largest number of particles (indices are int32).
+MAX_PARTICLES = 2**31 - 1
+
+
+# ----------------------------------------------------------------------------------------------------
+# Numba kernels
+# ----------------------------------------------------------------------------------------------------
+@pnjit
+def _bounding_box(pos, lo, hi):
+    """Per-axis min and max of ``pos`` into ``lo``, ``hi``; return False if a coordinate is not finite."""
+    n = pos.shape[0]
+    n_bad = 0
+    for d in range(3):
+        mn = np.inf
+        mx = -np.inf
+        for i in prange(n):
+            v = pos[i, d]
+            mn = min(mn, v)
+            mx = max(mx, v)
+            if not np.isfinite(v):
+                n_bad += 1
+        lo[d] = mn
+        hi[d] = mx
+    return n_bad == 0
+
+
+@pnjit
+def _cell_ids(pos, lo, inv_size, nx, ny, nz, cell):
+    """Linear cell index ``(ix * ny + iy) * nz + iz`` of each particle, ``i_d = floor((x_d - lo_d) / s)``."""
+    for i in prange(pos.shape[0]):
+        ix = min(int((pos[i, 0] - lo[0]) * inv_size), nx - 1)
+        iy = min(int((pos[i, 1] - lo[1]) * inv_size), ny - 1)
+        iz = min(int((pos[i, 2] - lo[2]) * inv_size), nz - 1)
+        cell[i] = (ix * ny + iy) * nz + iz
+
+
+@njit
+def _counting_sort(cell, n_cells, cell_start, order):
+    """Stable counting sort of the particles by ``cell``: fills ``order`` and ``cell_start`` (size n_cells+1).
+
+    Serial (O(N + n_cells)) so that ties keep index order whatever the thread count.
+    """
+    n = cell.shape[0]
+    for c in range(n_cells + 1):
+        cell_start[c] = 0
+    for i in range(n):
+        cell_start[cell[i] + 1] += 1
+    for c in range(n_cells):
+        cell_start[c + 1] += cell_start[c]
+    # place particles; cell_start[c] advances to the end of cell c ...
+    for i in range(n):
+        c = cell[i]
+        order[cell_start[c]] = i
+        cell_start[c] += 1
+    # ... so shift it back by one cell to get the starts again
+    for c in range(n_cells, 0, -1):
+        cell_start[c] = cell_start[c - 1]
+    cell_start[0] = 0
+
+
+@pnjit
+def _gather_sorted(pos, order, sx, sy, sz):
+    """Positions in cell order, one contiguous array per axis: ``sx[k] = pos[order[k], 0]`` etc."""
+    for k in prange(order.shape[0]):
+        i = order[k]
+        sx[k] = pos[i, 0]
+        sy[k] = pos[i, 1]
+        sz[k] = pos[i, 2]
+
+
+@pnjit
+def _count_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets):
+    """``offsets[a + 1]`` = number of ``b != a`` with ``|x_a - x_b|^2 < r2`` (scan of the 27 cells).
+
+    The candidates of one column ``(jx, jy, iz - 1 .. iz + 1)`` are one contiguous slice of the sorted
+    coordinates; the loop over a slice (indexed from 0, so Numba needs no negative-index wrap) vectorises.
+    """
+    n = order.shape[0]
+    nyz = ny * nz
+    for k in prange(n):
+        a = order[k]
+        c = cell[a]
+        ix = c // nyz
+        iy = (c // nz) % ny
+        iz = c % nz
+        z0 = max(iz - 1, 0)
+        z1 = min(iz + 1, nz - 1)
+        xa = sx[k]
+        ya = sy[k]
+        za = sz[k]
+        count = 0
+        for jx in range(max(ix - 1, 0), min(ix + 2, nx)):
+            for jy in range(max(iy - 1, 0), min(iy + 2, ny)):
+                col = (jx * ny + jy) * nz
+                j0 = cell_start[col + z0]
+                j1 = cell_start[col + z1 + 1]
+                xs = sx[j0:j1]
+                ys = sy[j0:j1]
+                zs = sz[j0:j1]
+                for t in range(xs.shape[0]):
+                    dx = xs[t] - xa
+                    dy = ys[t] - ya
+                    dz = zs[t] - za
+                    count += dx * dx + dy * dy + dz * dz < r2
+        offsets[a + 1] = count - 1  # the particle itself (d = 0) was counted
+
+
+@njit
+def _prefix_sum(offsets):
+    """In place: ``offsets[0] = 0`` and ``offsets[a + 1] += offsets[a]``; return the total."""
+    offsets[0] = 0
+    for a in range(offsets.shape[0] - 1):
+        offsets[a + 1] += offsets[a]
+    return offsets[offsets.shape[0] - 1]
+
+
+def _de_bruijn_table(constant: int) -> np.ndarray:
+    """Table ``T`` with ``T[(2**i * constant mod 2**64) >> 58] = i``: the index of an isolated bit."""
+    table = np.full(64, -1, dtype=np.int64)
+    for i in range(64):
+        table[(((1 << i) * constant) & (2**64 - 1)) >> 58] = i
+    assert np.all(table >= 0)
+    return table
+
+
+_DE_BRUIJN = 0x022FDD63CC95386D
+_BIT_INDEX = _de_bruijn_table(_DE_BRUIJN)
+_DE_BRUIJN_U64 = np.uint64(_DE_BRUIJN)
+
+
+@njit(inline="always")
+def _sort_row(row):
+    """Sort ``row`` in place: insertion sort (O(length) when already sorted), quicksort if badly shuffled."""
+    m = row.shape[0]
+    moves = 0
+    budget = 8 * m
+    for i in range(1, m):
+        v = row[i]
+        j = i - 1
+        while j >= 0 and row[j] > v:
+            row[j + 1] = row[j]
+            j -= 1
+        row[j + 1] = v
+        moves += i - 1 - j
+        if moves > budget:
+            row.sort()
+            return
+
+
+@pnjit
+def _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, indices):
+    """Write the neighbours of each ``a`` into ``indices[offsets[a]:offsets[a + 1]]``, then sort the row.
+
+    Candidates are tested 64 at a time into a bit mask (a vectorised loop, the same float64 test as the
+    count pass), then the set bits are extracted with a de Bruijn multiply: the work per rejected
+    candidate stays branch-free. Returns the number of rows whose length disagrees with the count pass
+    (always 0; checked so that a bug can never write into another row).
+    """
+    n = order.shape[0]
+    nyz = ny * nz
+    one = np.uint64(1)
+    shift = np.uint64(58)
+    n_bad = 0
+    for k in prange(n):
+        a = order[k]
+        c = cell[a]
+        ix = c // nyz
+        iy = (c // nz) % ny
+        iz = c % nz
+        z0 = max(iz - 1, 0)
+        z1 = min(iz + 1, nz - 1)
+        xa = sx[k]
+        ya = sy[k]
+        za = sz[k]
+        start = offsets[a]
+        end = offsets[a + 1]
+        p = start
+        for jx in range(max(ix - 1, 0), min(ix + 2, nx)):
+            for jy in range(max(iy - 1, 0), min(iy + 2, ny)):
+                col = (jx * ny + jy) * nz
+                j0 = cell_start[col + z0]
+                j1 = cell_start[col + z1 + 1]
+                for base in range(j0, j1, 64):
+                    e = min(base + 64, j1)
+                    xs = sx[base:e]
+                    ys = sy[base:e]
+                    zs = sz[base:e]
+                    bits = np.uint64(0)
+                    for t in range(xs.shape[0]):
+                        dx = xs[t] - xa
+                        dy = ys[t] - ya
+                        dz = zs[t] - za
+                        bits |= np.uint64(dx * dx + dy * dy + dz * dz < r2) << np.uint64(t)
+                    if base <= k < e:
+                        bits &= ~(one << np.uint64(k - base))  # not a neighbour of itself
+                    while bits != 0:
+                        low = bits & (~bits + one)
+                        if p < end:
+                            indices[p] = order[base + _BIT_INDEX[(low * _DE_BRUIJN_U64) >> shift]]
+                        p += 1
+                        bits ^= low
+        if p != end:
+            n_bad += 1
+        else:
+            _sort_row(indices[start:end])
+    return n_bad
+
+
+@pnjit
+def _count_moved(pos, pos0, lim2):
+    """Number of particles with ``|x - x0|^2 > lim2`` (or not finite): the Verlet-skin check."""
+    n_moved = 0
+    for i in prange(pos.shape[0]):
+        dx = pos[i, 0] - pos0[i, 0]
+        dy = pos[i, 1] - pos0[i, 1]
+        dz = pos[i, 2] - pos0[i, 2]
+        if not (dx * dx + dy * dy + dz * dz <= lim2):
+            n_moved += 1
+    return n_moved
+
+
+# ----------------------------------------------------------------------------------------------------
+# Python orchestration
+# ----------------------------------------------------------------------------------------------------
+def _as_positions(pos) -> np.ndarray:
+    """``pos`` as a C-contiguous ``(N, 3)`` float64 array (no copy when it already is one)."""
+    arr = np.ascontiguousarray(pos, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise InputError(f"positions must have shape (N, 3), got {arr.shape}")
+    if arr.shape[0] > MAX_PARTICLES:
+        raise InputError(f"at most {MAX_PARTICLES} particles are supported, got {arr.shape[0]}")
+    return arr
+
+
+def _check_length(value, name: str) -> float:
+    value = float(value)
+    if not (np.isfinite(value) and value > 0.0):
+        raise InputError(f"{name} must be a positive finite number, got {value}")
+    return value
+
+
+@dataclass(frozen=True)
+class CellGrid:
+    """A cell grid over a bounding box: cell ``(ix, iy, iz)`` covers ``origin + s * [i, i + 1)`` per axis.
+
+    ``shape = (nx, ny, nz)``; the linear cell index is ``(ix * ny + iy) * nz + iz``; ``cell_size`` is the
+    actual cell size ``s`` (at least the requested size).
+    """
+
+    origin: np.ndarray
+    cell_size: float
+    shape: tuple[int, int, int]
+
+    @property
+    def n_cells(self) -> int:
+        return self.shape[0] * self.shape[1] * self.shape[2]
+
+    def cell_index(self, pos, out: np.ndarray | None = None) -> np.ndarray:
+        """Linear cell index (int32) of each particle of ``pos`` (which must lie in the grid's box)."""
+        pos = _as_positions(pos)
+        if out is None:
+            out = np.empty(pos.shape[0], dtype=np.int32)
+        nx, ny, nz = self.shape
+        _cell_ids(pos, self.origin, 1.0 / self.cell_size, nx, ny, nz, out)
+        return out
+
+
+def cell_grid(pos, cell_size: float) -> CellGrid:
+    """The grid used for ``pos``: bounding box of the particles, cells of size ``>= cell_size``.
+
+    The size is ``cell_size * (1 + CELL_MARGIN)``, enlarged until the grid has at most
+    ``N + EXTRA_CELLS`` cells. ``N = 0`` gives a single cell at the origin.
+    """
+    pos = _as_positions(pos)
+    cell_size = _check_length(cell_size, "cell size")
+    n = pos.shape[0]
+    lo = np.zeros(3)
+    hi = np.zeros(3)
+    if n > 0 and not _bounding_box(pos, lo, hi):
+        raise InputError("positions contain a NaN or an infinite coordinate")
+    extent = hi - lo
+    if not np.all(np.isfinite(extent)):
+        raise InputError(f"the particles span too large a box ({lo} to {hi})")
+    size = cell_size * (1.0 + CELL_MARGIN)
+    max_cells = n + EXTRA_CELLS
+    while True:
+        ncell = np.floor(extent / size) + 1.0  # float: no overflow for far-flung particles
+        total = float(np.prod(ncell))
+        if total <= max_cells:
+            break
+        size *= max(1.01, (total / max_cells) ** (1.0 / 3.0))
+    shape = (int(ncell[0]), int(ncell[1]), int(ncell[2]))
+    return CellGrid(origin=lo, cell_size=float(size), shape=shape)
+
+
+def cell_order(pos, cell_size: float) -> np.ndarray:
+    """Permutation (int64) that sorts the particles by linear cell index, ties in index order (stable).
+
+    Apply it to every per-particle array (``pos = pos[perm]``, ``vel = vel[perm]``, ...) so that particles
+    close in space are close in memory; with ``cell_size`` equal to the list radius the next build then
+    finds its rows already sorted. Call :meth:`VerletList.invalidate` after permuting.
+    """
+    pos = _as_positions(pos)
+    grid = cell_grid(pos, cell_size)
+    cell = grid.cell_index(pos)
+    order = np.empty(pos.shape[0], dtype=np.int64)
+    cell_start = np.empty(grid.n_cells + 1, dtype=np.int64)
+    _counting_sort(cell, grid.n_cells, cell_start, order)
+    return order
+
+
+def _grown(buf: np.ndarray, n: int) -> np.ndarray:
+    """``buf`` if it holds at least ``n`` entries (along axis -1), else a new buffer with 25 % spare."""
+    if buf.shape[-1] >= n:
+        return buf
+    new_n = max(n, int(GROWTH * n))
+    return np.empty(buf.shape[:-1] + (new_n,), dtype=buf.dtype)
+
+
+class NeighbourBuffers:
+    """Reusable arrays for :func:`build_neighbour_list` (grown by 25 % when too small, never shrunk).
+
+    The ``offsets`` and ``indices`` returned by a build are views of these buffers: they stay valid
+    until the next build that uses the same buffers.
+    """
+
+    def __init__(self) -> None:
+        self.cell = np.empty(0, dtype=np.int32)
+        self.order = np.empty(0, dtype=np.int64)
+        self.spos = np.empty((3, 0), dtype=np.float64)
+        self.cell_start = np.empty(0, dtype=np.int64)
+        self.offsets = np.empty(1, dtype=np.int64)
+        self.indices = np.empty(0, dtype=np.int32)
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by all buffers."""
+        return sum(
+            a.nbytes for a in (self.cell, self.order, self.spos, self.cell_start, self.offsets, self.indices)
+        )
+
+
+def build_neighbour_list(
+    pos, cutoff: float, buffers: NeighbourBuffers | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """CSR neighbour list: ``offsets`` (int64, N + 1) and ``indices`` (int32, M).
+
+    Row ``a`` (``indices[offsets[a]:offsets[a + 1]]``) holds every ``b != a`` with
+    ``|x_a - x_b|^2 < cutoff^2``, sorted ascending. With ``buffers`` the arrays are views of reused
+    storage (valid until the next build with the same buffers); without, fresh arrays are returned.
+    """
+    pos = _as_positions(pos)
+    cutoff = _check_length(cutoff, "cutoff")
+    buf = NeighbourBuffers() if buffers is None else buffers
+    n = pos.shape[0]
+    buf.offsets = _grown(buf.offsets, n + 1)
+    offsets = buf.offsets[: n + 1]
+    offsets[0] = 0
+    if n <= 1:
+        offsets[:] = 0
+        return offsets, buf.indices[:0]
+
+    grid = cell_grid(pos, cutoff)
+    nx, ny, nz = grid.shape
+    buf.cell = _grown(buf.cell, n)
+    buf.order = _grown(buf.order, n)
+    buf.spos = _grown(buf.spos, n)
+    buf.cell_start = _grown(buf.cell_start, grid.n_cells + 1)
+    cell = grid.cell_index(pos, out=buf.cell[:n])
+    order = buf.order[:n]
+    cell_start = buf.cell_start[: grid.n_cells + 1]
+    spos = buf.spos[:, :n]
+    _counting_sort(cell, grid.n_cells, cell_start, order)
+    _gather_sorted(pos, order, spos)
+
+    r2 = cutoff * cutoff
+    _count_pass(spos, order, cell, cell_start, nx, ny, nz, r2, offsets)
+    m = int(_prefix_sum(offsets))
+    buf.indices = _grown(buf.indices, m)
+    indices = buf.indices[:m]
+    _fill_pass(spos, order, cell, cell_start, nx, ny, nz, r2, offsets, indices)
+    return offsets, indices
+
+
+class VerletList:
+    """A neighbour list with a skin, rebuilt only when it may have become incomplete.
+
+    ``update(pos, cutoff)`` guarantees that afterwards ``indices[offsets[a]:offsets[a + 1]]`` contains
+    every ``b != a`` with ``|x_a - x_b| < cutoff`` (plus some pairs up to ``radius``). It rebuilds with
+    ``radius = cutoff + skin`` on the first call, after :meth:`invalidate`, when the number of particles
+    changed, when ``cutoff > radius``, or when some particle moved more than ``(radius - cutoff) / 2``
+    since the last build (``skin / 2`` for an unchanged cutoff); see the module docstring for the proof.
+
+    It never reorders particles: the solver may call :func:`cell_order` (with ``cell_size=radius``),
+    permute its arrays, then call :meth:`invalidate`.
+
+    Attributes: ``offsets`` (int64, N + 1), ``indices`` (int32), ``radius`` (list radius of the last
+    build), ``cutoff`` (cutoff of the last build), ``n_builds``, ``n_updates`` (calls to ``update``).
+    """
+
+    def __init__(self, skin: float) -> None:
+        skin = float(skin)
+        if not (np.isfinite(skin) and skin >= 0.0):
+            raise InputError(f"skin must be a non-negative finite number, got {skin}")
+        self.skin = skin
+        self.buffers = NeighbourBuffers()
+        self.offsets = np.zeros(1, dtype=np.int64)
+        self.indices = np.empty(0, dtype=np.int32)
+        self.radius = 0.0
+        self.cutoff = 0.0
+        self.n_builds = 0
+        self.n_updates = 0
+        self._pos0 = np.empty((0, 3), dtype=np.float64)
+        self._valid = False
+
+    def invalidate(self) -> None:
+        """Force a rebuild at the next :meth:`update` (call it after permuting the particles)."""
+        self._valid = False
+
+    def needs_rebuild(self, pos, cutoff: float) -> bool:
+        """Whether the current list may miss a pair closer than ``cutoff`` (one pass, no allocation)."""
+        if not self._valid or pos.shape != self._pos0.shape:
+            return True
+        lim = 0.5 * (self.radius - float(cutoff))
+        if lim < 0.0:
+            return True
+        if pos.dtype != np.float64 or not pos.flags.c_contiguous:
+            pos = _as_positions(pos)
+        return _count_moved(pos, self._pos0, lim * lim) > 0
+
+    def update(self, pos, cutoff: float) -> bool:
+        """Make the list valid for ``pos`` and ``cutoff``; return True if it was rebuilt."""
+        self.n_updates += 1
+        pos = _as_positions(pos)
+        cutoff = _check_length(cutoff, "cutoff")
+        if not self.needs_rebuild(pos, cutoff):
+            return False
+        radius = cutoff + self.skin
+        self.offsets, self.indices = build_neighbour_list(pos, radius, self.buffers)
+        if self._pos0.shape != pos.shape:
+            self._pos0 = np.empty_like(pos)
+        np.copyto(self._pos0, pos)
+        self.radius = radius
+        self.cutoff = cutoff
+        self.n_builds += 1
+        self._valid = True
+        return True
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held (neighbour list, build workspace and the positions at the build)."""
+        return self.buffers.nbytes + self._pos0.nbytes

@@ -1,0 +1,220 @@
+"""Running a case with its output: ParaView series, HDF5 snapshots, time series, summary, figures.
+
+:func:`run_case` drives a :class:`~rbcsph.simulation.Simulation` and writes into ``out_dir``:
+
+- ``particles.pvd`` + ``particles_NNNNNN.vtu``: ParaView time series (position, velocity, density, pressure,
+  modified pressure, smoothing length, ...), every ``output.snapshot_every`` seconds;
+- ``snapshots.h5``: the same instants, with every array needed to resume (``--resume``);
+- ``timeseries.csv``: every ``output.timeseries_every`` seconds (columns depend on the case kind);
+- ``summary.json``: inputs, steps, wall time, particle-steps per second and the case's checks;
+- the figures of the case kind (see :mod:`rbcsph.cases.analysis`).
+
+A NaN or a blow-up stops the run with a :class:`~rbcsph.errors.SimulationError` naming the step, the time and
+the particle; the snapshots already written (the last good state) stay, and ``summary.json`` records the
+error.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable
+
+import numpy as np
+
+from rbcsph import __version__
+from rbcsph.cases.analysis import analysis_for
+from rbcsph.config import Case
+from rbcsph.errors import InputError, RbcsphError
+from rbcsph.io import ParaViewSeries, SnapshotFile, TimeSeriesWriter, write_walls_vtk
+from rbcsph.jit import set_threads
+from rbcsph.simulation import Simulation
+
+SUMMARY = "summary.json"
+SNAPSHOTS = "snapshots.h5"
+TIMESERIES = "timeseries.csv"
+
+
+def _every(interval: float, dt: float) -> int:
+    return max(1, int(round(interval / dt)))
+
+
+@dataclass
+class Recorder:
+    """Writes a running simulation's output at its scheduled steps (a callback of :meth:`Simulation.run`)."""
+
+    sim: Simulation
+    out_dir: Path
+    resume: bool = False
+    series: ParaViewSeries | None = None
+    snapshots: SnapshotFile | None = None
+    timeseries: TimeSeriesWriter | None = None
+    rows: list[dict] = field(default_factory=list)
+
+    def __post_init__(self):
+        case = self.sim.case
+        self.analysis = analysis_for(case)
+        self.snap_every = _every(case.output.snapshot_every, self.sim.dt)
+        self.ts_every = _every(case.output.timeseries_every, self.sim.dt)
+        t0 = self.sim.time
+        if case.output.vtk:
+            self.series = ParaViewSeries(self.out_dir, append=self.resume,
+                                         restart_time=t0 if self.resume else None)
+        if case.output.hdf5 or self.resume:
+            self.snapshots = SnapshotFile(self.out_dir / SNAPSHOTS, mode="a" if self.resume else "w")
+            if not self.resume:
+                self.snapshots.write_metadata({"case": case.model_dump(mode="json"), "version": __version__})
+        columns = self.analysis.columns()
+        self.timeseries = TimeSeriesWriter(self.out_dir / TIMESERIES, columns, append=self.resume,
+                                           resume_time=t0 if self.resume else None,
+                                           comments=self.analysis.column_comments())
+        if self.resume:
+            from rbcsph.io import read_timeseries
+            data = read_timeseries(self.out_dir / TIMESERIES)
+            n = len(data.get("t", []))
+            self.rows = [{k: data[k][i] for k in columns} for i in range(n)]
+        else:
+            t = self.sim.case.tank
+            write_walls_vtk(self.out_dir / "tank.vtu", t.origin, tuple(o + s for o, s in zip(t.origin, t.size)),
+                            self.sim.boxes if len(self.sim.boxes) else None)
+            self(self.sim)  # the initial state
+
+    def __call__(self, sim: Simulation) -> None:
+        step = sim.step_count
+        if step % self.ts_every == 0 and not (self.resume and self.rows and step * sim.dt <= self.rows[-1]["t"] + 1e-12):
+            row = self.analysis.sample(sim)
+            self.rows.append(row)
+            self.timeseries.write_row(row)
+        if step % self.snap_every == 0 and not (self.resume and step == self._resume_step):
+            self.write_snapshot(sim)
+
+    _resume_step: int = -1
+
+    def write_snapshot(self, sim: Simulation) -> None:
+        fields = sim.fields()
+        if self.series is not None:
+            pos = fields.pop("position")
+            self.series.write(sim.time, pos, fields)
+        if self.snapshots is not None:
+            arrays = sim.snapshot_arrays()
+            self.snapshots.write_snapshot(sim.step_count, sim.time, arrays)
+
+    def close(self) -> None:
+        for f in (self.series, self.snapshots, self.timeseries):
+            if f is not None:
+                f.close()
+
+
+def _progress_bar(sim: Simulation, n_end: int, enabled: bool):
+    """A rich progress bar with the time left; returns (callback, context manager)."""
+    from contextlib import nullcontext
+
+    if not enabled:
+        return None, nullcontext()
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                               TimeRemainingColumn)
+
+    progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                        TextColumn("t = {task.fields[t]:.4f} s"), TimeElapsedColumn(), TextColumn("left"),
+                        TimeRemainingColumn())
+    task = progress.add_task(sim.case.name, total=n_end, completed=sim.step_count, t=sim.time)
+
+    def update(s: Simulation) -> None:
+        if s.step_count % 20 == 0 or s.step_count == n_end:
+            progress.update(task, completed=s.step_count, t=s.time)
+
+    return update, progress
+
+
+def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, resume: bool = False,
+             progress: bool = True, threads: int | None = None,
+             callbacks: Iterable[Callable[[Simulation], None]] = (), figures: bool | None = None) -> dict:
+    """Run ``case`` (or resume it from ``out_dir``) and write its output; return the summary dict."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    n_threads = set_threads(threads)
+    t_start = time.perf_counter()
+    if resume:
+        sim, resume_step = _load_for_resume(case, out_dir)
+    else:
+        sim = Simulation.from_case(case)
+        resume_step = -1
+    t_end = case.solver.t_end if t_end is None else t_end
+    n_end = int(round(t_end / sim.dt))
+    recorder = Recorder(sim, out_dir, resume=resume)
+    recorder._resume_step = resume_step
+    t_setup = time.perf_counter() - t_start
+    update, bar = _progress_bar(sim, n_end, progress)
+    steps_before = sim.step_count
+    error = None
+    t_loop = time.perf_counter()
+    try:
+        with bar:
+            sim.run(t_end=t_end, callbacks=[recorder, *callbacks, *([update] if update else [])])
+    except RbcsphError as exc:
+        error = str(exc)
+    finally:
+        recorder.close()
+    wall = time.perf_counter() - t_loop
+    steps = sim.step_count - steps_before
+    summary = {
+        "case": case.name, "kind": case.kind, "version": __version__, "inputs": case.model_dump(mode="json"),
+        "derived": {"particles": sim.state.n, "spacing_m": sim.const.spacing, "h0_m": sim.const.h0,
+                    "radius_m": sim.const.radius, "c0_m_per_s": sim.const.c0, "tait_B_Pa": sim.const.b,
+                    "dt_stability_limit_s": sim.const.dt_limit},
+        "run": {"t_end_s": sim.time, "steps": sim.step_count, "steps_this_run": steps,
+                "resumed_from_step": resume_step if resume else None, "threads": n_threads,
+                "setup_s": t_setup, "wall_time_s": wall,
+                "particle_steps_per_s": sim.state.n * steps / wall if wall > 0 and steps else None,
+                "neighbour_builds": sim.neighbours.n_builds, "phase_times_s": sim.timers.as_dict()},
+        "error": error,
+    }
+    if error is None:
+        do_figures = case.output.figures if figures is None else figures
+        summary["checks"] = recorder.analysis.finish(sim, recorder.rows, out_dir, figures=do_figures)
+    (out_dir / SUMMARY).write_text(json.dumps(_jsonable(summary), indent=2))
+    if error is not None:
+        from rbcsph.errors import SimulationError
+        raise SimulationError(f"{error} (the last good snapshot is kept in {out_dir})")
+    return summary
+
+
+def _load_for_resume(case: Case, out_dir: Path) -> tuple[Simulation, int]:
+    path = out_dir / SNAPSHOTS
+    if not path.exists():
+        raise InputError(f"--resume {out_dir}: no {SNAPSHOTS} there to resume from")
+    with SnapshotFile(path, mode="r") as f:
+        if not f.steps():
+            raise InputError(f"--resume {out_dir}: {SNAPSHOTS} holds no snapshot")
+        step, _, arrays = f.read_snapshot()
+    with SnapshotFile(path, mode="a") as f:
+        f.truncate_after(step)
+    return Simulation.from_snapshot(case, step, arrays), step
+
+
+def stored_case(out_dir: str | Path) -> Case:
+    """The case a run directory was made with (from ``snapshots.h5``), for ``--resume``."""
+    path = Path(out_dir) / SNAPSHOTS
+    if not path.exists():
+        raise InputError(f"--resume {out_dir}: no {SNAPSHOTS} there to resume from")
+    with SnapshotFile(path, mode="r") as f:
+        meta = f.read_metadata()
+    return Case.model_validate(meta["case"])
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    return obj

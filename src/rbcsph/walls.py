@@ -1,0 +1,551 @@
+r"""The reflective-boundary collision engine (Fraga Filho et al., section 2 "Algorithm Validation").
+
+Physical reflective boundary conditions: a fluid particle is a rigid sphere of radius :math:`r` that
+bounces off the walls by Newton's restitution law, with a coefficient of restitution ``CR`` for the
+velocity normal to the wall and a coefficient of friction ``CF`` for the velocity parallel to it. No
+ghost particles and no repulsive forces: the walls act only through these collisions.
+
+Geometry
+--------
+- ``planes``: ``(P, 6)`` rows ``[px, py, pz, nx, ny, nz]``, a point ``P`` of the wall plane and its unit
+  normal ``n`` pointing into the fluid (build them with :func:`make_planes` or :func:`tank_planes`).
+- ``boxes``: ``(B, 6)`` rows ``[xmin, ymin, zmin, xmax, ymax, zmax]``, solid axis-aligned obstacles
+  (fluid outside). Either array may have zero rows.
+- The *contact plane* of a wall is the wall plane shifted by ``r`` along ``n``: the centre touches it when
+  the sphere touches the wall. Signed distance of a point ``X`` to it:
+  :math:`d(X) = (X - P)\cdot n - r` (``d >= 0``: the sphere is clear of the wall).
+- A box obstacle is avoided by keeping the centre outside the box *expanded by r on every side*. Its
+  corners and edges are those of the expanded box (sharp, not rounded): a conservative choice, the centre
+  stays at least ``r`` from the solid everywhere (slightly more near edges and corners). Each face of the
+  expanded box is a contact plane with the outward normal of that face.
+
+Rules, exactly as implemented (one particle, one time step)
+-----------------------------------------------------------
+1. The velocity ``V`` is constant during the step; free motion takes the centre along the segment
+   ``C0 -> C1 = C0 + V dt`` (the paper's :math:`C_0 \to C_1`, "motion without obstacles").
+2. A plane is *crossed* by a segment ``A -> B`` if ``d(A) >= -tol`` and ``d(B) < -tol``, at the parameter
+   ``s = d(A) / (d(A) - d(B))`` in ``[0, 1]`` (``tol = 1e-12`` times the length scale
+   ``r + |A|_1 + |B - A|_1``, so that roundoff on a contact plane is neither a crossing nor missed).
+   A box is *entered* if the segment passes through the inside of its expanded box (slab method, with
+   the same tolerance on the depth); ``s`` is the entry parameter and the entry faces are the faces
+   whose slab entry parameter equals it (within the tolerance of rule 3).
+   Starts that are already too close to a wall are invalid input (reject them with
+   :func:`clearance_violations`; :func:`step_particle` does). The engine still does something safe
+   with them: a centre behind a contact plane that moves further behind (``d(B) < d(A) < -tol``)
+   counts as crossing it at ``s = 0`` and is put back on the fluid side; a centre that starts inside
+   an expanded box ignores that box for the step.
+3. The earliest crossing ``s_min`` over all planes and boxes is treated first. All walls (planes and box
+   faces) crossed with ``s <= s_min + 1e-9`` are crossed *at the same instant* (an edge or a corner)
+   and are treated together: this counts as **one collision**.
+4. Each wall of that group applies, in turn (planes in row order, then box faces x, y, z), its rule:
+
+   - *position*: if the current end point ``E`` (initially ``B``) is behind its contact plane,
+     ``d(E) < 0``, ``E`` is reflected about the contact plane with its overshoot scaled by ``CR``:
+     ``d(E) -> CR * |d(E)|`` on the fluid side, tangential coordinates unchanged
+     (:func:`reflect_point`);
+   - *velocity*: if the particle moves into the wall, ``V.n < 0``, then
+     ``V -> -CR (V.n) n + (1 - CF) (V - (V.n) n)`` (:func:`reflect_velocity`).
+
+   At an edge or corner, friction is therefore applied once per wall of the group: hitting the edge of
+   walls x and y scales ``Vz`` by ``(1 - CF)**2`` and ``Vx`` by ``-CR (1 - CF)``. This is what the
+   paper's tables require: Table VI step 2 (``Vf = (-1.22, -0.81, -0.81)``, 2 collisions: wall x, then
+   the y-z edge) and Table VII step 1 (``Vf = (0.73, 1.09, 1.09)``, 2 collisions: the y-z edge, then
+   wall x). For orthogonal walls the order within the group does not matter.
+5. The path then continues from the contact point ``X = A + s_min (B - A)`` to the reflected end point
+   ``E`` and is checked again against every wall (rule 2), until a segment crosses none. Its end is the
+   final position ``Cf`` and the velocity is the final ``Vf``.
+6. The number of passes is bounded (``max_passes``, default :data:`MAX_PASSES`); a particle still
+   crossing a wall after that is reported (only input that breaks the method does it, e.g. a step
+   longer than the domain) and the caller raises :class:`rbcsph.errors.CollisionError`.
+
+With these rules the engine reproduces all nine tables of the paper (``r = 0.01`` m, box of 0.50 m,
+``dt = 0.25`` s) to their printed two decimals, collision counts included; see
+:mod:`rbcsph.validation.collisions` and ``rbcsph validate collisions``.
+
+Code layout (as fbpic does): scalar maths in small ``@njit`` functions (:func:`signed_distance`,
+:func:`reflect_point`, :func:`reflect_velocity`, :func:`particle_step`), one ``prange`` gather loop
+over particles (:func:`collide_particles`, called by the SPH solver every step), and Python-level
+helpers that validate user input (:func:`make_planes`, :func:`tank_planes`, :func:`make_boxes`,
+:func:`clearance_violations`, :func:`step_particle`, :func:`trace_step`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from rbcsph.errors import CollisionError, InputError
+from rbcsph.jit import njit, pnjit, prange
+
+MAX_PASSES = 64
+"""Default bound on the number of collision passes for one particle in one step."""
+
+DIST_RTOL = 1e-12
+"""Relative tolerance on signed distances (times ``r + |A|_1 + |B - A|_1`` of the segment)."""
+
+SIMULTANEOUS_TOL = 1e-9
+"""Walls whose crossing parameters differ by at most this are hit at the same instant (edge, corner)."""
+
+_NO_CROSSING = 2.0  # any value > 1: "this segment does not cross that wall"
+_PENDING = -2  # ncoll mark, inside collide_particles only: "this particle needs the full rules"
+_INF = np.inf
+
+
+# --------------------------------------------------------------------------------------------------
+# Scalar maths (pure functions of scalars)
+# --------------------------------------------------------------------------------------------------
+@njit
+def signed_distance(x, y, z, px, py, pz, nx, ny, nz, radius):
+    """Signed distance of the point ``(x, y, z)`` to the contact plane: ``(X - P).n - r``."""
+    return (x - px) * nx + (y - py) * ny + (z - pz) * nz - radius
+
+
+@njit
+def reflect_point(x, y, z, d, nx, ny, nz, cr):
+    """Reflect a point at signed distance ``d`` of a contact plane, scaling its overshoot by ``cr``.
+
+    The normal distance becomes ``-cr * d`` (``cr |d|`` on the fluid side when ``d < 0``); the tangential
+    coordinates do not change.
+    """
+    k = (1.0 + cr) * d
+    return x - k * nx, y - k * ny, z - k * nz
+
+
+@njit
+def reflect_velocity(vx, vy, vz, nx, ny, nz, cr, cf):
+    """Newton's restitution law with friction: ``V -> -cr (V.n) n + (1 - cf) (V - (V.n) n)``."""
+    vn = vx * nx + vy * ny + vz * nz
+    keep = 1.0 - cf
+    k = (keep + cr) * vn
+    return keep * vx - k * nx, keep * vy - k * ny, keep * vz - k * nz
+
+
+@njit
+def _apply_wall(ex, ey, ez, vx, vy, vz, px, py, pz, nx, ny, nz, radius, cr, cf):
+    """One wall's rule (rule 4): reflect the end point if behind, the velocity if moving into the wall."""
+    d = signed_distance(ex, ey, ez, px, py, pz, nx, ny, nz, radius)
+    if d < 0.0:
+        ex, ey, ez = reflect_point(ex, ey, ez, d, nx, ny, nz, cr)
+    if vx * nx + vy * ny + vz * nz < 0.0:
+        vx, vy, vz = reflect_velocity(vx, vy, vz, nx, ny, nz, cr, cf)
+    return ex, ey, ez, vx, vy, vz
+
+
+@njit
+def _plane_crossing(ax, ay, az, bx, by, bz, planes, k, radius, tol):
+    """Crossing parameter ``s`` in [0, 1] of segment A -> B with contact plane ``k``, else > 1."""
+    px, py, pz = planes[k, 0], planes[k, 1], planes[k, 2]
+    nx, ny, nz = planes[k, 3], planes[k, 4], planes[k, 5]
+    d1 = signed_distance(bx, by, bz, px, py, pz, nx, ny, nz, radius)
+    if not d1 < -tol:
+        return _NO_CROSSING
+    d0 = signed_distance(ax, ay, az, px, py, pz, nx, ny, nz, radius)
+    if d0 < -tol and not d1 < d0:  # behind the contact plane from the start and not going further in
+        return _NO_CROSSING
+    if d0 <= 0.0:
+        return 0.0
+    return d0 / (d0 - d1)
+
+
+@njit
+def _slab(a, b, lo, hi):
+    """Entry and exit parameters of segment ``a -> b`` (one axis) through the slab ``[lo, hi]``."""
+    delta = b - a
+    if delta == 0.0:
+        if lo < a < hi:
+            return -_INF, _INF
+        return _INF, -_INF
+    t1 = (lo - a) / delta
+    t2 = (hi - a) / delta
+    if delta > 0.0:
+        return t1, t2
+    return t2, t1
+
+
+@njit
+def _box_entry(ax, ay, az, bx, by, bz, boxes, j, radius, tol):
+    """Slab test of segment A -> B against expanded box ``j``.
+
+    Returns ``(t_enter, tx, ty, tz)``: ``t_enter`` (may be slightly negative for a start on a face) is
+    > 1 if the segment does not pass through the inside; ``tx, ty, tz`` are the per-axis entry
+    parameters (the entry faces are the axes where they equal ``t_enter``).
+    """
+    lox, loy, loz = boxes[j, 0] - radius, boxes[j, 1] - radius, boxes[j, 2] - radius
+    hix, hiy, hiz = boxes[j, 3] + radius, boxes[j, 4] + radius, boxes[j, 5] + radius
+    tx, fx = _slab(ax, bx, lox, hix)
+    ty, fy = _slab(ay, by, loy, hiy)
+    tz, fz = _slab(az, bz, loz, hiz)
+    t_in = max(tx, max(ty, tz))
+    t_out = min(fx, min(fy, fz))
+    if not (t_in < t_out and t_in < 1.0 and t_out > 0.0):
+        return _NO_CROSSING, tx, ty, tz
+    if t_in < 0.0:  # the start is inside or on the surface
+        depth0 = min(min(ax - lox, hix - ax), min(min(ay - loy, hiy - ay), min(az - loz, hiz - az)))
+        if depth0 > tol:  # invalid start (inside the expanded box): ignore this box
+            return _NO_CROSSING, tx, ty, tz
+    tm = 0.5 * (max(t_in, 0.0) + min(t_out, 1.0))
+    mx, my, mz = ax + tm * (bx - ax), ay + tm * (by - ay), az + tm * (bz - az)
+    depth = min(min(mx - lox, hix - mx), min(min(my - loy, hiy - my), min(mz - loz, hiz - mz)))
+    if not depth > tol:  # grazing a face, edge or corner: no entry
+        return _NO_CROSSING, tx, ty, tz
+    return t_in, tx, ty, tz
+
+
+@njit
+def _apply_box_faces(ex, ey, ez, vx, vy, vz, ax, ay, az, bx, by, bz, boxes, j, t_in, tx, ty, tz,
+                     radius, cr, cf):
+    """Apply the rule of each entry face of box ``j`` (those with entry parameter ~ ``t_in``)."""
+    lim = t_in - SIMULTANEOUS_TOL
+    if tx >= lim:
+        if bx > ax:  # entered through the xmin face, outward normal -x
+            ex, ey, ez, vx, vy, vz = _apply_wall(ex, ey, ez, vx, vy, vz, boxes[j, 0], 0.0, 0.0,
+                                                 -1.0, 0.0, 0.0, radius, cr, cf)
+        else:
+            ex, ey, ez, vx, vy, vz = _apply_wall(ex, ey, ez, vx, vy, vz, boxes[j, 3], 0.0, 0.0,
+                                                 1.0, 0.0, 0.0, radius, cr, cf)
+    if ty >= lim:
+        if by > ay:
+            ex, ey, ez, vx, vy, vz = _apply_wall(ex, ey, ez, vx, vy, vz, 0.0, boxes[j, 1], 0.0,
+                                                 0.0, -1.0, 0.0, radius, cr, cf)
+        else:
+            ex, ey, ez, vx, vy, vz = _apply_wall(ex, ey, ez, vx, vy, vz, 0.0, boxes[j, 4], 0.0,
+                                                 0.0, 1.0, 0.0, radius, cr, cf)
+    if tz >= lim:
+        if bz > az:
+            ex, ey, ez, vx, vy, vz = _apply_wall(ex, ey, ez, vx, vy, vz, 0.0, 0.0, boxes[j, 2],
+                                                 0.0, 0.0, -1.0, radius, cr, cf)
+        else:
+            ex, ey, ez, vx, vy, vz = _apply_wall(ex, ey, ez, vx, vy, vz, 0.0, 0.0, boxes[j, 5],
+                                                 0.0, 0.0, 1.0, radius, cr, cf)
+    return ex, ey, ez, vx, vy, vz
+
+
+@njit
+def particle_step(x0, y0, z0, vx, vy, vz, dt, radius, planes, boxes, cr, cf, max_passes, path):
+    """One particle, one step: free motion from ``C0`` with velocity ``V``, then the collision rules.
+
+    Returns ``(xf, yf, zf, vxf, vyf, vzf, ncoll)`` with ``ncoll`` the number of collisions (walls hit at
+    the same instant count as one), or ``-1`` if the particle still crossed a wall after
+    ``max_passes`` passes. If ``path`` has rows (shape ``(max_passes + 2, 3)``), the centre's path is
+    written into it: ``path[0] = C0``, ``path[1:ncoll + 1]`` the contact points, ``path[ncoll + 1] = Cf``.
+    Pass an empty ``(0, 3)`` array to record nothing (the SPH loop does).
+    """
+    npl = planes.shape[0]
+    nbx = boxes.shape[0]
+    record = path.shape[0] >= max_passes + 2
+    ax, ay, az = x0, y0, z0
+    bx, by, bz = x0 + vx * dt, y0 + vy * dt, z0 + vz * dt
+    tol = DIST_RTOL * (radius + abs(x0) + abs(y0) + abs(z0)
+                       + abs(bx - x0) + abs(by - y0) + abs(bz - z0))
+    if record:
+        path[0, 0], path[0, 1], path[0, 2] = x0, y0, z0
+    ncoll = 0
+    for npass in range(max_passes + 1):
+        # earliest crossing of the segment A -> B
+        s_min = _NO_CROSSING
+        for k in range(npl):
+            s = _plane_crossing(ax, ay, az, bx, by, bz, planes, k, radius, tol)
+            if s < s_min:
+                s_min = s
+        for j in range(nbx):
+            t_in, tx, ty, tz = _box_entry(ax, ay, az, bx, by, bz, boxes, j, radius, tol)
+            t_in = max(t_in, 0.0)
+            if t_in < s_min:
+                s_min = t_in
+        if s_min > 1.0:
+            break
+        if npass == max_passes:
+            ncoll = -1
+            break
+        # every wall crossed at the same instant applies its rule in turn: one collision
+        lim = s_min + SIMULTANEOUS_TOL
+        ex, ey, ez = bx, by, bz
+        for k in range(npl):
+            s = _plane_crossing(ax, ay, az, bx, by, bz, planes, k, radius, tol)
+            if s <= lim:
+                ex, ey, ez, vx, vy, vz = _apply_wall(
+                    ex, ey, ez, vx, vy, vz, planes[k, 0], planes[k, 1], planes[k, 2],
+                    planes[k, 3], planes[k, 4], planes[k, 5], radius, cr, cf)
+        for j in range(nbx):
+            t_in, tx, ty, tz = _box_entry(ax, ay, az, bx, by, bz, boxes, j, radius, tol)
+            if max(t_in, 0.0) <= lim:
+                ex, ey, ez, vx, vy, vz = _apply_box_faces(
+                    ex, ey, ez, vx, vy, vz, ax, ay, az, bx, by, bz, boxes, j, t_in, tx, ty, tz,
+                    radius, cr, cf)
+        ncoll += 1
+        # continue from the contact point to the reflected end point
+        ax, ay, az = ax + s_min * (bx - ax), ay + s_min * (by - ay), az + s_min * (bz - az)
+        bx, by, bz = ex, ey, ez
+        if record:
+            path[ncoll, 0], path[ncoll, 1], path[ncoll, 2] = ax, ay, az
+    if record:
+        last = max_passes + 1 if ncoll < 0 else ncoll + 1
+        path[last, 0], path[last, 1], path[last, 2] = bx, by, bz
+    return bx, by, bz, vx, vy, vz, ncoll
+
+
+# --------------------------------------------------------------------------------------------------
+# The loop over particles (called by the SPH solver every time step)
+# --------------------------------------------------------------------------------------------------
+@njit
+def _may_enter_box(ax, ay, az, bx, by, bz, boxes, j, radius):
+    """Quick rejection: False if the segment's bounding box misses expanded box ``j``."""
+    return not (max(ax, bx) <= boxes[j, 0] - radius or min(ax, bx) >= boxes[j, 3] + radius
+                or max(ay, by) <= boxes[j, 1] - radius or min(ay, by) >= boxes[j, 4] + radius
+                or max(az, bz) <= boxes[j, 2] - radius or min(az, bz) >= boxes[j, 5] + radius)
+
+
+@pnjit
+def collide_particles(pos, vel, dt, radius, planes, boxes, cr, cf, max_passes, ncoll):
+    """Move all particles one step with the collision rules, in place.
+
+    ``pos`` holds the start positions ``C0`` and ``vel`` the velocities during the step (both
+    ``(N, 3)``); they are overwritten with the final positions ``Cf`` and velocities ``Vf``.
+    ``ncoll[a]`` (``int32``) receives the number of collisions of particle ``a`` in this step, or ``-1``
+    if it reached ``max_passes``. Returns ``-1``, or the smallest index of a particle that reached the
+    bound (the caller raises :class:`~rbcsph.errors.CollisionError`). Gather loop: iteration ``a``
+    writes only particle ``a``; results do not depend on the number of threads.
+
+    Fast path: a particle whose free end point ``C1`` is in front of every contact plane and whose
+    path cannot reach any expanded box simply moves to ``C1`` (the rules give the same, bit for bit);
+    the others go through :func:`particle_step`.
+    """
+    n = pos.shape[0]
+    npl = planes.shape[0]
+    nbx = boxes.shape[0]
+    offset = np.empty(npl, dtype=np.float64)  # d(X) = X.n - (P.n + r)
+    for k in range(npl):
+        offset[k] = (planes[k, 0] * planes[k, 3] + planes[k, 1] * planes[k, 4]
+                     + planes[k, 2] * planes[k, 5] + radius)
+    # pass 1, a tight loop: free motion for the particles that cannot hit anything; mark the others
+    for a in prange(n):
+        x0, y0, z0 = pos[a, 0], pos[a, 1], pos[a, 2]
+        bx, by, bz = x0 + vel[a, 0] * dt, y0 + vel[a, 1] * dt, z0 + vel[a, 2] * dt
+        d_min = np.inf
+        for k in range(npl):
+            d = bx * planes[k, 3] + by * planes[k, 4] + bz * planes[k, 5] - offset[k]
+            if d < d_min:
+                d_min = d
+        slow = not d_min >= 0.0  # (NaN positions also take the slow path, which keeps them NaN)
+        for j in range(nbx):
+            if _may_enter_box(x0, y0, z0, bx, by, bz, boxes, j, radius):
+                slow = True
+        if slow:
+            ncoll[a] = _PENDING
+        else:
+            pos[a, 0] = bx
+            pos[a, 1] = by
+            pos[a, 2] = bz
+            ncoll[a] = 0
+    # pass 2: the collision rules for the marked particles
+    no_path = np.empty((0, 3), dtype=np.float64)
+    nbad = 0
+    for a in prange(n):
+        if ncoll[a] != _PENDING:
+            continue
+        xf, yf, zf, vxf, vyf, vzf, c = particle_step(
+            pos[a, 0], pos[a, 1], pos[a, 2], vel[a, 0], vel[a, 1], vel[a, 2], dt, radius,
+            planes, boxes, cr, cf, max_passes, no_path)
+        pos[a, 0] = xf
+        pos[a, 1] = yf
+        pos[a, 2] = zf
+        vel[a, 0] = vxf
+        vel[a, 1] = vyf
+        vel[a, 2] = vzf
+        ncoll[a] = c
+        if c < 0:
+            nbad += 1
+    if nbad == 0:
+        return -1
+    for a in range(n):
+        if ncoll[a] < 0:
+            return a
+    return -1
+
+
+@pnjit
+def _clearance_mask(pos, radius, planes, boxes, tol, out):
+    """``out[a] = True`` where centre ``a`` is closer than ``radius`` to a wall or inside an expanded box."""
+    for a in prange(pos.shape[0]):
+        x, y, z = pos[a, 0], pos[a, 1], pos[a, 2]
+        bad = False
+        for k in range(planes.shape[0]):
+            d = signed_distance(x, y, z, planes[k, 0], planes[k, 1], planes[k, 2],
+                                planes[k, 3], planes[k, 4], planes[k, 5], radius)
+            if not d >= -tol:
+                bad = True
+        for j in range(boxes.shape[0]):
+            depth = min(min(x - (boxes[j, 0] - radius), (boxes[j, 3] + radius) - x),
+                        min(min(y - (boxes[j, 1] - radius), (boxes[j, 4] + radius) - y),
+                            min(z - (boxes[j, 2] - radius), (boxes[j, 5] + radius) - z)))
+            if depth > tol:
+                bad = True
+        out[a] = bad
+
+
+# --------------------------------------------------------------------------------------------------
+# Python-level helpers: build and check walls, one particle with validated input
+# --------------------------------------------------------------------------------------------------
+_EMPTY = np.zeros((0, 6), dtype=np.float64)
+
+
+def make_planes(points, normals) -> np.ndarray:
+    """Planes ``(P, 6)`` from points ``(P, 3)`` on the walls and normals ``(P, 3)`` towards the fluid.
+
+    Normals are normalised; a zero (or non-finite) normal raises :class:`InputError`.
+    """
+    pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    nrm = np.atleast_2d(np.asarray(normals, dtype=np.float64))
+    if pts.ndim != 2 or pts.shape[1] != 3 or nrm.shape != pts.shape:
+        raise InputError(f"planes need points and normals of shape (P, 3); got {pts.shape} and {nrm.shape}")
+    if not (np.all(np.isfinite(pts)) and np.all(np.isfinite(nrm))):
+        raise InputError("plane points and normals must be finite numbers")
+    length = np.sqrt(np.sum(nrm * nrm, axis=1))
+    for k in range(len(length)):
+        if not length[k] > 1e-300:
+            raise InputError(f"plane {k}: the normal {tuple(float(v) for v in nrm[k])} is zero")
+    return np.ascontiguousarray(np.hstack([pts, nrm / length[:, None]]))
+
+
+def tank_planes(lx: float, ly: float, lz: float, open_top: bool = False,
+                origin: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """The walls of the tank ``origin + [0, lx] x [0, ly] x [0, lz]``, normals inwards.
+
+    Rows in the order x-min, x-max, y-min, y-max, z-min (floor), z-max (lid, left out if ``open_top``).
+    """
+    sizes = (float(lx), float(ly), float(lz))
+    for name, value in zip(("lx", "ly", "lz"), sizes):
+        if not (np.isfinite(value) and value > 0.0):
+            raise InputError(f"tank size {name} must be a positive number, got {value!r}")
+    o = np.asarray(origin, dtype=np.float64).reshape(3)
+    rows = []
+    for axis in range(3):
+        lo = o.copy()
+        hi = o.copy()
+        hi[axis] += sizes[axis]
+        n = np.zeros(3)
+        n[axis] = 1.0
+        rows.append(np.concatenate([lo, n]))
+        if axis < 2 or not open_top:
+            rows.append(np.concatenate([hi, -n]))
+    return np.ascontiguousarray(np.array(rows, dtype=np.float64))
+
+
+def make_boxes(rows) -> np.ndarray:
+    """Box obstacles ``(B, 6)`` ``[xmin, ymin, zmin, xmax, ymax, zmax]``, checked (``min < max``)."""
+    if rows is None:
+        return _EMPTY.copy()
+    b = np.asarray(rows, dtype=np.float64)
+    if b.size == 0:
+        return _EMPTY.copy()
+    b = np.atleast_2d(b)
+    if b.ndim != 2 or b.shape[1] != 6:
+        raise InputError(f"box obstacles need rows [xmin, ymin, zmin, xmax, ymax, zmax]; got shape {b.shape}")
+    if not np.all(np.isfinite(b)):
+        raise InputError("box obstacle bounds must be finite numbers")
+    for j, row in enumerate(b):
+        if not np.all(row[:3] < row[3:]):
+            raise InputError(f"box obstacle {j}: need xmin < xmax, ymin < ymax, zmin < zmax; got {row.tolist()}")
+    return np.ascontiguousarray(b)
+
+
+def _as_planes(planes) -> np.ndarray:
+    if planes is None:
+        return _EMPTY.copy()
+    p = np.asarray(planes, dtype=np.float64)
+    if p.size == 0:
+        return _EMPTY.copy()
+    p = np.atleast_2d(p)
+    if p.ndim != 2 or p.shape[1] != 6:
+        raise InputError(f"planes need rows [px, py, pz, nx, ny, nz]; got shape {p.shape}")
+    return make_planes(p[:, :3], p[:, 3:])
+
+
+def clearance_violations(pos, radius: float, planes, boxes=None, tol: float = 1e-12) -> np.ndarray:
+    """Indices of centres closer than ``radius`` to a wall (by more than ``tol``, in metres) or inside a
+    box obstacle expanded by ``radius``. Use it to reject start positions."""
+    p = np.ascontiguousarray(np.atleast_2d(np.asarray(pos, dtype=np.float64)))
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise InputError(f"positions need shape (N, 3); got {p.shape}")
+    out = np.zeros(p.shape[0], dtype=np.bool_)
+    _clearance_mask(p, float(radius), _as_planes(planes), make_boxes(boxes), float(tol), out)
+    return np.flatnonzero(out)
+
+
+def _check_inputs(c0, v0, dt, radius, cr, cf):
+    c = np.asarray(c0, dtype=np.float64).reshape(-1)
+    v = np.asarray(v0, dtype=np.float64).reshape(-1)
+    if c.shape != (3,) or not np.all(np.isfinite(c)):
+        raise InputError(f"the start position must be three finite numbers, got {np.asarray(c0).tolist()}")
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise InputError(f"the velocity must be three finite numbers, got {np.asarray(v0).tolist()}")
+    if not (np.isfinite(radius) and radius > 0.0):
+        raise InputError(f"the radius must be > 0, got {radius!r}")
+    if not (np.isfinite(dt) and dt > 0.0):
+        raise InputError(f"the time step dt must be > 0, got {dt!r}")
+    if not 0.0 <= cr <= 1.0:
+        raise InputError(f"the coefficient of restitution CR must be in [0, 1], got {cr!r}")
+    if not 0.0 <= cf <= 1.0:
+        raise InputError(f"the coefficient of friction CF must be in [0, 1], got {cf!r}")
+    return c, v
+
+
+_START_TOL = 1e-12  # metres: a start this close behind a contact plane is still accepted
+
+
+def _check_start(c, radius, planes, boxes):
+    if not len(clearance_violations(c[None, :], radius, planes, boxes, tol=_START_TOL)):
+        return
+    where = "(" + ", ".join(f"{x:g}" for x in c) + ")"
+    for k, row in enumerate(planes):
+        gap = float(np.dot(c - row[:3], row[3:]))
+        if gap - radius < -_START_TOL:
+            side = "behind (outside the domain)" if gap < 0.0 else f"at {gap:g} from"
+            raise InputError(f"the start position {where} is {side} wall {k} (point {row[:3].tolist()}, "
+                             f"normal {row[3:].tolist()}): it must be at least the radius {radius:g} "
+                             "inside the domain")
+    for j, row in enumerate(boxes):
+        depth = np.min(np.minimum(c - (row[:3] - radius), (row[3:] + radius) - c))
+        if depth > _START_TOL:
+            raise InputError(f"the start position {where} is closer than the radius {radius:g} to box "
+                             f"obstacle {j} {row.tolist()} (or inside it)")
+
+
+def step_particle(c0, v0, dt: float, radius: float, planes, boxes=None, cr: float = 1.0,
+                  cf: float = 0.0, max_passes: int = MAX_PASSES):
+    """One particle, one step, with validated input, through :func:`collide_particles` (the SPH engine).
+
+    Returns ``(c1, cf_pos, vf, ncollisions)``: the free-motion end point ``C1 = C0 + V dt``, the final
+    position ``Cf``, the final velocity ``Vf`` (arrays of 3) and the number of collisions. Raises
+    :class:`InputError` for bad input and :class:`CollisionError` if the pass bound is reached.
+    """
+    dt, radius, cr, cf = float(dt), float(radius), float(cr), float(cf)
+    c, v = _check_inputs(c0, v0, dt, radius, cr, cf)
+    pl, bx = _as_planes(planes), make_boxes(boxes)
+    _check_start(c, radius, pl, bx)
+    pos = c.reshape(1, 3).copy()
+    vel = v.reshape(1, 3).copy()
+    ncoll = np.zeros(1, dtype=np.int32)
+    bad = collide_particles(pos, vel, dt, radius, pl, bx, cr, cf, int(max_passes), ncoll)
+    if bad >= 0:
+        raise CollisionError(f"particle {bad}: still crossing a wall after {max_passes} collision passes "
+                             "in one step (is the step longer than the domain?)")
+    return c + v * dt, pos[0].copy(), vel[0].copy(), int(ncoll[0])
+
+
+def trace_step(c0, v0, dt: float, radius: float, planes, boxes=None, cr: float = 1.0,
+               cf: float = 0.0, max_passes: int = MAX_PASSES):
+    """Like :func:`step_particle` but returns the centre's path: ``(path, vf, ncollisions)`` with
+    ``path`` of shape ``(ncollisions + 2, 3)``: ``C0``, the contact points, ``Cf`` (for figures)."""
+    dt, radius, cr, cf = float(dt), float(radius), float(cr), float(cf)
+    c, v = _check_inputs(c0, v0, dt, radius, cr, cf)
+    pl, bx = _as_planes(planes), make_boxes(boxes)
+    _check_start(c, radius, pl, bx)
+    path = np.zeros((int(max_passes) + 2, 3))
+    out = particle_step(c[0], c[1], c[2], v[0], v[1], v[2], dt, radius, pl, bx, cr, cf,
+                        int(max_passes), path)
+    n = out[6]
+    if n < 0:
+        raise CollisionError(f"particle 0: still crossing a wall after {max_passes} collision passes")
+    return path[: n + 2].copy(), np.array(out[3:6]), int(n)
