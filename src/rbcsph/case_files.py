@@ -82,11 +82,13 @@ def load_case(name_or_path: str | os.PathLike, overrides: Sequence[str] = ()) ->
     """
     path = _resolve(name_or_path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: {_toml_error(exc)}") from None
+        text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read the case file {path}: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: {_toml_error(exc, text)}") from None
     data.setdefault("name", path.stem)
     return case_from_dict(data, overrides, source=path.name)
 
@@ -115,11 +117,15 @@ def case_from_dict(data: Mapping[str, Any], overrides: Sequence[str] = (), sourc
     return case
 
 
-def _toml_error(exc: tomllib.TOMLDecodeError) -> str:
+def _toml_error(exc: tomllib.TOMLDecodeError, source: str) -> str:
     text = str(exc)
     m = re.search(r"\(at line (\d+), column (\d+)\)", text)
     if m:
         return f"line {m.group(1)}, column {m.group(2)}: invalid TOML: {text[:m.start()].strip()}"
+    m = re.search(r"\(at end of document\)", text)
+    if m:
+        lines = source.count("\n") + (0 if source.endswith("\n") else 1)
+        return f"line {lines} (end of file): invalid TOML: {text[:m.start()].strip()}"
     return f"invalid TOML: {text}"
 
 

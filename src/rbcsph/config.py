@@ -4,7 +4,7 @@ Every field documents its meaning, unit and default (the case-file reference in 
 generated from these models, so it cannot drift). Unknown keys are refused. Lengths are metres, times
 seconds, densities kg/m^3, pressures Pa. The models only check each value on its own and the simple
 relations between them; the geometric checks (a fluid block inside the tank, clear of obstacles) and the
-stability limits are in :func:`validate_case`.
+stability limits are in :func:`rbcsph.case_files.validate_case`.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ Vec3 = tuple[float, float, float]
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True)
+    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True, allow_inf_nan=False)
 
 
 class Tank(_Frozen):
@@ -30,7 +30,7 @@ class Tank(_Frozen):
 
     @model_validator(mode="after")
     def _positive(self):
-        for axis, length in zip("xyz", self.size):
+        for axis, length in enumerate(self.size):
             if not length > 0:
                 raise ValueError(f"tank.size[{axis}] = {length} must be > 0")
         return self
@@ -45,7 +45,7 @@ class FluidBlock(_Frozen):
 
     @model_validator(mode="after")
     def _ordered(self):
-        for axis, a, b in zip("xyz", self.lo, self.hi):
+        for axis, (a, b) in enumerate(zip(self.lo, self.hi)):
             if not b > a:
                 raise ValueError(f"hi[{axis}] = {b} must be > lo[{axis}] = {a}")
         return self
@@ -59,7 +59,7 @@ class BoxObstacle(_Frozen):
 
     @model_validator(mode="after")
     def _ordered(self):
-        for axis, a, b in zip("xyz", self.lo, self.hi):
+        for axis, (a, b) in enumerate(zip(self.lo, self.hi)):
             if not b > a:
                 raise ValueError(f"hi[{axis}] = {b} must be > lo[{axis}] = {a}")
         return self
@@ -87,7 +87,7 @@ class Physics(_Frozen):
 
 
 class ArtificialViscosity(_Frozen):
-    """Monaghan's artificial viscosity Pi_ab (Monaghan 1992; Liu & Liu 2003 eq. 4.xx)."""
+    """Monaghan's artificial viscosity Pi_ab (Monaghan 1992; Liu & Liu 2003 sect. 4.4)."""
 
     alpha: float = Field(0.04, ge=0, description="linear coefficient alpha_pi (paper: 0.04)")
     beta: float = Field(0.0, ge=0, description="quadratic coefficient beta_pi (paper: 0.0)")
@@ -133,8 +133,9 @@ class Solver(_Frozen):
         True, description="mark the free-surface particles at t = 0 and keep their pressure at 0 (paper 3.2)")
     shepard_every: int = Field(30, ge=0, description="Shepard density renormalisation every N steps (0: never)")
     kernel_correction: Literal["walls", "all", "off"] = Field(
-        "walls", description="kernel-gradient correction L^-1 grad W: for particles whose support reaches a "
-        "wall ('walls'), for all particles ('all'), or never ('off')")
+        "off", description="kernel-gradient correction L^-1 grad W: for particles whose support reaches a "
+        "wall ('walls', as the paper), for all particles ('all'), or never ('off', the default: with the "
+        "symmetric pressure term the correction was seen to make the dam break unstable)")
     artificial_viscosity: ArtificialViscosity = ArtificialViscosity()
     artificial_pressure: ArtificialPressure = ArtificialPressure()
     delta_sph: DeltaSPH = DeltaSPH()

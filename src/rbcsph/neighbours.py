@@ -225,8 +225,14 @@ _DE_BRUIJN_U64 = np.uint64(_DE_BRUIJN)
 
 @njit(inline="always")
 def _sort_row(row):
-    """Sort ``row`` in place: insertion sort (O(length) when already sorted), quicksort if badly shuffled."""
+    """Sort ``row`` in place: nothing if sorted (a vectorised check), insertion sort if nearly sorted,
+    quicksort if badly shuffled."""
     m = row.shape[0]
+    descents = 0
+    for i in range(1, m):
+        descents += row[i] < row[i - 1]
+    if descents == 0:
+        return
     moves = 0
     budget = 8 * m
     for i in range(1, m):
@@ -243,7 +249,7 @@ def _sort_row(row):
 
 
 @pnjit
-def _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, indices):
+def _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, indices, sort_rows):
     """Write the neighbours of each ``a`` into ``indices[offsets[a]:offsets[a + 1]]``, then sort the row.
 
     Candidates are tested 64 at a time into a bit mask (a vectorised loop, the same float64 test as the
@@ -296,7 +302,7 @@ def _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, ind
                         bits ^= low
         if p != end:
             n_bad += 1
-        else:
+        elif sort_rows:
             _sort_row(indices[start:end])
     return n_bad
 
@@ -464,16 +470,18 @@ def build_neighbour_list(
     cell = grid.cell_index(pos, out=buf.cell[:n])
     order = buf.order[:n]
     cell_start = buf.cell_start[: grid.n_cells + 1]
-    spos = buf.spos[:, :n]
+    sx, sy, sz = buf.spos[0, :n], buf.spos[1, :n], buf.spos[2, :n]
     _counting_sort(cell, grid.n_cells, cell_start, order)
-    _gather_sorted(pos, order, spos)
+    _gather_sorted(pos, order, sx, sy, sz)
 
     r2 = cutoff * cutoff
-    _count_pass(spos, order, cell, cell_start, nx, ny, nz, r2, offsets)
+    _count_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets)
     m = int(_prefix_sum(offsets))
     buf.indices = _grown(buf.indices, m)
     indices = buf.indices[:m]
-    _fill_pass(spos, order, cell, cell_start, nx, ny, nz, r2, offsets, indices)
+    n_bad = _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, indices, True)
+    if n_bad:
+        raise RuntimeError(f"neighbour search: count and fill passes disagree on {n_bad} rows (a bug)")
     return offsets, indices
 
 

@@ -126,7 +126,7 @@ def _apply_wall(ex, ey, ez, vx, vy, vz, px, py, pz, nx, ny, nz, radius, cr, cf):
     """One wall's rule (rule 4): reflect the end point if behind, the velocity if moving into the wall."""
     d = signed_distance(ex, ey, ez, px, py, pz, nx, ny, nz, radius)
     if d < 0.0:
-        ex, ey, ez = reflect_point(ex, ey, ez, d, nx, ny, nz, cr)
+        ex, ey, ez = reflect_point(ex, ey, ez, d, nx, ny, nz, 0.999 * cr)
     if vx * nx + vy * ny + vz * nz < 0.0:
         vx, vy, vz = reflect_velocity(vx, vy, vz, nx, ny, nz, cr, cf)
     return ex, ey, ez, vx, vy, vz
