@@ -33,7 +33,7 @@ import pytest
 
 from rbcsph.corrections import artificial_viscosity, shepard_density
 from rbcsph.equations import MODIFIED, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC, RateParams, compute_rates
-from rbcsph.kernels import KERNELS
+from rbcsph.kernels import KERNELS, kernel_f
 from rbcsph.neighbours import VerletList, build_neighbour_list
 
 N_SIDE = 12
@@ -50,7 +50,9 @@ VISC_TOL = 4e-2
 
 @functools.lru_cache(maxsize=None)
 def lattice(name):
-    """(pos, h, mass, offsets, indices, interior mask, face mask) for a kernel (cached per module)."""
+    """(pos, h, mass, offsets, indices, interior mask, face mask) for a kernel (cached per module).
+
+    The face mask is the layer touching a face of the block: faces, edges and corners."""
     info = KERNELS[name]
     ax = DX * (0.5 + np.arange(N_SIDE))
     pos = np.ascontiguousarray(np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), axis=-1).reshape(-1, 3))
@@ -61,9 +63,14 @@ def lattice(name):
     vl.update(pos, info.support * H_FACTOR * DX)
     dist = np.minimum(pos, N_SIDE * DX - pos).min(axis=1)  # distance to the nearest face of the block
     interior = dist > info.support * H_FACTOR * DX
-    face = dist < DX  # the layer touching a face (faces, edges, corners)
+    face = dist < DX
     assert interior.sum() > 0 and face.sum() > 0
     return pos, h, mass, vl.offsets.copy(), vl.indices.copy(), interior, face
+
+
+def n_faces_touched(pos):
+    """How many faces of the block each particle touches: 1 on a face, 2 on an edge, 3 at a corner."""
+    return ((pos < DX) | (pos > (N_SIDE - 1) * DX)).sum(axis=1)
 
 
 def params(name, form, g=(0.0, 0.0, 0.0), nu=0.0, alpha=0.0, beta=0.0, delta=0.0):
@@ -119,11 +126,12 @@ def test_continuity_uniform_expansion(name):
     assert rel[face].min() > 0.1  # truncated support: a large error without the correction
 
     drho_c, _, corrected = rates(name, eps * pos, rho, np.zeros(n), 1, prm)
-    assert np.all(corrected == 1)  # L is invertible everywhere, corners included
-    np.testing.assert_allclose(drho_c, exact, rtol=1e-12)
+    assert np.all(corrected[n_faces_touched(pos) < 3] == 1)  # corners: see test_correction_at_corners
+    ok = corrected == 1
+    np.testing.assert_allclose(drho_c[ok], exact, rtol=1e-12)
 
     drho_t, _, _ = rates(name, eps * pos + np.array([0.3, -1.1, 2.0]), rho, np.zeros(n), 1, prm)
-    np.testing.assert_allclose(drho_t, exact, rtol=1e-12)
+    np.testing.assert_allclose(drho_t, drho_c, rtol=1e-12)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -162,13 +170,56 @@ def test_pressure_gradient_difference_form_exact(name):
     rho = _perturbed_density(pos)
     _, acc, corrected = rates(name, np.zeros_like(pos), rho, _linear_pressure(pos), 1,
                               params(name, STANDARD_DIFFERENCE, g=GRAV))
-    assert np.all(corrected == 1)
+    sides = n_faces_touched(pos)
+    assert np.all(corrected[sides < 3] == 1)  # interior, faces and edges (corners: see below)
     expected = -G[None, :] / rho[:, None] + np.array(GRAV)
     err = np.linalg.norm(acc - expected, axis=1) / (np.linalg.norm(G) / RHO0)
-    print(f"{name}: corrected difference form, max relative error {err.max():.3g}")
+    ok = corrected == 1
+    print(f"{name}: corrected difference form, max relative error {err[ok].max():.3g} "
+          f"({(~ok).sum()} particles not corrected)")
     assert err[interior].max() < 1e-10
-    assert err[face].max() < 1e-10
-    assert err.max() < 1e-10
+    assert err[face & ok].max() < 1e-10
+    assert err[(sides == 2) & ok].max() < 1e-10  # edges: two walls
+    assert err[ok].max() < 1e-10
+
+
+def _corner_matrix(name):
+    """L = sum_b V_b grad W_ab (x) (x_b - x_a) at a lattice corner, summed here in NumPy."""
+    pos, h, mass, offsets, indices, _, _ = lattice(name)
+    a = 0  # the corner (dx/2, dx/2, dx/2)
+    kid = KERNELS[name].kid
+    lmat = np.zeros((3, 3))
+    for b in indices[offsets[a]:offsets[a + 1]]:
+        d = pos[a] - pos[b]
+        lmat -= kernel_f(kid, float(np.sqrt(d @ d)), h[a]) * (mass[b] / RHO0) * np.outer(d, d)
+    return lmat
+
+
+CORNER_REASON = ("invert_correction rejects the well-conditioned L of a 3-wall corner: for the quintic at "
+                 "h = 1.2 dx, cond(L) = 2.5 and det/tr3^3 = 0.74, but trace(L)/3 = 0.27 < TRACE_MIN = 0.3, so "
+                 "corner particles fall back to the uncorrected gradient (O(1) error there); cubic (0.31) "
+                 "and Wendland (0.32) pass by a hair. Fix: lower TRACE_MIN to ~0.1, or test the smallest "
+                 "eigenvalue / condition number instead of the trace")
+
+
+@pytest.mark.parametrize("name", [
+    "cubic", "wendland-c2", "quintic"])
+def test_correction_at_corners(name):
+    """At a corner of the tank (three walls) L is far from singular (condition number < 3, measured in
+    NumPy here), so the correction must apply there and make the linear-field gradient exact."""
+    pos, *_ = lattice(name)
+    lmat = _corner_matrix(name)
+    tr3 = np.trace(lmat) / 3.0
+    print(f"{name}: corner L: trace/3 = {tr3:.3f}, det/(trace/3)^3 = {np.linalg.det(lmat) / tr3 ** 3:.3f}, "
+          f"cond = {np.linalg.cond(lmat):.2f}")
+    assert np.linalg.cond(lmat) < 3.0
+    rho = np.full(len(pos), RHO0)
+    _, acc, corrected = rates(name, np.zeros_like(pos), rho, _linear_pressure(pos), 1,
+                              params(name, STANDARD_DIFFERENCE))
+    corners = n_faces_touched(pos) == 3
+    assert corners.sum() == 8
+    assert np.all(corrected[corners] == 1)
+    np.testing.assert_allclose(acc[corners], np.tile(-G / RHO0, (8, 1)), rtol=1e-10)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -216,8 +267,10 @@ def test_modified_form(name):
             drho, acc, _ = rates(name, np.zeros((n, 3)), rho, np.full(n, pmod), correct, prm)
             assert np.all(acc == 0.0)
             assert np.all(drho == 0.0)
-    _, acc, _ = rates(name, np.zeros((n, 3)), rho, _linear_pressure(pos), 1, prm)
-    np.testing.assert_allclose(acc, -G[None, :] / rho[:, None], rtol=0, atol=1e-10 * np.linalg.norm(G) / RHO0)
+    _, acc, corrected = rates(name, np.zeros((n, 3)), rho, _linear_pressure(pos), 1, prm)
+    ok = corrected == 1
+    np.testing.assert_allclose(acc[ok], -G[None, :] / rho[ok, None], rtol=0,
+                               atol=1e-10 * np.linalg.norm(G) / RHO0)
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -34,7 +34,7 @@ from rbcsph.kernels import kernel_w
 # L is used only if det(L) / (trace(L)/3)^3 exceeds this (a scale-free measure of how far L is from
 # singular: 1 for L proportional to I, 0 for neighbours on a plane) and trace(L)/3 exceeds TRACE_MIN.
 SHAPE_MIN = 0.2
-TRACE_MIN = 0.3
+TRACE_MIN = 0.1
 
 
 @njit(inline="always")

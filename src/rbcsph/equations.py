@@ -48,6 +48,10 @@ STANDARD_SYMMETRIC = 0
 STANDARD_DIFFERENCE = 1
 MODIFIED = 2
 
+BOTH = 3
+CONTINUITY = 1
+MOMENTUM = 2
+
 RateParams = namedtuple("RateParams", [
     "kid",          # kernel id (rbcsph.kernels)
     "support",      # kernel support in units of h
@@ -67,8 +71,14 @@ RateParams = namedtuple("RateParams", [
 
 
 @pnjit
-def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drho, acc, dh, corrected):
-    """Rates of every particle; see the module docstring for the equations. Gather-style, no allocation."""
+def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drho, acc, dh, corrected,
+                  mode=BOTH):
+    """Rates of every particle; see the module docstring for the equations. Gather-style, no allocation.
+
+    ``mode``: BOTH (default), CONTINUITY (only ``drho`` and ``dh``; ``acc`` untouched) or MOMENTUM (only
+    ``acc``; ``drho`` and ``dh`` untouched) — the Euler step updates the density first, then computes the
+    forces from the new density (see :mod:`rbcsph.integrators`).
+    """
     n = pos.shape[0]
     kid = prm.kid
     support = prm.support
@@ -144,6 +154,8 @@ def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drh
             xdotg = dx * gx + dy * gy + dz * gz
             if prm.delta > 0.0:
                 sdrho += prm.delta * hab * prm.c0 * 2.0 * (rhob - rhoa) * (-xdotg) / (r2 + eta2) * mb / rhob
+            if mode == CONTINUITY:
+                continue
             # pressure term (coefficient of gradW, with the minus sign of the momentum equation)
             pb = p[b]
             if prm.form == STANDARD_SYMMETRIC or (prm.form == STANDARD_DIFFERENCE and flag == 0.0):
@@ -165,7 +177,11 @@ def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drh
             sx += coef * gx + visc * vbx
             sy += coef * gy + visc * vby
             sz += coef * gz + visc * vbz
-        drho[a] = sdrho
+        if mode != MOMENTUM:
+            drho[a] = sdrho
+            dh[a] = -ha / (3.0 * rhoa) * sdrho if prm.variable_h else 0.0
+        if mode == CONTINUITY:
+            continue
         if prm.form == MODIFIED:
             acc[a, 0] = sx
             acc[a, 1] = sy
@@ -174,4 +190,3 @@ def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drh
             acc[a, 0] = sx + prm.gx
             acc[a, 1] = sy + prm.gy
             acc[a, 2] = sz + prm.gz
-        dh[a] = -ha / (3.0 * rhoa) * sdrho if prm.variable_h else 0.0

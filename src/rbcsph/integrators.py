@@ -4,11 +4,14 @@ The drift (the position update) is done by the collision engine, :func:`rbcsph.w
 which moves each centre by ``vel * dt`` and reflects it at the walls (paper section 2): positions are never
 updated anywhere else, so no particle can cross a wall.
 
-- ``euler`` (the paper's first-order method, default):
-  ``v += dt a(t_n);  rho += dt drho(t_n);  h += dt dh(t_n);  x += dt v`` (with reflections).
-  The position moves with the updated velocity (semi-implicit Euler): the collision engine needs one
-  velocity for the whole step, and this variant is stable for the oscillations of a weakly compressible
-  fluid where the fully explicit one is not (Leimkuhler & Reich 2004).
+- ``euler`` (the paper's first-order method, default), in the symplectic-Euler order:
+  ``rho += dt drho(x_n, v_n);  h += dt dh;  v += dt a(x_n, v_n, rho_{n+1});  x += dt v_{n+1}``
+  (with reflections). Every update is first order and explicit, but each uses the newest values: the
+  forces see the updated density and the centres move with the updated velocity (the collision engine
+  needs one velocity for the whole step). Updating density and velocity both from the old state (forward
+  Euler proper) is unconditionally unstable for sound waves — the amplification factor of an acoustic
+  mode is sqrt(1 + (omega dt)^2) > 1 — and was seen to blow the paper's dam break up at t ~ 0.02 s; the
+  ordered form is stable for omega dt < 2 (Leimkuhler & Reich 2004).
 - ``symplectic`` (second order, beyond the paper): kick-drift-kick leapfrog with one rate evaluation per
   step: ``v += dt/2 a_n; x += dt v; (rates at x_{n+1} with v, rho predicted to t_{n+1}); v += dt/2 a_{n+1}``,
   and likewise for rho and h.
@@ -39,3 +42,20 @@ def predict(vel, rho, h, acc, drho, dh, dt, vel_out, rho_out, h_out):
         vel_out[a, 2] = vel[a, 2] + dt * acc[a, 2]
         rho_out[a] = rho[a] + dt * drho[a]
         h_out[a] = h[a] + dt * dh[a]
+
+
+@pnjit
+def kick_velocity(vel, acc, dt):
+    """v += dt a (in place)."""
+    for a in prange(vel.shape[0]):
+        vel[a, 0] += dt * acc[a, 0]
+        vel[a, 1] += dt * acc[a, 1]
+        vel[a, 2] += dt * acc[a, 2]
+
+
+@pnjit
+def kick_density(rho, h, drho, dh, dt):
+    """rho += dt drho, h += dt dh (in place)."""
+    for a in prange(rho.shape[0]):
+        rho[a] += dt * drho[a]
+        h[a] += dt * dh[a]

@@ -130,10 +130,12 @@ def _cell_ids(pos, lo, inv_size, nx, ny, nz, cell):
 
 
 @njit
-def _counting_sort(cell, n_cells, cell_start, order):
+def _counting_sort(cell, n_cells, cell_start, order, slot_order):
     """Stable counting sort of the particles by ``cell``: fills ``order`` and ``cell_start`` (size n_cells+1).
 
-    Serial (O(N + n_cells)) so that ties keep index order whatever the thread count.
+    Serial (O(N + n_cells)) so that ties keep index order whatever the thread count. With ``slot_order``
+    the array ``cell`` is then overwritten in sorted order (``cell[k]`` = cell of slot ``k``), so that the
+    search passes read it sequentially.
     """
     n = cell.shape[0]
     for c in range(n_cells + 1):
@@ -151,6 +153,10 @@ def _counting_sort(cell, n_cells, cell_start, order):
     for c in range(n_cells, 0, -1):
         cell_start[c] = cell_start[c - 1]
     cell_start[0] = 0
+    if slot_order:  # overwrite the cell indices with those of the sorted slots: cell[k] = cell of order[k]
+        for c in range(n_cells):
+            for k in range(cell_start[c], cell_start[c + 1]):
+                cell[k] = c
 
 
 @pnjit
@@ -174,7 +180,7 @@ def _count_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets):
     nyz = ny * nz
     for k in prange(n):
         a = order[k]
-        c = cell[a]
+        c = cell[k]
         ix = c // nyz
         iy = (c // nz) % ny
         iz = c % nz
@@ -223,18 +229,22 @@ _BIT_INDEX = _de_bruijn_table(_DE_BRUIJN)
 _DE_BRUIJN_U64 = np.uint64(_DE_BRUIJN)
 
 
-@njit(inline="always")
+@njit
 def _sort_row(row):
     """Sort ``row`` in place: nothing if sorted (a vectorised check), insertion sort if nearly sorted,
     quicksort if badly shuffled."""
     m = row.shape[0]
+    if m < 2:
+        return
+    later = row[1:]
+    earlier = row[: m - 1]
     descents = 0
-    for i in range(1, m):
-        descents += row[i] < row[i - 1]
+    for i in range(m - 1):
+        descents += later[i] < earlier[i]
     if descents == 0:
         return
     moves = 0
-    budget = 8 * m
+    budget = 32 * m  # Numba's quicksort costs ~25 ns per element on rows of ~100: insertion is cheaper
     for i in range(1, m):
         v = row[i]
         j = i - 1
@@ -249,7 +259,7 @@ def _sort_row(row):
 
 
 @pnjit
-def _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, indices, sort_rows):
+def _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, indices):
     """Write the neighbours of each ``a`` into ``indices[offsets[a]:offsets[a + 1]]``, then sort the row.
 
     Candidates are tested 64 at a time into a bit mask (a vectorised loop, the same float64 test as the
@@ -264,7 +274,7 @@ def _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, ind
     n_bad = 0
     for k in prange(n):
         a = order[k]
-        c = cell[a]
+        c = cell[k]
         ix = c // nyz
         iy = (c // nz) % ny
         iz = c % nz
@@ -302,9 +312,14 @@ def _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, ind
                         bits ^= low
         if p != end:
             n_bad += 1
-        elif sort_rows:
-            _sort_row(indices[start:end])
     return n_bad
+
+
+@pnjit
+def _sort_rows(offsets, indices):
+    """Sort every row of the CSR list in place (rows are usually sorted already: then one cheap check)."""
+    for a in prange(offsets.shape[0] - 1):
+        _sort_row(indices[offsets[a] : offsets[a + 1]])
 
 
 @pnjit
@@ -406,7 +421,7 @@ def cell_order(pos, cell_size: float) -> np.ndarray:
     cell = grid.cell_index(pos)
     order = np.empty(pos.shape[0], dtype=np.int64)
     cell_start = np.empty(grid.n_cells + 1, dtype=np.int64)
-    _counting_sort(cell, grid.n_cells, cell_start, order)
+    _counting_sort(cell, grid.n_cells, cell_start, order, False)
     return order
 
 
@@ -471,7 +486,7 @@ def build_neighbour_list(
     order = buf.order[:n]
     cell_start = buf.cell_start[: grid.n_cells + 1]
     sx, sy, sz = buf.spos[0, :n], buf.spos[1, :n], buf.spos[2, :n]
-    _counting_sort(cell, grid.n_cells, cell_start, order)
+    _counting_sort(cell, grid.n_cells, cell_start, order, True)
     _gather_sorted(pos, order, sx, sy, sz)
 
     r2 = cutoff * cutoff
@@ -479,9 +494,10 @@ def build_neighbour_list(
     m = int(_prefix_sum(offsets))
     buf.indices = _grown(buf.indices, m)
     indices = buf.indices[:m]
-    n_bad = _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, indices, True)
+    n_bad = _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, indices)
     if n_bad:
         raise RuntimeError(f"neighbour search: count and fill passes disagree on {n_bad} rows (a bug)")
+    _sort_rows(offsets, indices)
     return offsets, indices
 
 

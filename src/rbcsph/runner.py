@@ -76,6 +76,9 @@ class Recorder:
             data = read_timeseries(self.out_dir / TIMESERIES)
             n = len(data.get("t", []))
             self.rows = [{k: data[k][i] for k in columns} for i in range(n)]
+            if self.series is not None:  # the series keeps entries before t0 only: write t0 again
+                fields = self.sim.fields()
+                self.series.write(t0, fields.pop("position"), fields)
         else:
             t = self.sim.case.tank
             write_walls_vtk(self.out_dir / "tank.vtu", t.origin, tuple(o + s for o, s in zip(t.origin, t.size)),

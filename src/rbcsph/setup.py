@@ -4,7 +4,8 @@
   ``rho0 * spacing^3``; smoothing length ``h_factor * spacing``; particle radius (for the walls)
   ``spacing / 2`` unless set.
 - Density starts hydrostatic for the standard form: the Tait density of the pressure ``rho0 g (H - z)``,
-  H the top of the particle's block (its free surface). For the modified-pressure form the density starts
+  H the top of the particle's block (its free surface), or the centres of its top layer when the
+  free-surface particles are kept at P = 0 (so that they are consistent with it). For the modified-pressure form the density starts
   at ``rho0`` and the hydrostatic part is carried analytically (eq. 1), so ``P_mod`` starts at 0.
 - ``c0`` defaults to ``c0_factor * sqrt(2 g H_max)``, H_max the largest fluid height above the floor.
 """
@@ -112,6 +113,9 @@ def initial_particles(case: Case, const: Constants, planes: np.ndarray, boxes: n
                          f"or inside an obstacle (first: particle {bad[0]} at {pos[bad[0]].tolist()}); "
                          "check the fluid blocks against the tank and obstacles")
     n = len(pos)
+    if s.free_surface_zero_pressure:
+        # the marked top layer keeps P = 0, so the free surface is at its centres, not dx/2 above them
+        tops = tops - 0.5 * const.spacing
     if s.formulation == "standard":
         rho = hydrostatic_density(np.maximum(tops - pos[:, 2], 0.0), rho0, const.b, const.g, s.gamma)
     else:
@@ -125,7 +129,12 @@ def initial_particles(case: Case, const: Constants, planes: np.ndarray, boxes: n
                          mass=np.full(n, rho0 * const.spacing ** 3), p_fixed=p_fixed)
 
 
-def hydrostatic_reference(case: Case, pos: np.ndarray, const: Constants) -> np.ndarray:
-    """rho0 g (H - z) with H the top of the fluid (largest block top) [Pa]."""
+def free_surface_height(case: Case) -> float:
+    """H of eq. (1): the top of the fluid, or the centres of its top layer when they are kept at P = 0 [m]."""
     top = max(block.hi[2] for block in case.fluid)
-    return case.physics.rho0 * const.g * (top - pos[:, 2])
+    return top - 0.5 * case.spacing if case.solver.free_surface_zero_pressure else top
+
+
+def hydrostatic_reference(case: Case, pos: np.ndarray, const: Constants) -> np.ndarray:
+    """rho0 g (H - z), H from :func:`free_surface_height` [Pa]."""
+    return case.physics.rho0 * const.g * (free_surface_height(case) - pos[:, 2])

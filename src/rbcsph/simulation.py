@@ -4,10 +4,11 @@ One step of the paper's scheme (:meth:`Simulation.step`, integrator ``euler``):
 
 1. neighbour list (cell-linked list; rebuilt only when a particle has moved half the skin);
 2. Shepard density renormalisation, every ``shepard_every`` steps;
-3. pressure from the Tait equation (zero for the free-surface particles marked at t = 0);
-4. which particles need the kernel-gradient correction (support reaching a wall);
-5. rates: continuity, momentum (standard or modified form), smoothing length — one gather loop;
-6. kick: v, rho, h advanced by dt (Euler);
+3. pressure from the Tait equation (zero for the free-surface particles marked at t = 0), and which
+   particles need the kernel-gradient correction (support reaching a wall);
+4. continuity and smoothing-length rates (a gather loop); rho and h advanced by dt;
+5. pressure of the new density; momentum rates (standard or modified form, a second gather loop);
+6. kick: v advanced by dt;
 7. drift with the reflective boundary conditions: the collision engine moves every centre and reflects
    it at the walls (paper section 2);
 8. checks: no NaN, no blow-up; the time advances.
@@ -26,13 +27,14 @@ import numpy as np
 
 from rbcsph import walls
 from rbcsph.config import Case
-from rbcsph.equations import MODIFIED, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC, RateParams, compute_rates
+from rbcsph.equations import (BOTH, CONTINUITY, MODIFIED, MOMENTUM, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC,
+                              RateParams, compute_rates)
 from rbcsph.corrections import shepard_filter
 from rbcsph.errors import CollisionError, SimulationError
-from rbcsph.integrators import kick, predict
+from rbcsph.integrators import kick, kick_density, kick_velocity, predict
 from rbcsph.neighbours import VerletList, cell_order
-from rbcsph.setup import (Constants, check_stability, derived_constants, initial_particles,
-                          wall_arrays)
+from rbcsph.setup import (Constants, check_stability, derived_constants, free_surface_height,
+                          initial_particles, wall_arrays)
 from rbcsph.state import ParticleState, first_invalid, flag_near_walls, update_pressure
 
 #: Particles are re-sorted by cell (memory locality) every this many steps.
@@ -146,11 +148,11 @@ class Simulation:
         flag_near_walls(st.pos, h, self.const.support, self.planes, self.boxes,
                         _CORRECTION_MODE[self.case.solver.kernel_correction], st.correct)
 
-    def _rates(self, vel: np.ndarray, rho: np.ndarray, h: np.ndarray) -> None:
+    def _rates(self, vel: np.ndarray, rho: np.ndarray, h: np.ndarray, mode: int = BOTH) -> None:
         st = self.state
         nb = self.neighbours
         compute_rates(st.pos, vel, rho, st.mass, h, st.p, st.correct, nb.offsets, nb.indices,
-                      self.params, st.drho, st.acc, st.dh, st.corrected)
+                      self.params, st.drho, st.acc, st.dh, st.corrected, mode)
 
     def _shepard(self) -> None:
         st = self.state
@@ -205,9 +207,12 @@ class Simulation:
         self._shepard()
         self._pressure_and_flags(st.rho, st.h)
         t2 = _time.perf_counter()
-        self._rates(st.vel, st.rho, st.h)
+        self._rates(st.vel, st.rho, st.h, CONTINUITY)      # drho, dh at t_n
+        kick_density(st.rho, st.h, st.drho, st.dh, self.dt)
+        self._pressure_and_flags(st.rho, st.h)           # pressure of the new density
+        self._rates(st.vel, st.rho, st.h, MOMENTUM)        # acceleration with rho_{n+1}
         t3 = _time.perf_counter()
-        kick(st.vel, st.rho, st.h, st.acc, st.drho, st.dh, self.dt)
+        kick_velocity(st.vel, st.acc, self.dt)
         t4 = _time.perf_counter()
         self._drift()
         t5 = _time.perf_counter()
@@ -277,7 +282,7 @@ class Simulation:
             "collisions": st.ncoll[order], "kernel_corrected": st.corrected[order].astype(np.int32),
         }
         pos = st.pos[order]
-        top = max(block.hi[2] for block in self.case.fluid)
+        top = free_surface_height(self.case)
         hydro = self.case.physics.rho0 * self.const.g * (top - pos[:, 2])
         if self.case.solver.formulation == "modified":
             out["modified_pressure"] = p[order]

@@ -24,8 +24,8 @@ Rules, exactly as implemented (one particle, one time step)
 1. The velocity ``V`` is constant during the step; free motion takes the centre along the segment
    ``C0 -> C1 = C0 + V dt`` (the paper's :math:`C_0 \to C_1`, "motion without obstacles").
 2. A plane is *crossed* by a segment ``A -> B`` if ``d(A) >= -tol`` and ``d(B) < -tol``, at the parameter
-   ``s = d(A) / (d(A) - d(B))`` in ``[0, 1]`` (``tol = 1e-12`` times the length scale
-   ``r + |A|_1 + |B - A|_1``, so that roundoff on a contact plane is neither a crossing nor missed).
+   ``s = d(A) / (d(A) - d(B))`` in ``[0, 1]`` (``tol = 1e-12`` times the length scale of the step
+   ``r + |C0|_1 + |C1 - C0|_1``, so that roundoff on a contact plane is neither a crossing nor missed).
    A box is *entered* if the segment passes through the inside of its expanded box (slab method, with
    the same tolerance on the depth); ``s`` is the entry parameter and the entry faces are the faces
    whose slab entry parameter equals it (within the tolerance of rule 3).
@@ -35,8 +35,9 @@ Rules, exactly as implemented (one particle, one time step)
    counts as crossing it at ``s = 0`` and is put back on the fluid side; a centre that starts inside
    an expanded box ignores that box for the step.
 3. The earliest crossing ``s_min`` over all planes and boxes is treated first. All walls (planes and box
-   faces) crossed with ``s <= s_min + 1e-9`` are crossed *at the same instant* (an edge or a corner)
-   and are treated together: this counts as **one collision**.
+   faces) crossed with ``s <= s_min + 1e-9`` (``s`` is a fraction of the current segment) are crossed
+   *at the same instant* (an edge or a corner) and are treated together: this counts as
+   **one collision**.
 4. Each wall of that group applies, in turn (planes in row order, then box faces x, y, z), its rule:
 
    - *position*: if the current end point ``E`` (initially ``B``) is behind its contact plane,
@@ -82,7 +83,7 @@ MAX_PASSES = 64
 """Default bound on the number of collision passes for one particle in one step."""
 
 DIST_RTOL = 1e-12
-"""Relative tolerance on signed distances (times ``r + |A|_1 + |B - A|_1`` of the segment)."""
+"""Relative tolerance on signed distances (times ``r + |C0|_1 + |C1 - C0|_1`` of the step)."""
 
 SIMULTANEOUS_TOL = 1e-9
 """Walls whose crossing parameters differ by at most this are hit at the same instant (edge, corner)."""
@@ -126,7 +127,7 @@ def _apply_wall(ex, ey, ez, vx, vy, vz, px, py, pz, nx, ny, nz, radius, cr, cf):
     """One wall's rule (rule 4): reflect the end point if behind, the velocity if moving into the wall."""
     d = signed_distance(ex, ey, ez, px, py, pz, nx, ny, nz, radius)
     if d < 0.0:
-        ex, ey, ez = reflect_point(ex, ey, ez, d, nx, ny, nz, 0.999 * cr)
+        ex, ey, ez = reflect_point(ex, ey, ez, d, nx, ny, nz, cr)
     if vx * nx + vy * ny + vz * nz < 0.0:
         vx, vy, vz = reflect_velocity(vx, vy, vz, nx, ny, nz, cr, cf)
     return ex, ey, ez, vx, vy, vz
@@ -327,7 +328,7 @@ def collide_particles(pos, vel, dt, radius, planes, boxes, cr, cf, max_passes, n
             d = bx * planes[k, 3] + by * planes[k, 4] + bz * planes[k, 5] - offset[k]
             if d < d_min:
                 d_min = d
-        slow = not d_min >= 0.0  # (NaN positions also take the slow path, which keeps them NaN)
+        slow = d_min < 0.0  # (NaN positions stay NaN, on either path)
         for j in range(nbx):
             if _may_enter_box(x0, y0, z0, bx, by, bz, boxes, j, radius):
                 slow = True

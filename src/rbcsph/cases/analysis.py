@@ -16,6 +16,7 @@ import numpy as np
 from rbcsph import walls
 from rbcsph.config import Case
 from rbcsph.io import SnapshotFile
+from rbcsph.setup import free_surface_height
 
 BASE_COLUMNS = ["t", "step", "kinetic_energy", "particles", "max_speed", "particles_outside"]
 BASE_COMMENTS = ["t [s]; step; kinetic_energy [J]; particles [-]; max_speed [m/s]; "
@@ -89,7 +90,7 @@ class HydrostaticAnalysis(GenericAnalysis):
 
         f = sim.fields()
         rho0 = self.case.physics.rho0
-        top = max(b.hi[2] for b in self.case.fluid)
+        top = free_surface_height(self.case)
         hydro = rho0 * sim.const.g * (top - f["position"][:, 2])
         exclude = sim.const.support * sim.const.h0
         errors = pressure_errors(f["position"], f["pressure"], rho0, sim.const.g, top, exclude,

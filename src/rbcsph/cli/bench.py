@@ -19,7 +19,7 @@ def register(app: typer.Typer) -> None:
                                         help="particle counts (repeatable)"),
         steps: int = typer.Option(20, "--steps", help="timed steps per size"),
         warmup: int = typer.Option(5, "--warmup", help="untimed steps first"),
-        threads: list[int] = typer.Option([], "--threads", help="thread counts to compare (repeatable) [default: all]"),
+        threads: list[int] = typer.Option([], "--threads", help="thread counts to compare (repeatable; default: all)"),
         json_out: Optional[Path] = typer.Option(None, "--json", help="write the results to this JSON file"),
         cold: bool = typer.Option(True, "--cold/--no-cold", help="also measure a start with an empty Numba cache"),
     ) -> None:
@@ -38,8 +38,8 @@ def register(app: typer.Typer) -> None:
                 results.append(run_worker(n, steps, warmup, t))
         compile_s = cold_start(thread_list[0]) if cold else None
         table = Table(title="rbcsph bench: dam-break step loop")
-        for col in ("particles", "threads", "step [ms] median (min-max)", "particle-steps/s", "neighbours",
-                    "loops", "walls", "other", "peak MB", "B/particle", "start-up [s]"):
+        for col in ("particles", "threads", "step (ms) median (min-max)", "particle-steps/s", "neighbours",
+                    "loops", "walls", "other", "peak MB", "B/particle", "start-up (s)"):
             table.add_column(col, justify="right")
         for r in results:
             s = r["phase_share"]

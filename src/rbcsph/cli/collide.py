@@ -64,24 +64,24 @@ def _fmt(v) -> str:
 
 
 def collide(
-    radius: Annotated[float, typer.Option("--radius", help="Particle radius r [m].")],
-    dt: Annotated[float, typer.Option("--dt", help="Time step [s].")],
+    radius: Annotated[float, typer.Option("--radius", help="Particle radius r, in m.")],
+    dt: Annotated[float, typer.Option("--dt", help="Time step, in s.")],
     position: Annotated[tuple[float, float, float],
-                        typer.Option("--position", metavar="X Y Z", help="Start centre C0 [m].")],
+                        typer.Option("--position", metavar="X Y Z", help="Start centre C0, in m.")],
     velocity: Annotated[tuple[float, float, float],
-                        typer.Option("--velocity", metavar="VX VY VZ", help="Start velocity V0 [m/s].")],
+                        typer.Option("--velocity", metavar="VX VY VZ", help="Start velocity V0, in m/s.")],
     steps: Annotated[int, typer.Option("--steps", min=1, help="Number of steps.")] = 1,
     cr: Annotated[float, typer.Option("--cr", help="Coefficient of restitution CR in [0, 1].")] = 1.0,
     cf: Annotated[float, typer.Option("--cf", help="Coefficient of friction CF in [0, 1].")] = 0.0,
     box: Annotated[Optional[tuple[float, float, float]],
                    typer.Option("--box", metavar="LX LY LZ",
-                                help="Closed tank [0,LX]x[0,LY]x[0,LZ] [m].")] = None,
+                                help="Closed tank (0..LX) x (0..LY) x (0..LZ), in m.")] = None,
     plane: Annotated[Optional[list[Any]],
                      typer.Option("--plane", metavar="PX PY PZ NX NY NZ",
-                                  help="A wall: a point and its normal towards the fluid (repeatable).")] = None,
+                                  help="A wall: a point (m) and its normal towards the fluid (repeatable).")] = None,
     obstacle: Annotated[Optional[list[Any]],
                         typer.Option("--obstacle", metavar="XMIN YMIN ZMIN XMAX YMAX ZMAX",
-                                     help="A solid box obstacle (repeatable).")] = None,
+                                     help="A solid box obstacle, bounds in m (repeatable).")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="One JSON object per step, one per line.")] = False,
 ) -> None:
     """Move one particle for a few steps against walls with the paper's collision rules (section 2)."""
@@ -100,11 +100,12 @@ def collide(
             typer.echo(json.dumps(rec))
         return
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     table = Table(title=f"One particle, r = {radius:g} m, dt = {dt:g} s, CR = {cr:g}, CF = {cf:g}")
     for name in ("step", "t [s]", "V0 [m/s]", "C0 [m]", "C1 [m] (free)", "Cf [m]", "Vf [m/s]", "coll."):
-        table.add_column(name, justify="right", no_wrap=True)
+        table.add_column(escape(name), justify="right", no_wrap=True)
     for rec in records:
         table.add_row(str(rec["step"]), f"{rec['t']:.4g}", _fmt(rec["v_start"]), _fmt(rec["c_start"]),
                       _fmt(rec["c_free"]), _fmt(rec["c_final"]), _fmt(rec["v_final"]),

@@ -15,14 +15,14 @@ def register(app: typer.Typer) -> None:
     @user_errors
     def run(
         case: str = typer.Argument(..., help="built-in case name (see 'rbcsph cases') or a case file CASE.toml"),
-        out: Optional[Path] = typer.Option(None, "--out", help="output directory [default: runs/<case name>]"),
-        t_end: Optional[float] = typer.Option(None, "--t-end", help="end time [s] (overrides solver.t_end)"),
-        spacing: Optional[float] = typer.Option(None, "--spacing", help="particle spacing [m] for every fluid block"),
+        out: Optional[Path] = typer.Option(None, "--out", help="output directory (default: runs/CASE-NAME)"),
+        t_end: Optional[float] = typer.Option(None, "--t-end", help="end time in s (overrides solver.t_end)"),
+        spacing: Optional[float] = typer.Option(None, "--spacing", help="particle spacing in m for every fluid block"),
         kernel: Optional[str] = typer.Option(None, "--kernel", help="cubic | wendland-c2 | quintic"),
         formulation: Optional[str] = typer.Option(None, "--formulation", help="standard | modified"),
         set_: list[str] = typer.Option([], "--set", help="override any key, e.g. --set solver.dt=5e-5 (repeatable)"),
         resume: Optional[Path] = typer.Option(None, "--resume", help="continue the interrupted run in this directory"),
-        threads: Optional[int] = typer.Option(None, "--threads", help="number of threads [default: all cores]"),
+        threads: Optional[int] = typer.Option(None, "--threads", help="number of threads (default: all cores)"),
         no_figures: bool = typer.Option(False, "--no-figures", help="skip the figures at the end"),
         quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
     ) -> None:

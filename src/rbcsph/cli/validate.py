@@ -41,6 +41,7 @@ def collisions(
         "runs/validation/collisions"),
 ) -> None:
     """Tables I-IX and Figures 1-9: one particle (r = 0.01 m) in a 0.5 m box, dt = 0.25 s, 5 steps."""
+    from rich.markup import escape
     from rich.table import Table
 
     from rbcsph.validation.collisions import MATCH_TOL, QUANTITIES, run_all, write_figures
@@ -51,7 +52,7 @@ def collisions(
         table = Table(title=(f"Table {res.table}: C0 = ({_vec(res.c0)}), V0 = ({_vec(res.v0)}), "
                              f"CR = {res.cr:.2f}, CF = {res.cf:.2f}"), title_justify="left")
         for name in ("t [s]", "", "V0", "C0", "C1", "Cf", "Vf", "coll.", "max |diff|", ""):
-            table.add_column(name, justify="right", no_wrap=True)
+            table.add_column(escape(name), justify="right", no_wrap=True)
         for s in res.steps:
             mark = "[green]ok[/]" if s.ok else "[bold red]DIFFERS[/]"
             table.add_row(f"{s.t:.2f}", "rbcsph", *(_vec(s.computed[q], 3) for q in QUANTITIES),

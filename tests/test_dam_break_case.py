@@ -1,0 +1,93 @@
+"""Whole-case tests of the 3-D dam break (paper 3.2), coarse enough for CI.
+
+Theory/experiment: Martin & Moyce (1952), column of aspect ratio 2 (shipped in rbcsph/data). At 11.4 mm
+spacing (4,000 particles) the front must advance within a band around the experiment up to t = 0.15 s;
+no particle may leave the tank and the count must not change; the output files must be written and be
+readable; an interrupted run resumed from its last snapshot must end exactly where the uninterrupted one
+ends.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from rbcsph.analysis.dam_break import load_reference
+from rbcsph.case_files import load_case
+from rbcsph.config import with_spacing
+from rbcsph.io import SnapshotFile, read_pvd, read_timeseries
+from rbcsph.runner import run_case
+
+COARSE = 0.0114
+
+
+def coarse_case(t_end: float, snapshot_every: float = 0.01):
+    case = with_spacing(load_case("dam-break", [f"solver.t_end={t_end}",
+                                                f"output.snapshot_every={snapshot_every}"]), COARSE)
+    return case
+
+
+@pytest.fixture(scope="module")
+def coarse_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("dam_break")
+    summary = run_case(coarse_case(0.15), out, progress=False, figures=True)
+    return out, summary
+
+
+def test_front_follows_experiment(coarse_run):
+    """The front x(t) stays within 0.25 a of Martin & Moyce for t <= 0.15 s (a = 0.114 m)."""
+    out, summary = coarse_run
+    ts = read_timeseries(out / "timeseries.csv")
+    ref = load_reference()["front"]
+    use = ref["t_s"] <= 0.15
+    sim = np.interp(ref["t_s"][use], ts["t"], ts["front"])
+    diff = sim - ref["x_m"][use]
+    assert use.sum() >= 5
+    assert np.all(np.abs(diff) < 0.25 * 0.114), diff
+    assert ts["front"][-1] > ts["front"][0] + 0.1  # it did advance
+
+
+def test_particles_stay_inside_and_are_counted(coarse_run):
+    out, summary = coarse_run
+    ts = read_timeseries(out / "timeseries.csv")
+    assert np.all(ts["particles"] == 4000)
+    assert np.all(ts["particles_outside"] == 0)
+    assert summary["checks"]["particle_count_constant"] is True
+    assert summary["error"] is None
+
+
+def test_files_are_written(coarse_run):
+    out, _ = coarse_run
+    for name in ("particles.pvd", "snapshots.h5", "timeseries.csv", "summary.json", "dam_break_front.png",
+                 "dam_break_height.png", "dam_break_dimensionless.png", "side_views.png", "dam_break.gif"):
+        assert (out / name).stat().st_size > 0, name
+    entries = read_pvd(out / "particles.pvd")
+    assert len(entries) == 16  # t = 0, 0.01, ..., 0.15
+    meshio = pytest.importorskip("meshio")
+    mesh = meshio.read(out / entries[-1][1])
+    assert mesh.points.shape == (4000, 3)
+    for field in ("velocity", "density", "pressure", "modified_pressure", "smoothing_length"):
+        assert field in mesh.point_data
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["checks"]["comparison_with_martin_moyce_1952"]["front_n_points"] >= 5
+
+
+def test_resume_equals_uninterrupted(tmp_path):
+    """Stop a run after 0.03 s, resume it to 0.05 s: the state equals a run made in one go, bit for bit."""
+    whole = tmp_path / "whole"
+    part = tmp_path / "part"
+    run_case(coarse_case(0.05), whole, progress=False, figures=False)
+    run_case(coarse_case(0.03), part, progress=False, figures=False)
+    run_case(coarse_case(0.05), part, resume=True, progress=False, figures=False)
+    with SnapshotFile(whole / "snapshots.h5", "r") as a, SnapshotFile(part / "snapshots.h5", "r") as b:
+        assert a.steps() == b.steps()
+        _, _, xa = a.read_snapshot()
+        _, _, xb = b.read_snapshot()
+    for key in ("pos", "vel", "rho", "h"):
+        np.testing.assert_array_equal(xa[key], xb[key])
+    ta = read_timeseries(whole / "timeseries.csv")
+    tb = read_timeseries(part / "timeseries.csv")
+    np.testing.assert_array_equal(ta["t"], tb["t"])
+    np.testing.assert_array_equal(ta["front"], tb["front"])
