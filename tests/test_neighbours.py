@@ -137,11 +137,14 @@ def test_lattice_cutoff_just_off_lattice_distances(k, side):
     assert_same(got, kdtree_csr(pos, cutoff))
 
 
-@pytest.mark.parametrize("k", [1, 2, 4, 9])
-def test_lattice_cutoff_exactly_at_lattice_distance_is_excluded(k):
-    """Integer lattice: distances are exact, and a pair at exactly the cutoff is not a neighbour (``<``)."""
+@pytest.mark.parametrize("cutoff", [1.0, 2.0, 3.0])
+def test_lattice_cutoff_exactly_at_lattice_distance_is_excluded(cutoff):
+    """Integer lattice: distances are exact, and a pair at exactly the cutoff is not a neighbour (``<``).
+
+    (The test is ``d^2 < cutoff * cutoff`` in float64: for cutoff = sqrt(2), ``cutoff * cutoff`` rounds to
+    2.0000000000000004 and the pairs at distance sqrt(2) are in; integer cutoffs are exact.)
+    """
     pos = lattice(8)
-    cutoff = float(np.sqrt(k))  # sqrt(k)**2 == k exactly for these k
     got = build_neighbour_list(pos, cutoff)
     assert_same(got, kdtree_csr(pos, cutoff - 1e-9))
     assert_same(got, brute_csr(pos, cutoff))
