@@ -14,6 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
+from rbcsph import neighbours
 from rbcsph.errors import InputError
 from rbcsph.neighbours import (
     NeighbourBuffers,
@@ -126,6 +127,21 @@ def test_all_particles_in_one_cell():
         np.testing.assert_array_equal(indices[offsets[a] : offsets[a + 1]], np.delete(np.arange(600), a))
 
 
+@pytest.mark.parametrize("m, shuffle", [(0, 0), (1, 0), (90, 0), (90, 3), (90, 90), (2000, 2000)])
+def test_row_sort_paths(m, shuffle):
+    """The in-place row sort: sorted (check only), nearly sorted (insertion), shuffled (quicksort fallback)."""
+    from rbcsph.neighbours import _sort_row
+
+    rng = np.random.default_rng(m + shuffle)
+    row = np.sort(rng.choice(10**6, m, replace=False)).astype(np.int32)
+    expected = row.copy()
+    for _ in range(shuffle):  # random transpositions
+        i, j = rng.integers(0, m, 2)
+        row[i], row[j] = row[j], row[i]
+    _sort_row(row)
+    np.testing.assert_array_equal(row, expected)
+
+
 # lattice distances are sqrt(k): k = 1, 2, 3, 4, 5, 6, 8, 9 (sqrt 7 does not occur)
 @pytest.mark.parametrize("k", [1, 2, 3, 4, 5, 6, 8, 9])
 @pytest.mark.parametrize("side", [-1.0, 1.0])
@@ -151,7 +167,7 @@ def test_lattice_cutoff_exactly_at_lattice_distance_is_excluded(cutoff):
 
 
 def test_interior_lattice_neighbour_count():
-    """Spacing 1, radius 2.8: an interior particle has the lattice points with |k|^2 < 7.84, i.e. 92."""
+    """Spacing 1, radius 2.8: an interior particle has the 80 lattice points with 0 < |k|^2 <= 7."""
     pos = lattice(12)
     offsets, _ = build_neighbour_list(pos, 2.8)
     expected = sum(
@@ -162,7 +178,7 @@ def test_interior_lattice_neighbour_count():
         if 0 < i * i + j * j + k * k < 7.84
     )
     centre = (6 * 12 + 6) * 12 + 6
-    assert offsets[centre + 1] - offsets[centre] == expected == 92
+    assert offsets[centre + 1] - offsets[centre] == expected == 80
 
 
 @settings(max_examples=50, deadline=None)
@@ -237,6 +253,7 @@ def test_accepts_non_contiguous_and_float32_input():
         (np.zeros((4, 3)), 0.0),
         (np.zeros((4, 3)), -1.0),
         (np.zeros((4, 3)), np.nan),
+        (np.zeros((4, 3)), 1e-200),
     ],
 )
 def test_bad_input_raises_input_error(pos, cutoff):
@@ -273,7 +290,7 @@ def test_thread_count_does_not_change_the_result():
 def test_cell_order_groups_particles_by_cell_stably():
     rng = np.random.default_rng(17)
     pos = np.concatenate([clustered(rng, 2000), rng.uniform(-12.0, 12.0, (2000, 3))])
-    size = 1.1
+    size = 1.7  # (24 / 1.7)^3 cells: fewer than N + 1024, so the grid is not enlarged
     perm = cell_order(pos, size)
     assert perm.dtype == np.int64
     np.testing.assert_array_equal(np.sort(perm), np.arange(len(pos)))
@@ -312,7 +329,10 @@ def assert_complete(verlet: VerletList, pos: np.ndarray, cutoff: float) -> None:
     assert kdtree_pairs(pos, cutoff * (1 - 1e-12)) <= listed
 
 
-def test_verlet_skin_logic():
+@pytest.mark.parametrize("serial_below", [0, 10**9])
+def test_verlet_skin_logic(serial_below, monkeypatch):
+    """Rebuild exactly when some displacement exceeds (radius - cutoff) / 2, or cutoff > radius."""
+    monkeypatch.setattr(neighbours, "SERIAL_CHECK_BELOW", serial_below)  # parallel and serial checks
     rng = np.random.default_rng(23)
     pos = lattice(10) + rng.uniform(-0.05, 0.05, (1000, 3))
     cutoff, skin = 2.6, 0.2
@@ -346,7 +366,7 @@ def test_verlet_skin_logic():
     v.invalidate()
     assert v.update(shifted, 3.0) and v.n_builds == 5
     assert v.update(shifted[:-1], 3.0) and v.n_builds == 6  # particle count changed
-    assert v.n_updates == 12
+    assert v.n_updates == 11
 
 
 def test_verlet_list_is_complete_along_a_random_walk():

@@ -15,23 +15,27 @@ Algorithm (one build)
 ---------------------
 1. *Bounding box* of the particles (a parallel min/max reduction), computed at every build, so particles
    may be anywhere (negative coordinates too) and the grid follows them.
-2. *Cell grid* over the box, cell size ``s >= r`` (``r`` times ``1 + 1e-8`` so that rounding in the cell
-   index can never put two particles closer than ``r`` two cells apart; it is enlarged further if the grid
-   would have more cells than ``N + 1024``, which bounds its memory for sparse or far-flung particles).
-   Cell ``(ix, iy, iz)`` has the linear index ``(ix * ny + iy) * nz + iz``.
-3. *Counting sort* of the particles by linear cell index (serial, stable: ties keep index order). It gives
-   ``order`` (the particle indices sorted by cell), ``cell_start`` (cell ``c`` holds the sorted slots
-   ``cell_start[c]:cell_start[c + 1]``) and a copy of the positions in sorted order, stored as three
-   contiguous coordinate rows so that the candidate loop reads memory linearly (and vectorises).
-4. *Count pass* (``prange`` over particles): for particle ``a`` in cell ``(ix, iy, iz)``, scan the 3 x 3
-   columns ``(ix + dx, iy + dy)``; in each column the cells ``iz - 1 .. iz + 1`` are consecutive linear
-   indices, hence one contiguous range of sorted slots. Count the candidates with ``d^2 < r^2``.
+2. *Cell grid* over the box, cell size ``s = r (1 + 1e-8) >= r``. The margin exceeds the rounding error of
+   the cell index ``floor((x - lo) / s)`` (about ``3e-16`` times the number of cells along an axis, kept
+   below ``2**24``), so two particles that pass the distance test are never two cells apart. ``s`` is
+   enlarged if the grid would have more than ``N + 1024`` cells (sparse or far-flung particles), which
+   bounds its memory. Cell ``(ix, iy, iz)`` has the linear index ``(ix * ny + iy) * nz + iz``.
+3. *Counting sort* of the particles by linear cell index (serial, O(N + cells), stable: ties keep index
+   order). It gives ``order`` (particle indices sorted by cell: slot ``k`` holds particle ``order[k]``),
+   ``cell_start`` (cell ``c`` holds the slots ``cell_start[c]:cell_start[c + 1]``) and a copy of the
+   positions in slot order as three contiguous coordinate arrays.
+4. *Count pass* (``prange`` over slots): for particle ``a`` in cell ``(ix, iy, iz)``, scan the 3 x 3
+   columns ``(ix + dx, iy + dy)``; in a column the cells ``iz - 1 .. iz + 1`` have consecutive linear
+   indices, hence form one contiguous range of slots (about 60 candidates here), which the loop reads
+   linearly and Numba vectorises. Count the candidates with ``d^2 < r^2``.
 5. *Prefix sum* of the counts into ``offsets``.
-6. *Fill pass* (``prange``): the same scan again, writing each neighbour into row ``a``.
-7. *Row sort*: the 9 ranges are visited in increasing linear cell index and each cell lists its particles
-   in increasing index, so a row is already sorted whenever the particle indices are in cell order (the
-   solver keeps them so by re-sorting its arrays with :func:`cell_order`); otherwise an adaptive insertion
-   sort (quicksort for badly shuffled rows) sorts it in place.
+6. *Fill pass* (``prange`` over slots): the same scan, testing candidates 64 at a time into a bit mask
+   (vectorised like the count), then writing the set bits' particles into row ``a`` (so a rejected
+   candidate costs no branch).
+7. *Row sort* (``prange`` over rows): the 9 ranges are visited in increasing linear cell index and each
+   cell lists its particles in increasing index, so every row comes out sorted when the particle indices
+   are in cell order, which is what :func:`cell_order` gives the solver. Each row is checked (one
+   vectorised pass) and, if needed, sorted in place: insertion sort, quicksort for badly shuffled rows.
 
 Determinism
 -----------
@@ -58,14 +62,14 @@ beyond their support, as SPH kernels do.
 
 Memory (bytes per particle, ``k`` = neighbours per particle within ``R``)
 -------------------------------------------------------------------------
-- neighbour list: ``4 k`` (int32 ``indices``, up to 25 % spare capacity after growth) + 8 (``offsets``);
-- build workspace: 24 (sorted positions) + 8 (``order``) + 4 (cell index) + at most 8 (``cell_start``, at
-  most ``N + 1024`` cells);
+- neighbour list: ``4 k`` (int32 ``indices``; up to 25 % spare capacity after growth) + 8 (``offsets``);
+- build workspace: 24 (positions in slot order) + 8 (``order``) + 4 (cell index) + at most 8
+  (``cell_start``: at most ``N + 1024`` cells);
 - :class:`VerletList`: + 24 (positions at the build).
 
-With spacing 1, cutoff 2.6 and skin 0.2 (``k ~ 91``) this is about 430 B/particle (up to ~520 B with
-spare capacity). Buffers are reused across builds and grow by 25 % when too small; they never shrink.
-Particle indices are int32, so ``N < 2**31``.
+On a lattice of spacing 1 with ``R = 2.6 + 0.2`` an interior particle has ``k = 80`` (78 on average over
+a 100^3 block): about 390 B/particle, 470 B/particle with the spare capacity. Buffers are reused across
+builds and grow by 25 % when too small; they never shrink. Indices are int32, so ``N < 2**31``.
 """
 
 from __future__ import annotations
@@ -87,12 +91,16 @@ __all__ = [
 ]
 
 #: Relative margin added to the cell size, far above the rounding error of the cell index
-#: (about ``1e-16`` times the number of cells along an axis, itself at most ``N + 1024``).
+#: (about ``3e-16`` times the number of cells along an axis, at most MAX_AXIS_CELLS).
 CELL_MARGIN = 1e-8
 #: The grid never has more than ``N + EXTRA_CELLS`` cells (memory bound for sparse particles).
 EXTRA_CELLS = 1024
+#: At most this many cells along one axis (keeps the cell-index rounding error far below CELL_MARGIN).
+MAX_AXIS_CELLS = 2**24
 #: Spare capacity factor when a buffer must grow.
 GROWTH = 1.25
+#: Below this number of particles the Verlet check runs on one thread (a pass costs less than a wake-up).
+SERIAL_CHECK_BELOW = 100_000
 #: Largest number of particles (indices are int32).
 MAX_PARTICLES = 2**31 - 1
 
@@ -123,9 +131,9 @@ def _bounding_box(pos, lo, hi):
 def _cell_ids(pos, lo, inv_size, nx, ny, nz, cell):
     """Linear cell index ``(ix * ny + iy) * nz + iz`` of each particle, ``i_d = floor((x_d - lo_d) / s)``."""
     for i in prange(pos.shape[0]):
-        ix = min(int((pos[i, 0] - lo[0]) * inv_size), nx - 1)
-        iy = min(int((pos[i, 1] - lo[1]) * inv_size), ny - 1)
-        iz = min(int((pos[i, 2] - lo[2]) * inv_size), nz - 1)
+        ix = min(max(int((pos[i, 0] - lo[0]) * inv_size), 0), nx - 1)  # clamped, for safety
+        iy = min(max(int((pos[i, 1] - lo[1]) * inv_size), 0), ny - 1)
+        iz = min(max(int((pos[i, 2] - lo[2]) * inv_size), 0), nz - 1)
         cell[i] = (ix * ny + iy) * nz + iz
 
 
@@ -322,16 +330,25 @@ def _sort_rows(offsets, indices):
         _sort_row(indices[offsets[a] : offsets[a + 1]])
 
 
-@pnjit
-def _count_moved(pos, pos0, lim2):
-    """Number of particles with ``|x - x0|^2 > lim2`` (or not finite): the Verlet-skin check."""
+@njit
+def _moved_in(pos, pos0, lim2, start, stop):
+    """Number of particles ``i`` in ``start:stop`` with ``|x_i - x0_i|^2 > lim2`` (or not finite)."""
     n_moved = 0
-    for i in prange(pos.shape[0]):
+    for i in range(start, stop):
         dx = pos[i, 0] - pos0[i, 0]
         dy = pos[i, 1] - pos0[i, 1]
         dz = pos[i, 2] - pos0[i, 2]
-        if not (dx * dx + dy * dy + dz * dz <= lim2):
-            n_moved += 1
+        n_moved += not (dx * dx + dy * dy + dz * dz <= lim2)
+    return n_moved
+
+
+@pnjit
+def _count_moved(pos, pos0, lim2, n_chunks):
+    """:func:`_moved_in` over all particles, in ``n_chunks`` parallel chunks (an exact integer sum)."""
+    n = pos.shape[0]
+    n_moved = 0
+    for c in prange(n_chunks):
+        n_moved += _moved_in(pos, pos0, lim2, c * n // n_chunks, (c + 1) * n // n_chunks)
     return n_moved
 
 
@@ -398,13 +415,13 @@ def cell_grid(pos, cell_size: float) -> CellGrid:
     if not np.all(np.isfinite(extent)):
         raise InputError(f"the particles span too large a box ({lo} to {hi})")
     size = cell_size * (1.0 + CELL_MARGIN)
-    max_cells = n + EXTRA_CELLS
+    max_cells = min(n + EXTRA_CELLS, 2**31 - 1)  # cell indices are int32
     while True:
         ncell = np.floor(extent / size) + 1.0  # float: no overflow for far-flung particles
         total = float(np.prod(ncell))
-        if total <= max_cells:
+        if total <= max_cells and ncell.max() <= MAX_AXIS_CELLS:
             break
-        size *= max(1.01, (total / max_cells) ** (1.0 / 3.0))
+        size *= max(1.01, (total / max_cells) ** (1.0 / 3.0), ncell.max() / MAX_AXIS_CELLS)
     shape = (int(ncell[0]), int(ncell[1]), int(ncell[2]))
     return CellGrid(origin=lo, cell_size=float(size), shape=shape)
 
@@ -490,6 +507,8 @@ def build_neighbour_list(
     _gather_sorted(pos, order, sx, sy, sz)
 
     r2 = cutoff * cutoff
+    if not r2 > 0.0:  # the count pass relies on d = 0 < r for the particle itself
+        raise InputError(f"cutoff {cutoff} is too small (its square underflows)")
     _count_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets)
     m = int(_prefix_sum(offsets))
     buf.indices = _grown(buf.indices, m)
@@ -538,14 +557,16 @@ class VerletList:
 
     def needs_rebuild(self, pos, cutoff: float) -> bool:
         """Whether the current list may miss a pair closer than ``cutoff`` (one pass, no allocation)."""
+        pos = _as_positions(pos)
         if not self._valid or pos.shape != self._pos0.shape:
             return True
         lim = 0.5 * (self.radius - float(cutoff))
-        if lim < 0.0:
+        if not lim >= 0.0:
             return True
-        if pos.dtype != np.float64 or not pos.flags.c_contiguous:
-            pos = _as_positions(pos)
-        return _count_moved(pos, self._pos0, lim * lim) > 0
+        n = pos.shape[0]
+        if n < SERIAL_CHECK_BELOW:  # cheaper than waking the threads
+            return _moved_in(pos, self._pos0, lim * lim, 0, n) > 0
+        return _count_moved(pos, self._pos0, lim * lim, 64) > 0
 
     def update(self, pos, cutoff: float) -> bool:
         """Make the list valid for ``pos`` and ``cutoff``; return True if it was rebuilt."""
