@@ -1,17 +1,21 @@
 """Benchmark of the neighbour search (``rbcsph.neighbours``).
 
-Times, on a cubic lattice of spacing 1 with the list radius 2.6 + skin 0.2 = 2.8 (about 91 neighbours per
+Times, on a cubic lattice of spacing 1 with the list radius 2.6 + skin 0.2 = 2.8 (80 neighbours per interior
 particle, as for SPH with h ~ 1.3 spacing and support 2h):
 
 - ``build``: one :func:`build_neighbour_list` with reused buffers, particles in cell order (the solver keeps
   them so), the cost of a Verlet rebuild;
-- ``build (shuffled)``: the same with the particles randomly permuted (rows need sorting, memory access is
-  random): what a solver that never re-sorts would pay;
-- ``check``: one :meth:`VerletList.needs_rebuild` (the per-step skin test) after a small motion.
+- ``build (drifted)``: particles sorted, then moved by up to 0.3 spacing (some change cell, so rows need
+  a little sorting): a rebuild some time after the solver last re-sorted;
+- ``build (shuffled)``: the particles randomly permuted (rows need a full sort, memory access is random):
+  what a solver that never re-sorts would pay;
+- ``check``: one :meth:`VerletList.needs_rebuild` (the per-step skin test) after a small motion;
+- ``cell_order``: the permutation that re-sorts drifted particles by cell (the solver then applies it to
+  its arrays, and the next build is a ``build``, not a ``build (drifted)``).
 
-Reports the median of ``--repeats`` runs in ns per particle for each thread count. Usage::
+Reports the median (and min) of ``--repeats`` runs in ns per particle for each thread count. Usage::
 
-    python benchmarks/bench_neighbours.py                     # 32,000 and 1,000,000 particles, 1 and 2 threads
+    python benchmarks/bench_neighbours.py               # 32,000 and 1,000,000 particles, 1 and 2 threads
     python benchmarks/bench_neighbours.py --sizes 32000 --repeats 9 --threads 2
 """
 
@@ -37,39 +41,49 @@ def lattice(n_target: int) -> np.ndarray:
     return np.ascontiguousarray(np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1))
 
 
-def median_time(fn, repeats: int) -> float:
-    """Median wall time of ``fn()`` over ``repeats`` runs (after one warm-up run), in seconds."""
+def timed(fn, repeats: int) -> tuple[float, float]:
+    """(median, min) wall time of ``fn()`` over ``repeats`` runs after one warm-up run, in seconds."""
     fn()
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+    return float(np.median(times)), float(np.min(times))
 
 
 def bench(n_target: int, repeats: int, threads: list[int]) -> None:
     pos = lattice(n_target)
     n = pos.shape[0]
     radius = CUTOFF + SKIN
+    rng = np.random.default_rng(0)
     pos = np.ascontiguousarray(pos[cell_order(pos, radius)])
-    shuffled = np.ascontiguousarray(pos[np.random.default_rng(0).permutation(n)])
+    cases = {
+        "build": pos,
+        "build (drifted)": pos + rng.uniform(-0.3, 0.3, pos.shape),
+        "build (shuffled)": np.ascontiguousarray(pos[rng.permutation(n)]),
+    }
     buffers = NeighbourBuffers()
     offsets, _ = build_neighbour_list(pos, radius, buffers)
-    k = offsets[-1] / n
     verlet = VerletList(SKIN)
     verlet.update(pos, CUTOFF)
     moved = pos + 0.01
-    print(f"N = {n:,} (lattice {round(n ** (1 / 3))}^3), radius {radius}, {k:.1f} neighbours/particle, "
-          f"list + workspace {verlet.nbytes / n:.0f} B/particle")
+    print(
+        f"N = {n:,} (lattice {round(n ** (1 / 3))}^3, spacing 1), radius {CUTOFF} + {SKIN}, "
+        f"{offsets[-1] / n:.1f} neighbours/particle, list + workspace {verlet.nbytes / n:.0f} B/particle"
+    )
+    print("  ns per particle, median (min) of", repeats, "runs")
     for t in threads:
         numba.set_num_threads(t)
-        t_build = median_time(lambda: build_neighbour_list(pos, radius, buffers), repeats)
-        t_shuf = median_time(lambda: build_neighbour_list(shuffled, radius, buffers), repeats)
-        t_check = median_time(lambda: verlet.needs_rebuild(moved, CUTOFF), max(repeats, 21))
-        print(f"  {t} thread(s): build {1e9 * t_build / n:8.1f} ns/particle   "
-              f"build (shuffled) {1e9 * t_shuf / n:8.1f} ns/particle   "
-              f"check {1e9 * t_check / n:6.2f} ns/particle")
+        cols = []
+        for name, p in cases.items():
+            med, low = timed(lambda p=p: build_neighbour_list(p, radius, buffers), repeats)
+            cols.append(f"{name} {1e9 * med / n:7.1f} ({1e9 * low / n:6.1f})")
+        med, low = timed(lambda: verlet.needs_rebuild(moved, CUTOFF), max(repeats, 21))
+        cols.append(f"check {1e9 * med / n:5.2f} ({1e9 * low / n:5.2f})")
+        med, low = timed(lambda: cell_order(cases["build (drifted)"], radius), repeats)
+        cols.append(f"cell_order {1e9 * med / n:5.1f} ({1e9 * low / n:5.1f})")
+        print(f"  {t} thread(s): " + "   ".join(cols))
 
 
 def main() -> None:

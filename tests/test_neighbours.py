@@ -129,7 +129,7 @@ def test_all_particles_in_one_cell():
 
 @pytest.mark.parametrize("m, shuffle", [(0, 0), (1, 0), (90, 0), (90, 3), (90, 90), (2000, 2000)])
 def test_row_sort_paths(m, shuffle):
-    """The in-place row sort: sorted (check only), nearly sorted (insertion), shuffled (quicksort fallback)."""
+    """The in-place row sort: sorted (a check), nearly sorted (insertion), shuffled (quicksort fallback)."""
     from rbcsph.neighbours import _sort_row
 
     rng = np.random.default_rng(m + shuffle)
@@ -295,6 +295,8 @@ def test_cell_order_groups_particles_by_cell_stably():
     assert perm.dtype == np.int64
     np.testing.assert_array_equal(np.sort(perm), np.arange(len(pos)))
     grid = cell_grid(pos, size)
+    np.testing.assert_array_equal(grid.origin, pos.min(axis=0))  # the box is the particles' box
+    assert np.all(grid.origin + grid.cell_size * np.array(grid.shape) > pos.max(axis=0))
     # the grid's cell index, checked against an independent numpy evaluation
     ijk = np.minimum(np.floor((pos - grid.origin) * (1.0 / grid.cell_size)).astype(np.int64),
                      np.array(grid.shape) - 1)
@@ -393,6 +395,24 @@ def test_verlet_reorder_then_invalidate():
     v.invalidate()
     assert v.update(pos, 0.8)
     assert_same((v.offsets, v.indices), kdtree_csr(pos, v.radius))
+
+
+def test_order_for_rebuild_gives_the_build_its_own_cell_order():
+    rng = np.random.default_rng(37)
+    pos = rng.uniform(-4.0, 4.0, (3000, 3))
+    v = VerletList(0.2)
+    for step in range(6):
+        perm = v.order_for_rebuild(pos, 0.7)
+        if perm is not None:
+            pos = pos[perm]
+            assert v.update(pos, 0.7)
+            n = len(pos)
+            np.testing.assert_array_equal(v.buffers.order[:n], np.arange(n))  # rows needed no sort
+        else:
+            assert not v.update(pos, 0.7)
+        assert_complete(v, pos, 0.7)
+        pos = pos + rng.uniform(-0.04, 0.04, pos.shape)
+    assert 1 < v.n_builds < 6
 
 
 @pytest.mark.parametrize("n", [0, 1])

@@ -333,11 +333,13 @@ def _sort_rows(offsets, indices):
 @njit
 def _moved_in(pos, pos0, lim2, start, stop):
     """Number of particles ``i`` in ``start:stop`` with ``|x_i - x0_i|^2 > lim2`` (or not finite)."""
+    x = pos[start:stop]  # slices indexed from 0: no negative-index wrap, so the loop vectorises
+    x0 = pos0[start:stop]
     n_moved = 0
-    for i in range(start, stop):
-        dx = pos[i, 0] - pos0[i, 0]
-        dy = pos[i, 1] - pos0[i, 1]
-        dz = pos[i, 2] - pos0[i, 2]
+    for i in range(x.shape[0]):
+        dx = x[i, 0] - x0[i, 0]
+        dy = x[i, 1] - x0[i, 1]
+        dz = x[i, 2] - x0[i, 2]
         n_moved += not (dx * dx + dy * dy + dz * dz <= lim2)
     return n_moved
 
@@ -513,7 +515,8 @@ def build_neighbour_list(
     m = int(_prefix_sum(offsets))
     buf.indices = _grown(buf.indices, m)
     indices = buf.indices[:m]
-    n_bad = _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, indices)
+    with np.errstate(over="ignore"):  # only matters under NUMBA_DISABLE_JIT: the uint64 product wraps
+        n_bad = _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, indices)
     if n_bad:
         raise RuntimeError(f"neighbour search: count and fill passes disagree on {n_bad} rows (a bug)")
     _sort_rows(offsets, indices)
@@ -530,7 +533,8 @@ class VerletList:
     since the last build (``skin / 2`` for an unchanged cutoff); see the module docstring for the proof.
 
     It never reorders particles: the solver may call :func:`cell_order` (with ``cell_size=radius``),
-    permute its arrays, then call :meth:`invalidate`.
+    permute its arrays, then call :meth:`invalidate`; :meth:`order_for_rebuild` does this when a rebuild
+    is due, so that every build finds the particles in its own cell order.
 
     Attributes: ``offsets`` (int64, N + 1), ``indices`` (int32), ``radius`` (list radius of the last
     build), ``cutoff`` (cutoff of the last build), ``n_builds``, ``n_updates`` (calls to ``update``).
@@ -567,6 +571,22 @@ class VerletList:
         if n < SERIAL_CHECK_BELOW:  # cheaper than waking the threads
             return _moved_in(pos, self._pos0, lim * lim, 0, n) > 0
         return _count_moved(pos, self._pos0, lim * lim, 64) > 0
+
+    def order_for_rebuild(self, pos, cutoff: float) -> np.ndarray | None:
+        """If the list needs a rebuild, invalidate it and return the cell order for that build, else None.
+
+        The recommended loop, which keeps every build's rows sorted at no cost (the cost of applying
+        ``perm`` to the state arrays is far below that of sorting rows after particles drift)::
+
+            perm = verlet.order_for_rebuild(pos, cutoff)
+            if perm is not None:
+                pos, vel, rho = pos[perm], vel[perm], rho[perm]  # ... every per-particle array
+            verlet.update(pos, cutoff)
+        """
+        if not self.needs_rebuild(pos, cutoff):
+            return None
+        self.invalidate()
+        return cell_order(pos, float(cutoff) + self.skin)
 
     def update(self, pos, cutoff: float) -> bool:
         """Make the list valid for ``pos`` and ``cutoff``; return True if it was rebuilt."""
