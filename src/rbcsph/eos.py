@@ -39,8 +39,15 @@ def tait_density(p, rho0, b, gamma):
 
 @njit(inline="always")
 def local_sound_speed(rho, rho0, c0, gamma):
-    """c = c0 (rho/rho0)^((gamma−1)/2), the sound speed of the Tait fluid at density rho  [m/s]."""
-    return c0 * (rho / rho0) ** (0.5 * (gamma - 1.0))
+    """c = c0 (rho/rho0)^((gamma−1)/2), the sound speed of the Tait fluid at density rho  [m/s].
+
+    For the usual gamma = 7 the power is a cube, computed by multiplication (this is evaluated for every
+    approaching pair of the artificial viscosity, where a general power costs as much as the rest).
+    """
+    x = rho / rho0
+    if gamma == 7.0:
+        return c0 * x * x * x
+    return c0 * x ** (0.5 * (gamma - 1.0))
 
 
 def hydrostatic_density(depth, rho0: float, b: float, g: float, gamma: float = 7.0):

@@ -171,7 +171,12 @@ def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drh
                 if prm.ap_epsilon > 0.0:
                     rab = ra + artificial_pressure_coefficient(pb, rhob, prm.ap_epsilon)
                     fab = kernel_w(kid, r, hab) / kernel_w(kid, prm.ap_dp, hab)
-                    coef -= mb * rab * fab ** prm.ap_n
+                    if prm.ap_n == 4.0:  # Monaghan's n = 4 by multiplication (a power is slow)
+                        fab2 = fab * fab
+                        fn = fab2 * fab2
+                    else:
+                        fn = fab ** prm.ap_n
+                    coef -= mb * rab * fn
             # laminar viscosity of eq. (4): 2 nu m_b (x_ab . gradW) / (rho_b (r^2 + eta^2)) v_ab
             visc = 2.0 * prm.nu * mb * xdotg / (rhob * (r2 + eta2))
             sx += coef * gx + visc * vbx

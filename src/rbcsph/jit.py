@@ -20,7 +20,9 @@ import numba
 
 PARALLEL = os.environ.get("RBCSPH_SERIAL", "0") not in ("1", "true", "yes")
 
-_COMMON = dict(cache=True, nogil=True, error_model="numpy")
+# Numba's cache does not record whether a function was compiled with parallel=True: a serial run would
+# load the parallel build (and the reverse can crash). So the serial switch also switches the cache off.
+_COMMON = dict(cache=PARALLEL, nogil=True, error_model="numpy")
 
 
 def njit(*args, **kwargs):

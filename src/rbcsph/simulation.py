@@ -136,11 +136,13 @@ class Simulation:
     # ----------------------------------------------------------------------------------------------
     def _refresh_neighbours(self) -> None:
         st = self.state
+        cutoff = self.const.support * float(st.h.max())
         if self.step_count % REORDER_EVERY == 0:
-            perm = cell_order(st.pos, self.const.support * float(st.h.max()))
-            st.permute(perm)
+            # same cell size as the list build, so that rows come out sorted without work; the schedule
+            # depends on the step number only, so that a resumed run re-sorts exactly when the original did
+            st.permute(cell_order(st.pos, cutoff + self.neighbours.skin))
             self.neighbours.invalidate()
-        self.neighbours.update(st.pos, self.const.support * float(st.h.max()))
+        self.neighbours.update(st.pos, cutoff)
 
     def _pressure_and_flags(self, rho: np.ndarray, h: np.ndarray) -> None:
         st = self.state
