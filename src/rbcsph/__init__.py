@@ -7,3 +7,21 @@ are spheres, Newton's restitution law with coefficients CR and CF) and the SPH s
 """
 
 __version__ = "0.1.0"
+
+# The Python interface (rbcsph.api), imported on first use so that 'import rbcsph' stays cheap.
+_API = ("load_case", "run", "Results", "Simulation", "ProbeSampler", "Case", "Tank", "FluidBlock",
+        "BoxObstacle", "Plane", "Physics", "Solver", "ArtificialViscosity", "ArtificialPressure", "DeltaSPH",
+        "Output", "Probes", "GaugeProbe", "PressureProbe", "with_spacing", "builtin_cases", "case_to_toml",
+        "validate_case", "RbcsphError", "InputError", "SimulationError", "CollisionError")
+__all__ = ["__version__", *_API]
+
+
+def __getattr__(name):
+    if name in _API:
+        from rbcsph import api
+        return getattr(api, name)
+    raise AttributeError(f"module 'rbcsph' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_API))

@@ -6,6 +6,8 @@
   modified pressure, smoothing length, ...), every ``output.snapshot_every`` seconds;
 - ``snapshots.h5``: the same instants, with every array needed to resume (``--resume``);
 - ``timeseries.csv``: every ``output.timeseries_every`` seconds (columns depend on the case kind);
+- ``probes.csv``: the case's gauges and pressure probes every ``probes.every`` seconds, when it has any
+  (see :mod:`rbcsph.probes`);
 - ``summary.json``: inputs, steps, wall time, particle-steps per second and the case's checks;
 - the figures of the case kind (see :mod:`rbcsph.cases.analysis`).
 
@@ -31,11 +33,13 @@ from rbcsph.config import Case
 from rbcsph.errors import InputError, RbcsphError
 from rbcsph.io import ParaViewSeries, SnapshotFile, TimeSeriesWriter, write_walls_vtk
 from rbcsph.jit import set_threads
+from rbcsph.probes import ProbeSampler
 from rbcsph.simulation import Simulation
 
 SUMMARY = "summary.json"
 SNAPSHOTS = "snapshots.h5"
 TIMESERIES = "timeseries.csv"
+PROBES = "probes.csv"
 
 
 def _every(interval: float, dt: float) -> int:
@@ -53,6 +57,7 @@ class Recorder:
     snapshots: SnapshotFile | None = None
     timeseries: TimeSeriesWriter | None = None
     rows: list[dict] = field(default_factory=list)
+    probes: TimeSeriesWriter | None = None
 
     def __post_init__(self):
         case = self.sim.case
@@ -71,6 +76,12 @@ class Recorder:
         self.timeseries = TimeSeriesWriter(self.out_dir / TIMESERIES, columns, append=self.resume,
                                            resume_time=t0 if self.resume else None,
                                            comments=self.analysis.column_comments())
+        self.probe_sampler = ProbeSampler(case)
+        self.probe_every = _every(case.probes.every, self.sim.dt)
+        if len(self.probe_sampler):
+            self.probes = TimeSeriesWriter(self.out_dir / PROBES, self.probe_sampler.columns(),
+                                           append=self.resume, resume_time=t0 if self.resume else None,
+                                           comments=self.probe_sampler.column_comments())
         if self.resume:
             from rbcsph.io import read_timeseries
             data = read_timeseries(self.out_dir / TIMESERIES)
@@ -91,6 +102,8 @@ class Recorder:
             row = self.analysis.sample(sim)
             self.rows.append(row)
             self.timeseries.write_row(row)
+        if self.probes is not None and step % self.probe_every == 0:  # before the snapshot, as the time series
+            self.probes.write_row(self.probe_sampler.sample(sim))
         if step % self.snap_every == 0 and not (self.resume and step == self._resume_step):
             self.write_snapshot(sim)
 
@@ -106,7 +119,7 @@ class Recorder:
             self.snapshots.write_snapshot(sim.step_count, sim.time, arrays)
 
     def close(self) -> None:
-        for f in (self.series, self.snapshots, self.timeseries):
+        for f in (self.series, self.snapshots, self.timeseries, self.probes):
             if f is not None:
                 f.close()
 
@@ -174,6 +187,7 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
                 "particle_steps_per_s": sim.state.n * steps / wall if wall > 0 and steps else None,
                 "neighbour_builds": sim.neighbours.n_builds, "phase_times_s": sim.timers.as_dict()},
         "error": error,
+        "probes_csv": str(out_dir / PROBES) if recorder.probes is not None else None,
     }
     if error is None:
         do_figures = case.output.figures if figures is None else figures

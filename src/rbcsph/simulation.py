@@ -35,7 +35,8 @@ from rbcsph.integrators import kick, kick_density, kick_velocity, predict
 from rbcsph.neighbours import VerletList, cell_order
 from rbcsph.setup import (Constants, check_stability, derived_constants, free_surface_height,
                           initial_particles, wall_arrays)
-from rbcsph.state import ParticleState, first_invalid, flag_near_walls, update_pressure
+from rbcsph.state import (ParticleState, fastest, first_invalid, flag_near_walls, freeze_marked_density,
+                          update_pressure)
 
 #: Particles are re-sorted by cell (memory locality) every this many steps.
 REORDER_EVERY = 100
@@ -155,6 +156,8 @@ class Simulation:
         nb = self.neighbours
         compute_rates(st.pos, vel, rho, st.mass, h, st.p, st.correct, nb.offsets, nb.indices,
                       self.params, st.drho, st.acc, st.dh, st.corrected, mode)
+        if mode != MOMENTUM and self.case.solver.free_surface_zero_pressure:
+            freeze_marked_density(st.drho, st.dh, rho, rho, st.p_fixed)
 
     def _shepard(self) -> None:
         st = self.state
@@ -164,6 +167,7 @@ class Simulation:
             nb = self.neighbours
             shepard_filter(st.pos, st.rho, st.mass, st.h, nb.offsets, nb.indices, self.const.kid,
                            self.const.support, out)
+            freeze_marked_density(st.drho, st.dh, st.rho, out, st.p_fixed)
             st.rho[:] = out
 
     def _drift(self) -> None:
@@ -181,11 +185,10 @@ class Simulation:
         st = self.state
         bad = first_invalid(st.pos, st.vel, st.rho, st.h)
         if bad < 0:
-            speed2 = np.einsum("ij,ij->i", st.vel, st.vel) if self.step_count % 10 == 0 else None
-            if speed2 is None or speed2.max() <= (BLOWUP_SPEED * self.const.c0) ** 2:
+            bad, speed2 = fastest(st.vel)
+            if speed2 <= (BLOWUP_SPEED * self.const.c0) ** 2:
                 return
-            bad = int(np.argmax(speed2))
-            what = f"speed {math.sqrt(speed2[bad]):.4g} m/s above {BLOWUP_SPEED} c0 (blow-up)"
+            what = f"speed {math.sqrt(speed2):.4g} m/s above {BLOWUP_SPEED} c0 (blow-up)"
         else:
             what = "a non-finite or non-positive value (NaN/inf, density or h <= 0)"
         raise SimulationError(

@@ -135,3 +135,33 @@ def max_displacement_sq(pos, pos_ref):
         dz = pos[a, 2] - pos_ref[a, 2]
         best = max(best, dx * dx + dy * dy + dz * dz)
     return best
+
+
+@pnjit
+def fastest(vel):
+    """(index, speed^2) of the fastest particle (a reduction without allocation); (-1, 0) if none."""
+    best = 0.0
+    for a in prange(vel.shape[0]):
+        best = max(best, vel[a, 0] * vel[a, 0] + vel[a, 1] * vel[a, 1] + vel[a, 2] * vel[a, 2])
+    idx = -1
+    for a in range(vel.shape[0]):
+        if vel[a, 0] * vel[a, 0] + vel[a, 1] * vel[a, 1] + vel[a, 2] * vel[a, 2] == best:
+            idx = a
+            break
+    return idx, best
+
+
+@pnjit
+def freeze_marked_density(drho, dh, rho, rho_new, p_fixed):
+    """For the marked free-surface particles (pressure held at 0): no density or h rate, and
+    ``rho_new`` (e.g. the Shepard-filtered density) replaced by ``rho``; the others untouched.
+
+    A marked particle's density has no restoring force (its pressure does not depend on it), so left to
+    the continuity equation it drifts without bound: in the paper's dam break one reached a negative
+    density when the jet hit the far wall (t = 0.26 s, measured). It is therefore held at its initial value.
+    """
+    for a in prange(drho.shape[0]):
+        if p_fixed[a]:
+            drho[a] = 0.0
+            dh[a] = 0.0
+            rho_new[a] = rho[a]

@@ -2,6 +2,8 @@
 
 - ``rbcsph validate collisions [--out DIR]``: Tables I-IX and Figures 1-9 (section 2), the collision
   engine against the printed results; exit status 0 if every value and collision count matches.
+- ``rbcsph validate dam-break [--cases ...] [--spacings ...] [--out DIR]``: resolution study of the dam
+  break against Martin & Moyce (1952), for one or more option sets.
 """
 
 from __future__ import annotations
@@ -78,3 +80,24 @@ def collisions(
 def register(app: typer.Typer) -> None:
     """Add the ``validate`` command group to the main app."""
     app.add_typer(validate_app, name="validate")
+
+
+@validate_app.command("dam-break")
+@user_errors
+def dam_break(
+    cases: Annotated[list[str], typer.Option("--cases", help="Option sets (built-in case names), repeatable.")] = [
+        "dam-break", "dam-break-modern"],
+    spacings: Annotated[list[float], typer.Option("--spacings", help="Particle spacings in m, repeatable.")] = [
+        0.0114, 0.0076, 0.0057],
+    out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("runs/validation/dam-break"),
+    t_end: Annotated[float | None, typer.Option("--t-end", help="End time in s (default: the case's).")] = None,
+    reuse: Annotated[bool, typer.Option("--reuse/--no-reuse", help="Keep finished runs with the same inputs.")] = True,
+) -> None:
+    """Resolution study of the dam break against Martin & Moyce (1952): runs, table, figures."""
+    from rbcsph.validation.dam_break_study import resolution_study
+
+    results = resolution_study(list(cases), list(spacings), out, t_end=t_end, reuse=reuse)
+    _console().print((out / "study.md").read_text())
+    _console().print(f"figures and study.json in {out}/")
+    if not all(r["finished"] for r in results):
+        raise typer.Exit(1)

@@ -1,0 +1,215 @@
+r"""Probes: water-height gauges and pressure probes, sampled from the particles into ``probes.csv``.
+
+A probe reads the particles of one instant; it is evaluated only every ``probes.every`` seconds (not every
+step), so it uses plain NumPy over all particles (one pass per probe) and a small Numba sum for the kernel.
+
+**Water-height gauge** at ``(x, y)`` (:func:`gauge_height`), the rule as implemented:
+
+1. the *column*: the particles whose centre is within a horizontal distance of one spacing ``dx`` (the
+   smallest initial spacing of the case) of ``(x, y)``, sorted by height;
+2. the *floor* under the gauge: the highest solid surface at ``(x, y)``: the tank floor, the top face of a
+   box obstacle whose footprint covers ``(x, y)``, or an extra plane facing up (normal with a positive z
+   component) at that point; particles below the floor (under an overhanging obstacle) are ignored;
+3. walking up from the floor, a particle belongs to the water connected to the floor while its centre is at
+   most ``2 dx`` above the previous one (the first: above the floor); the first gap larger than ``2 dx``
+   ends the water, so droplets and splashes above it do not count;
+4. the reading is the highest connected centre plus ``dx/2`` (the top of its particle), given as a height
+   above the tank floor ``z = tank.origin[2]`` [m]; **NaN** when no particle is connected to the floor
+   (dry gauge). For the lattice of a still block of depth D this gives D exactly.
+
+**Pressure probe** at a point (inside the fluid, or on a tank wall or an obstacle face)
+(:func:`pressure_at`): the SPH interpolation of the particles' gauge pressure with Shepard normalisation,
+
+.. math:: P(\mathbf{x}) = \frac{\sum_b (m_b/\rho_b)\, P_b\, W(\mathbf{x} - \mathbf{x}_b, h_b)}
+                              {\sum_b (m_b/\rho_b)\, W(\mathbf{x} - \mathbf{x}_b, h_b)}
+
+with the run's kernel and each particle's own smoothing length. On a wall half the support is empty (there
+are no wall particles in this method); the normalisation makes a constant field exact there, and a linear
+field is read exactly, but at the kernel-weighted mean position of the particles in reach, which on a wall
+lies inside the fluid: measured on the still-water lattice with h = 1.2 dx, 0.59 dx from the floor with the
+cubic spline, 0.57 dx with Wendland C2, 0.70 dx with the quintic. A hydrostatic floor reading is therefore
+low by ``rho0 g`` times that distance: 6 % of ``rho0 g H`` with 10 particles over the depth H, 1.5 % with 40
+(the paper's dam break). Inside the fluid, away from walls and the free surface, the lattice reading is
+hydrostatic to 1e-4. Particles hidden from the point by a box
+obstacle (the segment from the point to the particle crosses the inside of the box) are left out, so a
+probe on one face of a thin obstacle does not read the water behind it. **NaN** when no particle is within
+the support (dry). Pressures are the gauge pressure of :meth:`rbcsph.simulation.Simulation.fields`
+(``pressure``, Pa), so 0 at the free surface.
+
+:class:`ProbeSampler` samples every probe of a case into one row: ``t`` then one column per probe, named by
+the probe's ``name``, in the order gauges then pressure probes of the case file.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rbcsph.config import Case
+from rbcsph.jit import njit
+from rbcsph.kernels import kernel_info, kernel_w
+
+#: A gap in a gauge's column larger than this many spacings ends the water connected to the floor.
+GAUGE_GAP = 2.0
+#: Horizontal radius of a gauge's column, in spacings.
+GAUGE_RADIUS = 1.0
+
+
+# --------------------------------------------------------------------------------------------------
+# Water-height gauge
+# --------------------------------------------------------------------------------------------------
+def floor_under(x: float, y: float, floor_z: float, boxes: np.ndarray | None = None,
+                planes: np.ndarray | None = None) -> float:
+    """The highest solid surface at ``(x, y)``: ``floor_z``, the top of a box covering the point, or an
+    upward-facing plane (rows ``[px, py, pz, nx, ny, nz]`` with ``nz > 0``) there [m]."""
+    floor = float(floor_z)
+    if boxes is not None:
+        for xmin, ymin, _, xmax, ymax, zmax in np.asarray(boxes, dtype=float).reshape(-1, 6):
+            if xmin <= x <= xmax and ymin <= y <= ymax:
+                floor = max(floor, float(zmax))
+    if planes is not None:
+        for px, py, pz, nx, ny, nz in np.asarray(planes, dtype=float).reshape(-1, 6):
+            if nz > 1e-12:
+                floor = max(floor, float(pz - (nx * (x - px) + ny * (y - py)) / nz))
+    return floor
+
+
+def gauge_height(pos: np.ndarray, x: float, y: float, spacing: float, floor_z: float = 0.0,
+                 boxes: np.ndarray | None = None, planes: np.ndarray | None = None) -> float:
+    """Free-surface height at ``(x, y)`` above ``floor_z`` (the tank floor) [m]; NaN if dry.
+
+    The rule is in the module docstring: the highest centre within one ``spacing`` horizontally that is
+    connected to the floor under the gauge (:func:`floor_under`) by gaps of at most 2 spacings, plus
+    ``spacing/2``.
+    """
+    pos = np.asarray(pos, dtype=float)
+    near = (pos[:, 0] - x) ** 2 + (pos[:, 1] - y) ** 2 <= (GAUGE_RADIUS * spacing) ** 2
+    floor = floor_under(x, y, floor_z, boxes, planes)
+    z = np.sort(pos[near, 2])
+    z = z[z >= floor]
+    if len(z) == 0:
+        return math.nan
+    steps = np.diff(np.concatenate(([floor], z)))
+    gaps = np.flatnonzero(steps > GAUGE_GAP * spacing)
+    top = len(z) if len(gaps) == 0 else gaps[0]  # number of connected centres
+    if top == 0:
+        return math.nan
+    return float(z[top - 1] + 0.5 * spacing - floor_z)
+
+
+# --------------------------------------------------------------------------------------------------
+# Pressure probe
+# --------------------------------------------------------------------------------------------------
+@njit
+def _shepard_sums(px, py, pz, pos, vol, p, h, idx, kid, support):
+    """(sum V_b P_b W_b, sum V_b W_b) over the candidate particles ``idx``."""
+    num = 0.0
+    den = 0.0
+    for k in range(idx.shape[0]):
+        b = idx[k]
+        dx = px - pos[b, 0]
+        dy = py - pos[b, 1]
+        dz = pz - pos[b, 2]
+        r2 = dx * dx + dy * dy + dz * dz
+        cut = support * h[b]
+        if r2 < cut * cut:
+            w = vol[b] * kernel_w(kid, math.sqrt(r2), h[b])
+            num += w * p[b]
+            den += w
+    return num, den
+
+
+def _hidden_by_boxes(point: np.ndarray, pos: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """Mask of the particles whose segment to ``point`` crosses the inside of a box (slab test)."""
+    hidden = np.zeros(len(pos), dtype=bool)
+    d = pos - point
+    for box in boxes:
+        lo, hi = box[:3], box[3:]
+        t0 = np.zeros(len(pos))
+        t1 = np.ones(len(pos))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for i in range(3):
+                a = (lo[i] - point[i]) / d[:, i]
+                b = (hi[i] - point[i]) / d[:, i]
+                parallel = d[:, i] == 0.0
+                inside = (point[i] > lo[i]) & (point[i] < hi[i])
+                a = np.where(parallel, np.where(inside, -np.inf, np.inf), a)
+                b = np.where(parallel, np.where(inside, np.inf, -np.inf), b)
+                t0 = np.maximum(t0, np.minimum(a, b))
+                t1 = np.minimum(t1, np.maximum(a, b))
+        hidden |= t1 - t0 > 1e-9
+    return hidden
+
+
+def pressure_at(point, pos: np.ndarray, pressure: np.ndarray, volume: np.ndarray, h: np.ndarray,
+                kernel: str = "cubic", boxes: np.ndarray | None = None) -> float:
+    """Shepard-normalised SPH interpolation of ``pressure`` at ``point`` [Pa]; NaN if no particle is in reach.
+
+    ``volume`` is m_b / rho_b per particle, ``h`` the smoothing lengths, ``kernel`` a name of
+    :data:`rbcsph.kernels.KERNELS`; particles hidden from the point by one of ``boxes`` (rows
+    ``[xmin, ymin, zmin, xmax, ymax, zmax]``) are left out (module docstring).
+    """
+    info = kernel_info(kernel)
+    point = np.asarray(point, dtype=float)
+    pos = np.asarray(pos, dtype=float)
+    if len(pos) == 0:
+        return math.nan
+    reach = info.support * float(np.max(h))
+    idx = np.flatnonzero(np.einsum("ij,ij->i", pos - point, pos - point) < reach * reach)
+    if boxes is not None and len(boxes) and len(idx):
+        idx = idx[~_hidden_by_boxes(point, pos[idx], np.asarray(boxes, dtype=float).reshape(-1, 6))]
+    num, den = _shepard_sums(point[0], point[1], point[2], np.ascontiguousarray(pos),
+                             np.ascontiguousarray(volume, dtype=float), np.ascontiguousarray(pressure, dtype=float),
+                             np.ascontiguousarray(h, dtype=float), idx.astype(np.int64), info.kid, info.support)
+    return float(num / den) if den > 0.0 else math.nan
+
+
+# --------------------------------------------------------------------------------------------------
+# Sampling all probes of a case
+# --------------------------------------------------------------------------------------------------
+class ProbeSampler:
+    """Samples every probe of a case (gauges, then pressure probes) into one row of ``probes.csv``.
+
+    >>> sampler = ProbeSampler(case)          # doctest: +SKIP
+    >>> sampler.sample(sim)                   # doctest: +SKIP
+    {'t': 0.0, 'h_x0.20': nan, 'p_front': nan}
+    """
+
+    def __init__(self, case: Case):
+        self.case = case
+        self.gauges = case.probes.gauges
+        self.pressure_probes = case.probes.pressure
+
+    def __len__(self) -> int:
+        return len(self.gauges) + len(self.pressure_probes)
+
+    def columns(self) -> list[str]:
+        """``t`` then the probe names."""
+        return ["t"] + [g.name for g in self.gauges] + [p.name for p in self.pressure_probes]
+
+    def column_comments(self) -> list[str]:
+        """Units and rules, for the comment lines of ``probes.csv``."""
+        lines = ["t [s]; gauges: free-surface height above the tank floor [m], NaN if dry; pressure probes: "
+                 "gauge pressure [Pa], Shepard-interpolated, NaN if dry (rules in rbcsph.probes)"]
+        lines += [f"{g.name}: gauge at x = {g.x:g}, y = {g.y:g} m" for g in self.gauges]
+        lines += [f"{p.name}: pressure at ({', '.join(f'{v:g}' for v in p.point)}) m" for p in self.pressure_probes]
+        return lines
+
+    def sample(self, sim) -> dict:
+        """One row: ``{"t": sim.time, name: value, ...}`` (heights in m, pressures in Pa)."""
+        fields = sim.fields()
+        pos = fields["position"]
+        row = {"t": sim.time}
+        spacing = sim.const.spacing
+        floor_z = self.case.tank.origin[2]
+        for g in self.gauges:
+            row[g.name] = gauge_height(pos, g.x, g.y, spacing, floor_z, sim.boxes, sim.planes)
+        if self.pressure_probes:
+            st = sim.state
+            mass = st.mass[np.argsort(st.ids, kind="stable")]
+            volume = mass / fields["density"]
+            for p in self.pressure_probes:
+                row[p.name] = pressure_at(p.point, pos, fields["pressure"], volume, fields["smoothing_length"],
+                                          self.case.solver.kernel, sim.boxes)
+        return row

@@ -1,0 +1,109 @@
+"""Resolution study of the 3-D dam break against Martin & Moyce (1952) (``rbcsph validate dam-break``).
+
+Runs each option set (a built-in case, e.g. ``dam-break`` = the paper's settings and ``dam-break-modern``)
+at each spacing, into ``OUT/<case>/dx<spacing in 0.1 mm>/``, then writes into ``OUT``:
+
+- ``study.json``: for every run, the spacing, particle count, wall time, whether it finished, and the
+  RMS / largest differences of the front (until it reaches the far wall) and of the height (t <= 0.3 s);
+- ``study.md``: the same as a Markdown table;
+- ``<case>_front_height*.png``: all spacings of one option set against the experiment;
+- ``<case>_resolution.png``: RMS differences against spacing;
+- ``compare_front_height*.png``: the finest run of every option set together.
+
+With ``reuse`` a run whose ``summary.json`` exists, finished without error and has the same inputs is not
+run again.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+from rbcsph.case_files import load_case
+from rbcsph.config import with_spacing
+from rbcsph.errors import RbcsphError
+from rbcsph.io import read_timeseries
+from rbcsph.runner import SUMMARY, run_case
+
+METRICS = ("front_rms_m", "front_max_m", "front_rms_over_a", "height_rms_m", "height_max_m",
+           "height_rms_over_a")
+
+
+def _run_dir(out: Path, name: str, dx: float) -> Path:
+    return out / name / f"dx{dx * 1e4:.0f}"
+
+
+def _one(name: str, dx: float, out: Path, t_end: float | None, reuse: bool, progress: bool) -> dict:
+    case = with_spacing(load_case(name), dx)
+    if t_end is not None:
+        case = case.model_copy(update={"solver": case.solver.model_copy(update={"t_end": t_end})})
+    run_dir = _run_dir(out, name, dx)
+    summary_path = run_dir / SUMMARY
+    summary = None
+    if reuse and summary_path.exists():
+        old = json.loads(summary_path.read_text())
+        if old.get("error") is None and old.get("inputs") == case.model_dump(mode="json"):
+            summary = old
+    if summary is None:
+        if run_dir.exists():
+            shutil.rmtree(run_dir)
+        try:
+            summary = run_case(case, run_dir, progress=progress, figures=True)
+        except RbcsphError as exc:
+            summary = json.loads(summary_path.read_text()) if summary_path.exists() else {"error": str(exc)}
+    cmp = (summary.get("checks") or {}).get("comparison_with_martin_moyce_1952", {})
+    run = summary.get("run", {})
+    return {"case": name, "spacing": dx, "particles": summary.get("derived", {}).get("particles"),
+            "finished": summary.get("error") is None, "error": summary.get("error"),
+            "wall_time_s": run.get("wall_time_s"), "particle_steps_per_s": run.get("particle_steps_per_s"),
+            **{k: cmp.get(k) for k in METRICS}, "dir": str(run_dir)}
+
+
+def resolution_study(cases: list[str], spacings: list[float], out: Path, *, t_end: float | None = None,
+                     reuse: bool = True, progress: bool = True) -> list[dict]:
+    """Run the study (see the module docstring) and return one result dict per run."""
+    from rbcsph.analysis.dam_break import plot_front_height, plot_resolution_study
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = [_one(name, dx, out, t_end, reuse, progress) for name in cases for dx in spacings]
+    (out / "study.json").write_text(json.dumps(results, indent=2))
+    (out / "study.md").write_text(_markdown(results))
+    finest = []
+    for name in cases:
+        mine = [r for r in results if r["case"] == name and Path(r["dir"], "timeseries.csv").exists()]
+        runs = [_series(r, f"{name}, dx = {r['spacing'] * 1e3:.1f} mm") for r in mine]
+        if runs:
+            sub = out / f"{name}_front_height"
+            plot_front_height(runs, sub)
+            finest.append(runs[-1] if mine[-1]["spacing"] == min(spacings) else runs[0])
+        done = [{"spacing": r["spacing"], "front_rms": r["front_rms_m"], "height_rms": r["height_rms_m"]}
+                for r in mine if r["finished"]]
+        if done:
+            plot_resolution_study(done, out / f"{name}_resolution.png")
+    if finest:
+        plot_front_height(finest, out / "compare_front_height")
+    return results
+
+
+def _series(result: dict, label: str) -> dict:
+    ts = read_timeseries(Path(result["dir"]) / "timeseries.csv")
+    return {"label": label, "t": ts["t"], "front": ts["front"], "height": ts["height"]}
+
+
+def _fmt(v, scale: float = 1.0, digits: int = 1) -> str:
+    return "-" if v is None else f"{v * scale:.{digits}f}"
+
+
+def _markdown(results: list[dict]) -> str:
+    lines = ["| option set | spacing (mm) | particles | finished | front RMS (mm) | front max (mm) | "
+             "front RMS / a | height RMS (mm) | height max (mm) | height RMS / a | wall time (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in results:
+        lines.append(
+            f"| {r['case']} | {r['spacing'] * 1e3:.1f} | {r['particles']} | {'yes' if r['finished'] else 'no'} | "
+            f"{_fmt(r['front_rms_m'], 1e3)} | {_fmt(r['front_max_m'], 1e3)} | {_fmt(r['front_rms_over_a'], 1, 3)} | "
+            f"{_fmt(r['height_rms_m'], 1e3)} | {_fmt(r['height_max_m'], 1e3)} | "
+            f"{_fmt(r['height_rms_over_a'], 1, 3)} | {_fmt(r['wall_time_s'], 1, 0)} |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,41 @@
+"""Every example in examples/ runs, at its smallest settings, in its own process (as a user runs it)."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def run_example(name: str, *args: str) -> str:
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", MPLBACKEND="Agg")
+    done = subprocess.run([sys.executable, str(EXAMPLES / name), *args], capture_output=True, text=True,
+                          env=env, timeout=120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done.stdout
+
+
+def test_dam_break_with_obstacle(tmp_path):
+    """500 particles to t = 0.15 s: the surge reaches the gauge; the figure is written."""
+    out = run_example("dam_break_with_obstacle.py", "--spacing", "0.0228", "--t-end", "0.15",
+                      "--out", str(tmp_path))
+    assert "highest water at the gauge" in out and "t = 0.100 s" in out
+    assert (tmp_path / "dam_break_with_obstacle.png").stat().st_size > 10_000
+    assert (tmp_path / "probes.csv").exists() and (tmp_path / "particles.pvd").exists()
+
+
+def test_custom_case(tmp_path):
+    out = run_example("custom_case.py", "--t-end", "0.05", "--out", str(tmp_path))
+    assert "h_flat" in out and "p_back" in out
+    import rbcsph
+
+    case = rbcsph.load_case(tmp_path / "my_case.toml")  # the TOML it wrote is a valid case file
+    assert case.name == "beach" and len(case.planes) == 1 and len(case.probes.gauges) == 2
+
+
+@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.py")), ids=lambda p: p.name)
+def test_every_example_is_tested(path):
+    assert path.stem in {"dam_break_with_obstacle", "custom_case"}, f"add a test for {path.name}"

@@ -1,0 +1,170 @@
+"""Probes (rbcsph.probes): gauges and pressure probes against still water, and probes.csv of a run.
+
+Theory checked:
+
+- still water on a cubic lattice, read at t = 0 without stepping (10^3 particles, dx = 0.1 m, a 1 m deep
+  block whose free-surface layer is kept at P = 0, so H = 0.95 m): the pressure is hydrostatic,
+  P = rho0 g (H - z), and the Shepard interpolation reads a linear field exactly at a point around which
+  the lattice is symmetric: inside the fluid and on a side wall (the field does not vary across it) the
+  probe gives rho0 g (H - z) to 1e-4;
+- on the floor the support is half empty: Shepard's rule reads the linear field at the kernel-weighted mean
+  height z_bar of the particles in reach, P = rho0 g (H - z_bar) (to round-off), i.e. 0.59 dx above the
+  floor with the cubic spline: 6 % below rho0 g H at 10 particles over the depth;
+- no particle within the support: NaN (dry);
+- a gauge over still water reads the depth D exactly (top centre + dx/2); a droplet above a gap of more
+  than 2 dx is not water; a gauge over an obstacle starts from the obstacle's top;
+- a probe on a face of a thin obstacle does not read the water behind it;
+- run_case writes probes.csv (t + one column per probe, every probes.every) and a resumed run writes the
+  same file as an uninterrupted one.
+"""
+
+import math
+
+import numba
+import numpy as np
+import pytest
+
+from rbcsph.case_files import load_case
+from rbcsph.config import Case, FluidBlock, Solver, Tank, with_spacing
+from rbcsph.io import read_timeseries
+from rbcsph.probes import ProbeSampler, floor_under, gauge_height, pressure_at
+from rbcsph.runner import run_case
+from rbcsph.setup import free_surface_height
+from rbcsph.simulation import Simulation
+
+RHO0, G, DX = 1000.0, 9.81, 0.1
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(before)
+
+
+@pytest.fixture(scope="module")
+def still():
+    """Still water 1 m deep in a 1 x 1 x 1.5 m open tank, dx = 0.1 m: the state at t = 0 and its volumes."""
+    case = Case(name="still", tank=Tank(size=(1.0, 1.0, 1.5), open_top=True),
+                fluid=(FluidBlock(lo=(0.0, 0.0, 0.0), hi=(1.0, 1.0, 1.0), spacing=DX),),
+                solver=Solver(dt=1e-4, t_end=0.01))
+    sim = Simulation.from_case(case)
+    f = sim.fields()
+    volume = sim.state.mass[np.argsort(sim.state.ids)] / f["density"]
+    return sim, f, volume, free_surface_height(case)
+
+
+def probe(still, point, values=None):
+    _, f, volume, _ = still
+    return pressure_at(point, f["position"], f["pressure"] if values is None else values, volume,
+                       f["smoothing_length"], "cubic")
+
+
+def test_lattice_is_hydrostatic(still):
+    sim, f, _, H = still
+    assert sim.state.n == 1000 and H == pytest.approx(0.95)
+    assert np.allclose(f["pressure"], RHO0 * G * (H - f["position"][:, 2]), rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("point", [(0.5, 0.5, 0.5), (0.3, 0.6, 0.4), (0.5, 0.5, 0.2), (0.0, 0.5, 0.5)])
+def test_pressure_inside_and_on_a_side_wall_is_hydrostatic(still, point):
+    expected = RHO0 * G * (still[3] - point[2])
+    assert probe(still, point) == pytest.approx(expected, rel=1e-4)
+
+
+def test_pressure_on_the_floor_is_read_at_the_weighted_mean_height(still):
+    H = still[3]
+    p_floor = probe(still, (0.5, 0.5, 0.0))
+    z_bar = probe(still, (0.5, 0.5, 0.0), values=still[1]["position"][:, 2])
+    print(f"floor: {p_floor:.1f} Pa, rho0 g H = {RHO0 * G * H:.1f} Pa, z_bar = {z_bar / DX:.3f} dx")
+    assert p_floor == pytest.approx(RHO0 * G * (H - z_bar), rel=1e-9)
+    assert 0.55 * DX < z_bar < 0.65 * DX
+    assert p_floor == pytest.approx(RHO0 * G * H, rel=0.07)
+
+
+def test_constant_field_is_exact_on_a_wall(still):
+    ones = np.full(len(still[1]["pressure"]), 123.0)
+    for point in [(0.5, 0.5, 0.0), (0.0, 0.0, 0.0), (1.0, 0.3, 0.7)]:
+        assert probe(still, point, values=ones) == pytest.approx(123.0, rel=1e-12)
+
+
+def test_dry_probe_is_nan(still):
+    assert math.isnan(probe(still, (0.5, 0.5, 1.4)))
+
+
+def test_gauge_reads_the_depth(still):
+    pos = still[1]["position"]
+    for x, y in [(0.5, 0.5), (0.05, 0.05), (0.37, 0.81)]:
+        assert abs(gauge_height(pos, x, y, DX) - 1.0) < 0.5 * DX
+    assert gauge_height(pos, 0.5, 0.5, DX) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_gauge_ignores_droplets_and_reports_dry():
+    column = np.array([[0.0, 0.0, 0.05 + 0.1 * k] for k in range(5)])       # water up to 0.5
+    droplet = np.array([[0.05, 0.0, 0.75]])                                  # 0.3 above: a gap > 2 dx
+    assert gauge_height(np.vstack([column, droplet]), 0.0, 0.0, DX) == pytest.approx(0.5)
+    near = np.array([[0.0, 0.0, 0.6]])                                      # 0.15 above: connected
+    assert gauge_height(np.vstack([column, near]), 0.0, 0.0, DX) == pytest.approx(0.65)
+    assert math.isnan(gauge_height(column, 0.5, 0.5, DX))                   # no particle nearby
+    assert math.isnan(gauge_height(droplet, 0.05, 0.0, DX))                 # only a droplet in the air
+
+
+def test_gauge_over_an_obstacle_starts_from_its_top():
+    boxes = np.array([[0.0, 0.0, 0.0, 1.0, 1.0, 0.3]])
+    assert floor_under(0.5, 0.5, 0.0, boxes) == 0.3
+    assert floor_under(1.5, 0.5, 0.0, boxes) == 0.0
+    below = np.array([[0.5, 0.5, 0.05], [0.5, 0.5, 0.15]])                  # under an overhang: ignored
+    above = np.array([[0.5, 0.5, 0.35], [0.5, 0.5, 0.45]])
+    assert gauge_height(np.vstack([below, above]), 0.5, 0.5, DX, 0.0, boxes) == pytest.approx(0.5)
+    assert math.isnan(gauge_height(below, 0.5, 0.5, DX, 0.0, boxes))
+    plane = np.array([[0.0, 0.0, 0.0, -1.0, 0.0, 1.0]])                     # z = x, facing up
+    assert floor_under(0.2, 0.0, 0.0, planes=plane) == pytest.approx(0.2)
+
+
+def test_probe_on_a_thin_obstacle_reads_its_own_side_only():
+    """A plate 0.02 m thick (x in [0.5, 0.52]), water at 100 Pa in front and 900 Pa behind."""
+    g = np.arange(-3, 4) * 0.05
+    front = np.array([[0.5 - 0.025 - 0.05 * i, 0.5 + dy, 0.5 + dz] for i in range(4) for dy in g for dz in g])
+    back = front * [-1, 1, 1] + [1.02, 0, 0]
+    pos = np.vstack([front, back])
+    p = np.r_[np.full(len(front), 100.0), np.full(len(back), 900.0)]
+    vol, h = np.full(len(pos), 0.05 ** 3), np.full(len(pos), 0.06)
+    plate = np.array([[0.5, 0.0, 0.0, 0.52, 1.0, 1.0]])
+    assert pressure_at((0.5, 0.5, 0.5), pos, p, vol, h, boxes=plate) == pytest.approx(100.0)
+    assert pressure_at((0.52, 0.5, 0.5), pos, p, vol, h, boxes=plate) == pytest.approx(900.0)
+    assert 100.0 < pressure_at((0.5, 0.5, 0.5), pos, p, vol, h) < 900.0     # without the plate: both sides
+
+
+def tiny_obstacle_case(t_end: float):
+    """dam-break-obstacle at 22.8 mm (500 particles), probes every 5 steps."""
+    return with_spacing(load_case("dam-break-obstacle", [f"solver.t_end={t_end}", "probes.every=5e-4",
+                                                         "output.snapshot_every=1e-3", "output.vtk=false"]),
+                        0.0228)
+
+
+def test_run_writes_probes_csv(tmp_path):
+    case = tiny_obstacle_case(0.002)
+    summary = run_case(case, tmp_path, progress=False, figures=False)
+    data = read_timeseries(tmp_path / "probes.csv")
+    assert list(data) == ["t", "h_x0.20", "p_front"] == ProbeSampler(case).columns()
+    assert np.allclose(data["t"], [0.0, 5e-4, 1e-3, 1.5e-3, 2e-3])
+    assert np.all(np.isnan(data["h_x0.20"])) and np.all(np.isnan(data["p_front"]))  # the water is far away
+    assert summary["probes_csv"] == str(tmp_path / "probes.csv")
+
+
+def test_probes_csv_after_resume_is_the_same(tmp_path):
+    """Interrupted at 10 steps and resumed to 20: the same probes.csv as an uninterrupted run (a gauge and
+    a probe in the water, so that the values are not NaN)."""
+    extra = ["probes.gauges[0].x=0.05", "probes.pressure[0].point=[0.0, 0.114, 0.05]"]
+    case = with_spacing(load_case("dam-break-obstacle", ["solver.t_end=0.002", "probes.every=5e-4",
+                                                         "output.snapshot_every=1e-3", "output.vtk=false",
+                                                         *extra]), 0.0228)
+    run_case(case, tmp_path / "whole", progress=False, figures=False)
+    run_case(case, tmp_path / "parts", t_end=0.001, progress=False, figures=False)
+    run_case(case, tmp_path / "parts", resume=True, progress=False, figures=False)
+    whole = (tmp_path / "whole" / "probes.csv").read_text()
+    assert (tmp_path / "parts" / "probes.csv").read_text() == whole
+    data = read_timeseries(tmp_path / "whole" / "probes.csv")
+    assert np.all(np.isfinite(data["h_x0.20"])) and np.all(data["p_front"] > 0)
+    assert data["h_x0.20"][0] == pytest.approx(0.228)
