@@ -116,8 +116,10 @@ class Solver(_Frozen):
     formulation: Literal["standard", "modified"] = Field(
         "standard", description="momentum equation: 'standard' eq. (4) or 'modified' pressure eq. (3)")
     pressure_gradient: Literal["symmetric", "difference"] = Field(
-        "symmetric", description="standard form pressure term: 'symmetric' as eq. (4), or the "
-        "consistent 'difference' form sum (m_b/rho_b)(P_b - P_a) grad W / rho_a")
+        "symmetric", description="pressure term: 'symmetric' as eq. (4) (of P, or of P_mod in the modified "
+        "form), or the 'difference' form sum (m_b/rho_b)(P_b - P_a) grad W / rho_a (eq. 3 as printed; in the "
+        "standard form only where the kernel gradient is corrected). The difference form amplifies "
+        "round-off (docs/formulation.md)")
     integrator: Literal["euler", "symplectic"] = Field(
         "euler", description="'euler': first order as the paper; 'symplectic': second-order kick-drift-kick")
     dt: float = Field(1.0e-4, gt=0, description="time step [s]")

@@ -22,7 +22,10 @@ Momentum, standard form, eq. (4):
 
 Momentum, modified-pressure form, eq. (3) with :math:`P_{mod} = (P-P_0) - \rho g (H - z)` (eq. 1):
     :math:`\dot{\mathbf{v}}_a = -\frac{1}{\rho_a}\sum_b \frac{m_b}{\rho_b}(P_{mod,b} - P_{mod,a})
-    \nabla W_{ab} + (\text{viscous term as above})`, no gravity term (it is absorbed into
+    \nabla W_{ab} + (\text{viscous term as above})` ('difference', as printed), or with the symmetric
+    pressure term of eq. (4) applied to :math:`P_{mod}` ('symmetric', the default: the difference form is not
+    the adjoint of the continuity equation's divergence and amplifies round-off, see docs/formulation.md),
+    no gravity term (it is absorbed into
     :math:`P_{mod}`). The paper prints this term as :math:`+\frac{1}{\rho_a}\sum_b m_b (P_{mod,b}-P_{mod,a})
     \nabla W`: we add the volume :math:`1/\rho_b` that makes it an acceleration and take the sign for
     :math:`\nabla` with respect to :math:`\mathbf{x}_a` (docs/formulation.md).
@@ -47,6 +50,7 @@ from rbcsph.kernels import kernel_f, kernel_w
 STANDARD_SYMMETRIC = 0
 STANDARD_DIFFERENCE = 1
 MODIFIED = 2
+MODIFIED_SYMMETRIC = 3
 
 BOTH = 3
 CONTINUITY = 1
@@ -55,7 +59,7 @@ MOMENTUM = 2
 RateParams = namedtuple("RateParams", [
     "kid",          # kernel id (rbcsph.kernels)
     "support",      # kernel support in units of h
-    "form",         # STANDARD_SYMMETRIC, STANDARD_DIFFERENCE or MODIFIED
+    "form",         # STANDARD_SYMMETRIC, STANDARD_DIFFERENCE, MODIFIED (difference) or MODIFIED_SYMMETRIC
     "rho0",         # reference density [kg/m^3]
     "c0",           # reference speed of sound [m/s]
     "gamma",        # Tait exponent
@@ -158,7 +162,8 @@ def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drh
                 continue
             # pressure term (coefficient of gradW, with the minus sign of the momentum equation)
             pb = p[b]
-            if prm.form == STANDARD_SYMMETRIC or (prm.form == STANDARD_DIFFERENCE and flag == 0.0):
+            if (prm.form == STANDARD_SYMMETRIC or prm.form == MODIFIED_SYMMETRIC
+                    or (prm.form == STANDARD_DIFFERENCE and flag == 0.0)):
                 coef = -mb * (pa_rho2 + pb / (rhob * rhob))
             else:  # consistent difference form (standard) or modified pressure, eq. (3)
                 coef = -mb / rhob * (pb - pa) / rhoa
@@ -167,7 +172,7 @@ def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drh
                 cbar = 0.5 * (ca + local_sound_speed(rhob, prm.rho0, prm.c0, prm.gamma))
                 coef -= mb * artificial_viscosity(vr, r2, hab, cbar, 0.5 * (rhoa + rhob),
                                                   prm.alpha, prm.beta)
-            if prm.form != MODIFIED:
+            if prm.form < MODIFIED:
                 if prm.ap_epsilon > 0.0:
                     rab = ra + artificial_pressure_coefficient(pb, rhob, prm.ap_epsilon)
                     fab = kernel_w(kid, r, hab) / kernel_w(kid, prm.ap_dp, hab)
@@ -187,7 +192,7 @@ def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drh
             dh[a] = -ha / (3.0 * rhoa) * sdrho if prm.variable_h else 0.0
         if mode == CONTINUITY:
             continue
-        if prm.form == MODIFIED:
+        if prm.form >= MODIFIED:
             acc[a, 0] = sx
             acc[a, 1] = sy
             acc[a, 2] = sz

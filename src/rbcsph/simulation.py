@@ -27,8 +27,8 @@ import numpy as np
 
 from rbcsph import walls
 from rbcsph.config import Case
-from rbcsph.equations import (BOTH, CONTINUITY, MODIFIED, MOMENTUM, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC,
-                              RateParams, compute_rates)
+from rbcsph.equations import (BOTH, CONTINUITY, MODIFIED, MODIFIED_SYMMETRIC, MOMENTUM, STANDARD_DIFFERENCE,
+                              STANDARD_SYMMETRIC, RateParams, compute_rates)
 from rbcsph.corrections import shepard_filter
 from rbcsph.errors import CollisionError, SimulationError
 from rbcsph.integrators import kick, kick_density, kick_velocity, predict
@@ -50,7 +50,7 @@ def rate_params(case: Case, const: Constants) -> RateParams:
     """The constants of the rate loop, from the case."""
     s = case.solver
     if s.formulation == "modified":
-        form = MODIFIED
+        form = MODIFIED if s.pressure_gradient == "difference" else MODIFIED_SYMMETRIC
     elif s.pressure_gradient == "difference":
         form = STANDARD_DIFFERENCE
     else:
