@@ -36,23 +36,8 @@ class Tank(_Frozen):
         return self
 
 
-class FluidBlock(_Frozen):
-    """A box of fluid filled with particles on a cubic lattice, the first at lo + spacing/2."""
-
-    lo: Vec3 = Field(description="lower corner of the block [m]")
-    hi: Vec3 = Field(description="upper corner of the block [m]")
-    spacing: float = Field(gt=0, description="distance between neighbouring particles [m]")
-
-    @model_validator(mode="after")
-    def _ordered(self):
-        for axis, (a, b) in enumerate(zip(self.lo, self.hi)):
-            if not b > a:
-                raise ValueError(f"hi[{axis}] = {b} must be > lo[{axis}] = {a}")
-        return self
-
-
-class BoxObstacle(_Frozen):
-    """A solid box inside the tank (fluid flows around it; its faces are reflective walls)."""
+class _Box(_Frozen):
+    """An axis-aligned box [lo, hi] (lo < hi on every axis)."""
 
     lo: Vec3 = Field(description="lower corner [m]")
     hi: Vec3 = Field(description="upper corner [m]")
@@ -63,6 +48,16 @@ class BoxObstacle(_Frozen):
             if not b > a:
                 raise ValueError(f"hi[{axis}] = {b} must be > lo[{axis}] = {a}")
         return self
+
+
+class FluidBlock(_Box):
+    """A box of fluid filled with particles on a cubic lattice, the first at lo + spacing/2."""
+
+    spacing: float = Field(gt=0, description="distance between neighbouring particles [m]")
+
+
+class BoxObstacle(_Box):
+    """A solid box inside the tank (fluid flows around it; its faces are reflective walls)."""
 
 
 class Plane(_Frozen):

@@ -25,6 +25,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+
+from rbcsph.analysis._figures import DPI, save_figure
 from matplotlib.ticker import FuncFormatter, NullLocator
 from scipy.spatial import cKDTree
 
@@ -38,7 +40,6 @@ REFERENCE_G = 9.81
 FRONT_FILE = "martin_moyce_1952_n2_front.csv"
 HEIGHT_FILE = "martin_moyce_1952_n2_height.csv"
 
-DPI = 150
 _EXPERIMENT_LABEL = "Martin & Moyce (1952), $n^2 = 2$"
 
 
@@ -250,11 +251,7 @@ def compare_with_experiment(t, front, height, a: float = 0.114, tank_length: flo
 # --------------------------------------------------------------------------------------------------
 # Figures
 # --------------------------------------------------------------------------------------------------
-def _save(fig: Figure, path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
-    return path
+_save = save_figure
 
 
 def _run_series(run: dict, key: str):

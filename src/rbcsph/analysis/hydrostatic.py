@@ -18,9 +18,10 @@ import numpy as np
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
+from rbcsph.analysis._figures import DPI, save_figure
+
 from rbcsph.errors import InputError
 
-DPI = 150
 
 
 def _positions(pos) -> np.ndarray:
@@ -37,11 +38,7 @@ def _per_particle(name: str, values, n: int) -> np.ndarray:
     return arr
 
 
-def _save(fig: Figure, path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
-    return path
+_save = save_figure
 
 
 def hydrostatic_pressure(z, rho0: float, g: float, H: float) -> np.ndarray:
