@@ -3,7 +3,8 @@
 Each measurement runs in a fresh subprocess, so that its peak memory (``ru_maxrss``) and its start-up are
 its own:
 
-- the paper's dam break (all its corrections on) at a spacing chosen to give about N particles
+- the built-in dam break (the paper's settings as shipped: kernel correction off, see
+  docs/formulation.md) at a spacing chosen to give about N particles
   (N = 32,000 at the paper's 5.7 mm), dt = min(1e-4 s, 0.8 x the stability limit);
 - ``warmup`` steps, then ``steps`` timed steps: median, min and max time per step, particle-steps per
   second, and the share of the phases (neighbour search, neighbour loops, walls, other);

@@ -152,14 +152,15 @@ def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drh
             vby = vya - vel[b, 1]
             vbz = vza - vel[b, 2]
             vdotg = vbx * gx + vby * gy + vbz * gz
-            # continuity, eq. (2)
-            sdrho += mb * vdotg
             eta2 = 0.01 * hab * hab
             xdotg = dx * gx + dy * gy + dz * gz
-            if prm.delta > 0.0:
-                sdrho += prm.delta * hab * prm.c0 * 2.0 * (rhob - rhoa) * (-xdotg) / (r2 + eta2) * mb / rhob
-            if mode == CONTINUITY:
-                continue
+            if mode != MOMENTUM:
+                # continuity, eq. (2)
+                sdrho += mb * vdotg
+                if prm.delta > 0.0:
+                    sdrho += prm.delta * hab * prm.c0 * 2.0 * (rhob - rhoa) * (-xdotg) / (r2 + eta2) * mb / rhob
+                if mode == CONTINUITY:
+                    continue
             # pressure term (coefficient of gradW, with the minus sign of the momentum equation)
             pb = p[b]
             if (prm.form == STANDARD_SYMMETRIC or prm.form == MODIFIED_SYMMETRIC

@@ -50,5 +50,10 @@ prange = numba.prange
 def set_threads(n: int | None) -> int:
     """Set the number of Numba threads (``None`` keeps the default); return the number in use."""
     if n is not None:
+        available = numba.config.NUMBA_NUM_THREADS
+        if not 1 <= int(n) <= available:
+            from rbcsph.errors import InputError
+
+            raise InputError(f"threads = {n}: must be between 1 and {available} (the cores Numba can use)")
         numba.set_num_threads(int(n))
     return numba.get_num_threads()

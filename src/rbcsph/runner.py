@@ -154,6 +154,7 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
     n_threads = set_threads(threads)
     t_start = time.perf_counter()
     if resume:
+        check_resume_case(case, stored_case(out_dir), out_dir)
         sim, resume_step = _load_for_resume(case, out_dir)
     else:
         sim = Simulation.from_case(case)
@@ -170,6 +171,8 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
     try:
         with bar:
             sim.run(t_end=t_end, callbacks=[recorder, *callbacks, *([update] if update else [])])
+        if sim.step_count % recorder.snap_every != 0:  # the end state, when it is off the schedule
+            recorder.write_snapshot(sim)
     except RbcsphError as exc:
         error = str(exc)
     finally:
@@ -191,7 +194,11 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
     }
     if error is None:
         do_figures = case.output.figures if figures is None else figures
-        summary["checks"] = recorder.analysis.finish(sim, recorder.rows, out_dir, figures=do_figures)
+        try:
+            summary["checks"] = recorder.analysis.finish(sim, recorder.rows, out_dir, figures=do_figures)
+        except Exception as exc:  # a figure failing must not lose the summary of a finished run
+            summary["figures_error"] = f"{type(exc).__name__}: {exc}"
+            summary["checks"] = recorder.analysis.finish(sim, recorder.rows, out_dir, figures=False)
     (out_dir / SUMMARY).write_text(json.dumps(_jsonable(summary), indent=2))
     if error is not None:
         from rbcsph.errors import SimulationError
@@ -210,6 +217,31 @@ def _load_for_resume(case: Case, out_dir: Path) -> tuple[Simulation, int]:
     with SnapshotFile(path, mode="a") as f:
         f.truncate_after(step)
     return Simulation.from_snapshot(case, step, arrays), step
+
+
+def _flatten(value, prefix: str = "") -> dict:
+    if isinstance(value, dict):
+        out = {}
+        for k, v in value.items():
+            out.update(_flatten(v, f"{prefix}.{k}" if prefix else str(k)))
+        return out
+    if isinstance(value, (list, tuple)) and value and isinstance(value[0], dict):
+        out = {}
+        for i, v in enumerate(value):
+            out.update(_flatten(v, f"{prefix}[{i}]"))
+        return out
+    return {prefix: value}
+
+
+def check_resume_case(case: Case, stored: Case, out_dir) -> None:
+    """Refuse to resume with a case that differs from the stored one in anything but ``solver.t_end``."""
+    given = _flatten(case.model_dump(mode="json"))
+    kept = _flatten(stored.model_dump(mode="json"))
+    for key in sorted(set(given) | set(kept)):
+        if key == "solver.t_end" or given.get(key) == kept.get(key):
+            continue
+        raise InputError(f"--resume {out_dir}: the run was made with {key} = {kept.get(key)!r}, not "
+                         f"{given.get(key)!r}; give the same case and options (only --t-end may change)")
 
 
 def stored_case(out_dir: str | Path) -> Case:

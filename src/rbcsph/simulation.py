@@ -97,6 +97,7 @@ class Simulation:
     step_count: int = 0
     timers: StepTimers = field(default_factory=StepTimers)
     _rates_fresh: bool = False  # symplectic: rates of the current state are in state.acc/drho/dh
+    _flags_cleared: int = -1    # correction off: the flags were zeroed (for this many particles)
 
     # ----------------------------------------------------------------------------------------------
     @classmethod
@@ -145,11 +146,24 @@ class Simulation:
             self.neighbours.invalidate()
         self.neighbours.update(st.pos, cutoff)
 
-    def _pressure_and_flags(self, rho: np.ndarray, h: np.ndarray) -> None:
+    def _pressure(self, rho: np.ndarray) -> None:
         st = self.state
         update_pressure(rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma, st.p)
-        flag_near_walls(st.pos, h, self.const.support, self.planes, self.boxes,
-                        _CORRECTION_MODE[self.case.solver.kernel_correction], st.correct)
+
+    def _flags(self, h: np.ndarray) -> None:
+        """Which particles get the kernel-gradient correction (nothing to do when it is off)."""
+        mode = _CORRECTION_MODE[self.case.solver.kernel_correction]
+        if mode == 0:
+            if self._flags_cleared != self.state.n:
+                self.state.correct[:] = 0
+                self._flags_cleared = self.state.n
+            return
+        st = self.state
+        flag_near_walls(st.pos, h, self.const.support, self.planes, self.boxes, mode, st.correct)
+
+    def _pressure_and_flags(self, rho: np.ndarray, h: np.ndarray) -> None:
+        self._pressure(rho)
+        self._flags(h)
 
     def _rates(self, vel: np.ndarray, rho: np.ndarray, h: np.ndarray, mode: int = BOTH) -> None:
         st = self.state
@@ -185,9 +199,10 @@ class Simulation:
         st = self.state
         bad = first_invalid(st.pos, st.vel, st.rho, st.h)
         if bad < 0:
-            bad, speed2 = fastest(st.vel)
+            speed2 = fastest(st.vel)
             if speed2 <= (BLOWUP_SPEED * self.const.c0) ** 2:
                 return
+            bad = int(np.argmax(np.einsum("ij,ij->i", st.vel, st.vel)))
             what = f"speed {math.sqrt(speed2):.4g} m/s above {BLOWUP_SPEED} c0 (blow-up)"
         else:
             what = "a non-finite or non-positive value (NaN/inf, density or h <= 0)"
@@ -210,9 +225,9 @@ class Simulation:
         self._refresh_neighbours()
         t1 = _time.perf_counter()
         self._shepard()
-        self._pressure_and_flags(st.rho, st.h)
+        self._flags(st.h)
         t2 = _time.perf_counter()
-        self._rates(st.vel, st.rho, st.h, CONTINUITY)      # drho, dh at t_n
+        self._rates(st.vel, st.rho, st.h, CONTINUITY)      # drho, dh at t_n (no pressure needed)
         kick_density(st.rho, st.h, st.drho, st.dh, self.dt)
         self._pressure_and_flags(st.rho, st.h)           # pressure of the new density
         self._rates(st.vel, st.rho, st.h, MOMENTUM)        # acceleration with rho_{n+1}

@@ -64,7 +64,6 @@ class ParticleState:
             value = getattr(self, f.name)
             if isinstance(value, np.ndarray):
                 setattr(self, f.name, np.ascontiguousarray(value[perm]))
-        self.work.clear()
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The arrays needed to restart, by name (internal order)."""
@@ -139,16 +138,11 @@ def max_displacement_sq(pos, pos_ref):
 
 @pnjit
 def fastest(vel):
-    """(index, speed^2) of the fastest particle (a reduction without allocation); (-1, 0) if none."""
+    """Largest speed^2 of all particles (a reduction, no allocation)."""
     best = 0.0
     for a in prange(vel.shape[0]):
         best = max(best, vel[a, 0] * vel[a, 0] + vel[a, 1] * vel[a, 1] + vel[a, 2] * vel[a, 2])
-    idx = -1
-    for a in range(vel.shape[0]):
-        if vel[a, 0] * vel[a, 0] + vel[a, 1] * vel[a, 1] + vel[a, 2] * vel[a, 2] == best:
-            idx = a
-            break
-    return idx, best
+    return best
 
 
 @pnjit

@@ -16,7 +16,7 @@ import numpy as np
 from rbcsph import walls
 from rbcsph.config import Case
 from rbcsph.io import SnapshotFile
-from rbcsph.setup import free_surface_height
+from rbcsph.setup import free_surface_height, lattice
 
 BASE_COLUMNS = ["t", "step", "kinetic_energy", "particles", "max_speed", "particles_outside"]
 BASE_COMMENTS = ["t [s]; step; kinetic_energy [J]; particles [-]; max_speed [m/s]; "
@@ -72,15 +72,12 @@ class HydrostaticAnalysis(GenericAnalysis):
 
     def __init__(self, case: Case):
         super().__init__(case)
-        self._pos0 = None
+        # the positions at t = 0 are the lattice of the blocks, in particle-id order (also after --resume)
+        self._pos0 = np.vstack([lattice(block) for block in case.fluid])
 
     def sample_extra(self, sim) -> dict:
         f = sim.fields()
-        if self._pos0 is None:
-            self._pos0 = f["position"].copy() if sim.step_count == 0 else None
-        disp = 0.0
-        if self._pos0 is not None:
-            disp = float(np.sqrt(np.max(np.sum((f["position"] - self._pos0) ** 2, axis=1))))
+        disp = float(np.sqrt(np.max(np.sum((f["position"] - self._pos0) ** 2, axis=1))))
         return {"max_displacement": disp,
                 "max_abs_modified_pressure": float(np.abs(f["modified_pressure"]).max())}
 
@@ -92,7 +89,7 @@ class HydrostaticAnalysis(GenericAnalysis):
         rho0 = self.case.physics.rho0
         top = free_surface_height(self.case)
         hydro = rho0 * sim.const.g * (top - f["position"][:, 2])
-        exclude = sim.const.support * sim.const.h0
+        exclude = 2.0 * sim.const.h0  # "excluding particles within 2h of a wall or the surface" (issue 3)
         errors = pressure_errors(f["position"], f["pressure"], rho0, sim.const.g, top, exclude,
                                  tank=self.case.tank.size)
         out = {"max_displacement_m": max(r["max_displacement"] for r in rows),

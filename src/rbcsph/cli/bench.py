@@ -23,7 +23,7 @@ def register(app: typer.Typer) -> None:
         json_out: Optional[Path] = typer.Option(None, "--json", help="write the results to this JSON file"),
         cold: bool = typer.Option(True, "--cold/--no-cold", help="also measure a start with an empty Numba cache"),
     ) -> None:
-        """Time the paper's dam-break step (all corrections on) and report particle-steps per second."""
+        """Time the dam-break step (the built-in case's settings) and report particle-steps per second."""
         from rich.console import Console
         from rich.table import Table
 
@@ -35,7 +35,10 @@ def register(app: typer.Typer) -> None:
         for n in sizes:
             for t in thread_list:
                 console.print(f"measuring {n} particles, threads = {t or 'all'} ...")
-                results.append(run_worker(n, steps, warmup, t))
+                try:
+                    results.append(run_worker(n, steps, warmup, t))
+                except RuntimeError as exc:  # keep what was measured; say what failed
+                    console.print(f"[red]failed[/]: {str(exc).splitlines()[0]}")
         compile_s = cold_start(thread_list[0]) if cold else None
         table = Table(title="rbcsph bench: dam-break step loop")
         for col in ("particles", "threads", "step (ms) median (min-max)", "particle-steps/s", "neighbours",

@@ -31,7 +31,7 @@ def register(app: typer.Typer) -> None:
         Examples: 'rbcsph run dam-break', 'rbcsph run hydrostatic --kernel quintic',
         'rbcsph run my_case.toml --set solver.dt=5e-5', 'rbcsph run dam-break --resume runs/dam-break'.
         """
-        from rbcsph.case_files import load_case
+        from rbcsph.case_files import load_case, validate_case
         from rbcsph.config import with_spacing
         from rbcsph.errors import InputError
         from rbcsph.runner import run_case
@@ -48,6 +48,10 @@ def register(app: typer.Typer) -> None:
             if not spacing > 0:
                 raise InputError(f"--spacing = {spacing}: must be > 0")
             loaded = with_spacing(loaded, spacing)
+            validate_case(loaded)
+        if resume is not None and out is not None and Path(out) != Path(resume):
+            raise InputError("--out and --resume name different directories: a resumed run continues in "
+                             "its own directory (give only --resume DIR)")
         out_dir = resume if resume is not None else (out or Path("runs") / loaded.name)
         summary = run_case(loaded, out_dir, resume=resume is not None, progress=not quiet, threads=threads,
                            figures=False if no_figures else None)
@@ -60,17 +64,27 @@ def _report(summary: dict, out_dir: Path) -> None:
     console = Console()
     run = summary["run"]
     pps = run["particle_steps_per_s"]
+    speed = f" ({pps:,.0f} particle-steps/s, {run['threads']} threads)" if pps else ""
     console.print(f"[bold]{summary['case']}[/]: {summary['derived']['particles']} particles, "
-                  f"{run['steps']} steps to t = {run['t_end_s']:.4g} s in {run['wall_time_s']:.1f} s "
-                  f"({pps:,.0f} particle-steps/s, {run['threads']} threads)" if pps else "")
+                  f"{run['steps']} steps to t = {run['t_end_s']:.4g} s in {run['wall_time_s']:.1f} s{speed}")
+    if summary.get("figures_error"):
+        console.print(f"  [yellow]figures failed[/]: {summary['figures_error']}")
     checks = summary.get("checks", {})
     for key, value in checks.items():
-        if isinstance(value, dict):
-            flat = ", ".join(f"{k} = {_fmt(v)}" for k, v in value.items() if not isinstance(v, dict))
-            console.print(f"  {key}: {flat}")
-        else:
-            console.print(f"  {key}: {_fmt(value)}")
+        _print_check(console, key, value, "  ")
     console.print(f"output in {out_dir}/ (open particles.pvd in ParaView; summary.json has everything)")
+
+
+def _print_check(console, key: str, value, indent: str) -> None:
+    """One line per check; a dict of checks as an indented group (one level of nesting per level)."""
+    if not isinstance(value, dict):
+        console.print(f"{indent}{key}: {_fmt(value)}")
+        return
+    flat = ", ".join(f"{k} = {_fmt(v)}" for k, v in value.items() if not isinstance(v, dict))
+    console.print(f"{indent}{key}: {flat}")
+    for k, v in value.items():
+        if isinstance(v, dict):
+            _print_check(console, k, v, indent + "  ")
 
 
 def _fmt(v) -> str:

@@ -72,12 +72,12 @@ def resolution_study(cases: list[str], spacings: list[float], out: Path, *, t_en
     (out / "study.md").write_text(_markdown(results))
     finest = []
     for name in cases:
-        mine = [r for r in results if r["case"] == name and Path(r["dir"], "timeseries.csv").exists()]
+        mine = sorted((r for r in results if r["case"] == name and Path(r["dir"], "timeseries.csv").exists()),
+                      key=lambda r: -r["spacing"])
         runs = [_series(r, f"{name}, dx = {r['spacing'] * 1e3:.1f} mm") for r in mine]
         if runs:
-            sub = out / f"{name}_front_height"
-            plot_front_height(runs, sub)
-            finest.append(runs[-1] if mine[-1]["spacing"] == min(spacings) else runs[0])
+            plot_front_height(runs, out / f"{name}_front_height")
+            finest.append(runs[-1])  # the smallest spacing
         done = [{"spacing": r["spacing"], "front_rms": r["front_rms_m"], "height_rms": r["height_rms_m"]}
                 for r in mine if r["finished"]]
         if done:
