@@ -74,13 +74,15 @@ def test_files_are_written(coarse_run):
     assert summary["checks"]["comparison_with_martin_moyce_1952"]["front_n_points"] >= 5
 
 
-def test_resume_equals_uninterrupted(tmp_path):
-    """Stop a run after 0.03 s, resume it to 0.05 s: the state equals a run made in one go, bit for bit."""
-    whole = tmp_path / "whole"
-    part = tmp_path / "part"
+@pytest.fixture(scope="module")
+def whole_run(tmp_path_factory):
+    """The coarse dam break to t = 0.05 s in one go (the reference for the resume tests)."""
+    whole = tmp_path_factory.mktemp("whole")
     run_case(coarse_case(0.05), whole, progress=False, figures=False)
-    run_case(coarse_case(0.03), part, progress=False, figures=False)
-    run_case(coarse_case(0.05), part, resume=True, progress=False, figures=False)
+    return whole
+
+
+def _assert_same_run(whole, part):
     with SnapshotFile(whole / "snapshots.h5", "r") as a, SnapshotFile(part / "snapshots.h5", "r") as b:
         assert a.steps() == b.steps()
         _, _, xa = a.read_snapshot()
@@ -91,3 +93,38 @@ def test_resume_equals_uninterrupted(tmp_path):
     tb = read_timeseries(part / "timeseries.csv")
     np.testing.assert_array_equal(ta["t"], tb["t"])
     np.testing.assert_array_equal(ta["front"], tb["front"])
+    assert [t for t, _ in read_pvd(whole / "particles.pvd")] == [t for t, _ in read_pvd(part / "particles.pvd")]
+
+
+def test_resume_equals_uninterrupted(whole_run, tmp_path):
+    """Stop a run after 0.03 s, resume it to 0.05 s: the state equals a run made in one go, bit for bit."""
+    part = tmp_path / "part"
+    run_case(coarse_case(0.03), part, progress=False, figures=False)
+    run_case(coarse_case(0.05), part, resume=True, progress=False, figures=False)
+    _assert_same_run(whole_run, part)
+
+
+def test_resume_after_kill_equals_uninterrupted(whole_run, tmp_path):
+    """Kill a run (SIGKILL) part way, resume it: the result equals the uninterrupted run, bit for bit."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    part = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "rbcsph.cli.main", "run", "dam-break", "--spacing", str(COARSE),
+           "--t-end", "0.05", "--set", "output.snapshot_every=0.01", "--out", str(part), "--quiet",
+           "--no-figures"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    pvd = part / "particles.pvd"
+    deadline = time.time() + 120
+    while time.time() < deadline:  # wait for the snapshot at t = 0.02 s, then kill
+        if pvd.exists() and len(read_pvd(pvd)) >= 3:
+            break
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert len(read_pvd(pvd)) < 6, "the run finished before it could be killed"
+    run_case(coarse_case(0.05), part, resume=True, progress=False, figures=False)
+    _assert_same_run(whole_run, part)
