@@ -8,7 +8,10 @@ its own:
   (N = 32,000 at the paper's 5.7 mm), dt = min(1e-4 s, 0.8 x the stability limit);
 - ``warmup`` steps, then ``steps`` timed steps: median, min and max time per step, particle-steps per
   second, and the share of the phases (neighbour search, neighbour loops, walls, other);
-- start-up: time from process start to the end of the first step, with the Numba cache warm;
+- memory: peak resident memory, and per particle its increase over a baseline taken after a tiny run
+  (interpreter, libraries and compiled code);
+- start-up: time from process start to the end of the first step, with the Numba cache warm (the tiny
+  run included);
   compile time: the same with an empty cache directory (``NUMBA_CACHE_DIR``), measured once.
 """
 
@@ -27,8 +30,10 @@ PAPER_PARTICLES = 32_000
 
 
 def spacing_for(n: int) -> float:
-    """Spacing that fills the paper's water column with about n particles [m]."""
-    return PAPER_SPACING * (PAPER_PARTICLES / n) ** (1.0 / 3.0)
+    """Spacing that fills the paper's water column (0.114 x 0.228 x 0.228 m, 1 x 2 x 2 spacings per
+    unit) with about n particles, dividing the column exactly [m]."""
+    per_unit = max(1, round(20 * (n / PAPER_PARTICLES) ** (1.0 / 3.0)))  # particles along x
+    return 0.114 / per_unit
 
 
 def _worker(n: int, steps: int, warmup: int, threads: int | None) -> dict:
@@ -42,6 +47,12 @@ def _worker(n: int, steps: int, warmup: int, threads: int | None) -> dict:
     from rbcsph.simulation import Simulation
 
     used = set_threads(threads)
+    # a tiny run first, so that the compiled code and the interpreter are in the memory baseline
+    tiny = Simulation.from_case(with_spacing(load_case("dam-break"), 0.0228))
+    tiny.step()
+    tiny.step()
+    del tiny
+    baseline_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     dx = spacing_for(n)
     case = with_spacing(load_case("dam-break"), dx)
     limit = derived_constants(case).dt_limit
@@ -68,7 +79,8 @@ def _worker(n: int, steps: int, warmup: int, threads: int | None) -> dict:
             "particle_steps_per_s": sim.state.n / med, "phase_share": share,
             "neighbour_builds": sim.neighbours.n_builds - builds0,
             "peak_memory_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-            "bytes_per_particle": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0 / sim.state.n,
+            "bytes_per_particle": (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - baseline_kb) * 1024.0
+            / sim.state.n,
             "startup_to_first_step_s": startup}
 
 

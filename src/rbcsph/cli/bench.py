@@ -30,6 +30,8 @@ def register(app: typer.Typer) -> None:
         from rbcsph.bench import cold_start, run_worker
 
         console = Console()
+        if not console.is_terminal and console.width < 160:
+            console = Console(width=160)
         results = []
         thread_list = threads or [None]
         for n in sizes:
