@@ -10,19 +10,13 @@ errors name the problem; 'import rbcsph' alone does not import the solver.
 import subprocess
 import sys
 
-import numba
 import numpy as np
 import pytest
 
 import rbcsph
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 def tiny_case() -> rbcsph.Case:

@@ -20,7 +20,6 @@ Theory checked:
 
 import math
 
-import numba
 import numpy as np
 import pytest
 
@@ -35,12 +34,7 @@ from rbcsph.simulation import Simulation
 RHO0, G, DX = 1000.0, 9.81, 0.1
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 @pytest.fixture(scope="module")

@@ -32,12 +32,7 @@ from rbcsph.simulation import Simulation
 G = 9.81
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 def reservoir(**solver) -> Case:

@@ -53,6 +53,7 @@ class Recorder:
     sim: Simulation
     out_dir: Path
     resume: bool = False
+    resume_step: int = -1  # the snapshot step a resumed run starts from (already on disk)
     series: ParaViewSeries | None = None
     snapshots: SnapshotFile | None = None
     timeseries: TimeSeriesWriter | None = None
@@ -104,10 +105,8 @@ class Recorder:
             self.timeseries.write_row(row)
         if self.probes is not None and step % self.probe_every == 0:  # before the snapshot, as the time series
             self.probes.write_row(self.probe_sampler.sample(sim))
-        if step % self.snap_every == 0 and not (self.resume and step == self._resume_step):
+        if step % self.snap_every == 0 and not (self.resume and step == self.resume_step):
             self.write_snapshot(sim)
-
-    _resume_step: int = -1
 
     def write_snapshot(self, sim: Simulation) -> None:
         fields = sim.fields()
@@ -161,8 +160,7 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
         resume_step = -1
     t_end = case.solver.t_end if t_end is None else t_end
     n_end = int(round(t_end / sim.dt))
-    recorder = Recorder(sim, out_dir, resume=resume)
-    recorder._resume_step = resume_step
+    recorder = Recorder(sim, out_dir, resume=resume, resume_step=resume_step)
     t_setup = time.perf_counter() - t_start
     update, bar = _progress_bar(sim, n_end, progress)
     steps_before = sim.step_count

@@ -19,7 +19,7 @@ import numpy as np
 
 from rbcsph import walls
 from rbcsph.config import Case
-from rbcsph.eos import hydrostatic_density, tait_coefficient
+from rbcsph.eos import hydrostatic_density, max_speed_estimate, sound_speed_for, tait_coefficient
 from rbcsph.errors import InputError
 from rbcsph.free_surface import mark_free_surface
 from rbcsph.kernels import kernel_info
@@ -77,8 +77,8 @@ def derived_constants(case: Case) -> Constants:
     g = math.sqrt(sum(c * c for c in case.physics.gravity))
     floor = case.tank.origin[2]
     height = max(block.hi[2] for block in case.fluid) - floor
-    speed = math.sqrt(2.0 * max(g, 1e-12) * max(height, spacing))
-    c0 = s.c0 if s.c0 is not None else s.c0_factor * speed
+    speed = max_speed_estimate(max(height, spacing), max(g, 1e-12))
+    c0 = s.c0 if s.c0 is not None else sound_speed_for(speed, s.c0_factor)
     h0 = s.h_factor * spacing
     limits = [COURANT_MAX * h0 / c0]
     if case.physics.nu > 0:

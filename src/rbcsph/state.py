@@ -125,18 +125,6 @@ def first_invalid(pos, vel, rho, h):
 
 
 @pnjit
-def max_displacement_sq(pos, pos_ref):
-    """Largest |pos - pos_ref|^2 (for the hydrostatic check)."""
-    best = 0.0
-    for a in prange(pos.shape[0]):
-        dx = pos[a, 0] - pos_ref[a, 0]
-        dy = pos[a, 1] - pos_ref[a, 1]
-        dz = pos[a, 2] - pos_ref[a, 2]
-        best = max(best, dx * dx + dy * dy + dz * dz)
-    return best
-
-
-@pnjit
 def fastest(vel):
     """Largest speed^2 of all particles (a reduction, no allocation)."""
     best = 0.0
