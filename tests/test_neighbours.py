@@ -422,3 +422,100 @@ def test_verlet_with_zero_and_one_particle(n):
     assert v.update(pos, 1.0)
     assert not v.update(pos, 1.0)
     assert len(v.offsets) == n + 1 and len(v.indices) == 0
+
+
+# ----------------------------------------------------------------------------------------------------
+# per-particle reach (variable smoothing length): pairs with |x_a - x_b| < r_a + r_b
+# ----------------------------------------------------------------------------------------------------
+def brute_reach_csr(pos: np.ndarray, reach: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Brute force with the module's float64 test ``d2 < (r_a + r_b)^2``."""
+    rows = []
+    for a in range(len(pos)):
+        d = pos - pos[a]
+        d2 = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]
+        rab = reach[a] + reach
+        mask = d2 < rab * rab
+        mask[a] = False
+        rows.append(np.flatnonzero(mask))
+    return csr_from_rows(rows)
+
+
+@settings(max_examples=30, deadline=None)
+@given(n=st.integers(2, 400), spread=st.floats(0.0, 1.0), seed=st.integers(0, 2**32 - 1))
+def test_reach_build_matches_brute_force(n, spread, seed):
+    """Property: with a reach per particle the list is exactly the pairs d^2 < (r_a + r_b)^2, rows
+    sorted, whatever the spread of the reaches (0: uniform)."""
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(0.0, 5.0, (n, 3))
+    reach = 0.4 * (1.0 + spread * rng.uniform(-0.9, 1.0, n))
+    got = build_neighbour_list(pos, None, reach=reach)
+    assert_valid_csr(*got, n)
+    assert_same(got, brute_reach_csr(pos, reach))
+
+
+def test_uniform_reach_is_exactly_the_uniform_cutoff():
+    """reach = cutoff / 2 gives the same list as the cutoff, ties at lattice distances included."""
+    pos = lattice(8)
+    for cutoff in (1.0, np.sqrt(2.0), 2.0):
+        assert_same(build_neighbour_list(pos, None, reach=np.full(len(pos), 0.5 * cutoff)),
+                    build_neighbour_list(pos, cutoff))
+
+
+def test_reach_input_errors():
+    pos = lattice(3)
+    with pytest.raises(InputError, match="either a cutoff or"):
+        build_neighbour_list(pos, 1.0, reach=np.ones(len(pos)))
+    with pytest.raises(InputError, match="shape"):
+        build_neighbour_list(pos, None, reach=np.ones(3))
+    with pytest.raises(InputError, match="positive"):
+        build_neighbour_list(pos, None, reach=np.zeros(len(pos)))
+    with pytest.raises(InputError, match="positive"):
+        VerletList(0.1).update(pos, reach=-np.ones(len(pos)))
+
+
+def assert_complete_reach(verlet, pos, reach):
+    listed = pairs_of(verlet.offsets, verlet.indices)
+    need = {(a, b) for a, b in pairs_of(*brute_reach_csr(pos, reach))}
+    assert need <= listed
+
+
+@pytest.mark.parametrize("serial_below", [0, 10**9])
+def test_verlet_reach_skin_budget(serial_below, monkeypatch):
+    """A particle may move skin/2 minus the growth of its own reach; a shrinking reach gives room back."""
+    monkeypatch.setattr(neighbours, "SERIAL_CHECK_BELOW", serial_below)
+    rng = np.random.default_rng(41)
+    pos = lattice(10) + rng.uniform(-0.05, 0.05, (1000, 3))
+    reach = 1.2 + 0.1 * rng.uniform(0.0, 1.0, 1000)
+    skin = 0.2
+    v = VerletList(skin)
+    assert v.update(pos, reach=reach)
+    assert_same((v.offsets, v.indices), brute_reach_csr(pos, reach + 0.5 * skin))
+    grown = reach.copy()
+    grown[7] += 0.04
+    moved = pos.copy()
+    moved[7, 1] += 0.059  # 0.059 + 0.04 < skin / 2: still complete
+    assert not v.update(moved, reach=grown)
+    assert_complete_reach(v, moved, grown)
+    moved[7, 1] += 0.002  # 0.061 + 0.04 > skin / 2
+    assert v.update(moved, reach=grown) and v.n_builds == 2
+    shrunk = grown.copy()
+    shrunk[9] -= 0.05
+    moved2 = moved.copy()
+    moved2[9, 0] += 0.14  # 0.14 - 0.05 < skin / 2
+    assert not v.update(moved2, reach=shrunk)
+    assert_complete_reach(v, moved2, shrunk)
+
+
+def test_verlet_reach_complete_along_a_random_walk():
+    """Property along a walk with reaches that grow and shrink at random: never a missing pair."""
+    rng = np.random.default_rng(43)
+    pos = rng.uniform(0.0, 6.0, (1200, 3))
+    vel = rng.normal(0.0, 1.0, pos.shape)
+    reach = rng.uniform(0.4, 0.6, 1200)
+    v = VerletList(0.3)
+    for step in range(40):
+        reach = reach * (1.0 + 0.01 * rng.uniform(-1.0, 1.0, reach.shape))
+        v.update(pos, reach=reach)
+        assert_complete_reach(v, pos, reach)
+        pos = pos + 0.01 * vel
+    assert 1 < v.n_builds < 40

@@ -42,7 +42,12 @@ def artificial_viscosity(vr, r2, hab, cbar, rhobar, alpha, beta):
     """Monaghan's Pi_ab for a pair with v_ab . x_ab = vr and |x_ab|^2 = r2 (zero when separating)."""
     if vr >= 0.0:
         return 0.0
-    mu = hab * vr / (r2 + 0.01 * hab * hab)
+    return monaghan_viscosity(hab * vr / (r2 + 0.01 * hab * hab), cbar, rhobar, alpha, beta)
+
+
+@njit(inline="always")
+def monaghan_viscosity(mu, cbar, rhobar, alpha, beta):
+    """Pi_ab = (-alpha cbar mu + beta mu^2) / rhobar for an approaching pair, given mu_ab (< 0)."""
     return (-alpha * cbar * mu + beta * mu * mu) / rhobar
 
 

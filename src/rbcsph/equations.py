@@ -32,8 +32,12 @@ Momentum, modified-pressure form, eq. (3) with :math:`P_{mod} = (P-P_0) - \rho g
 
 Smoothing length, variable (Liu & Liu 2003, sect. 4.5): :math:`\dot h_a = -\frac{h_a}{3\rho_a}\dot\rho_a`.
 
-All in one gather loop over particles (:func:`compute_rates`): for each particle the correction matrix is
+All in one gather loop over particles (:func:`rate_sums`): for each particle the correction matrix is
 summed first over its neighbours, then the rates in a second sweep of the same neighbours (still in cache).
+What depends on one particle only (:math:`P_b/\rho_b^2`, :math:`c_b`, :math:`R_b`, :math:`1/\rho_b`) is
+computed once per particle beforehand (:func:`particle_terms`), and each pair takes two divisions for
+:math:`1/r` and :math:`1/h_{ab}` and multiplies by them afterwards (docs/performance.md: divisions set the
+cost of this loop).
 """
 
 from __future__ import annotations
@@ -41,11 +45,12 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-from rbcsph.corrections import (artificial_pressure_coefficient, artificial_viscosity,
-                                invert_correction)
+import numpy as np
+
+from rbcsph.corrections import artificial_pressure_coefficient, invert_correction, monaghan_viscosity
 from rbcsph.eos import local_sound_speed
-from rbcsph.jit import pnjit, prange
-from rbcsph.kernels import kernel_f, kernel_w
+from rbcsph.jit import njit, pnjit, prange
+from rbcsph.kernels import kernel_f_fast, kernel_shape
 
 STANDARD_SYMMETRIC = 0
 STANDARD_DIFFERENCE = 1
@@ -55,6 +60,13 @@ MODIFIED_SYMMETRIC = 3
 BOTH = 3
 CONTINUITY = 1
 MOMENTUM = 2
+
+# columns of the per-particle terms (see particle_terms)
+P_OVER_RHO2 = 0   # P / rho^2 [m^2/s^2]
+SOUND = 1         # sound speed c [m/s]
+AP_COEF = 2       # artificial-pressure R [m^2/s^2]
+INV_RHO = 3       # 1 / rho [m^3/kg]
+N_TERMS = 4
 
 RateParams = namedtuple("RateParams", [
     "kid",          # kernel id (rbcsph.kernels)
@@ -74,57 +86,104 @@ RateParams = namedtuple("RateParams", [
 ])
 
 
-@pnjit
 def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drho, acc, dh, corrected,
-                  mode=BOTH):
-    """Rates of every particle; see the module docstring for the equations. Gather-style, no allocation.
+                  mode=BOTH, terms=None):
+    """Rates of every particle; see the module docstring for the equations. Gather-style.
 
     ``mode``: BOTH (default), CONTINUITY (only ``drho`` and ``dh``; ``acc`` untouched) or MOMENTUM (only
     ``acc``; ``drho`` and ``dh`` untouched) — the Euler step updates the density first, then computes the
-    forces from the new density (see :mod:`rbcsph.integrators`).
+    forces from the new density (see :mod:`rbcsph.integrators`). ``terms``: an ``(N, N_TERMS)`` work array
+    for the per-particle terms (allocated here if not given; the solver passes one kept between steps, so
+    that a step allocates nothing).
     """
+    if terms is None:
+        terms = np.empty((rho.shape[0], N_TERMS))
+    if mode != CONTINUITY:
+        particle_terms(rho, p, prm, terms)
+    rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, drho, acc, dh, corrected, mode)
+
+
+@pnjit
+def particle_terms(rho, p, prm, terms):
+    """Per-particle parts of the pair terms, from the density and pressure: P/rho^2, the sound speed
+    c = c0 (rho/rho0)^((gamma-1)/2), Monaghan's R (artificial pressure) and 1/rho (columns P_OVER_RHO2,
+    SOUND, AP_COEF, INV_RHO)."""
+    for a in prange(rho.shape[0]):
+        inv_rho = 1.0 / rho[a]
+        terms[a, P_OVER_RHO2] = p[a] * inv_rho * inv_rho
+        terms[a, SOUND] = local_sound_speed(rho[a], prm.rho0, prm.c0, prm.gamma)
+        terms[a, AP_COEF] = artificial_pressure_coefficient(p[a], rho[a], prm.ap_epsilon)
+        terms[a, INV_RHO] = inv_rho
+
+
+@njit
+def correction_matrix(a, pos, rho, mass, h, offsets, indices, kid, support):
+    """L_a^-1 (nine entries, row-major) and a flag (1.0 if L_a was inverted, 0.0 if the identity is used),
+    with L_a = sum_b V_b gradW_ab (x) (x_b - x_a) (:func:`rbcsph.corrections.invert_correction`)."""
+    xa = pos[a, 0]
+    ya = pos[a, 1]
+    za = pos[a, 2]
+    ha = h[a]
+    l00 = l01 = l02 = l11 = l12 = l22 = 0.0
+    for k in range(offsets[a], offsets[a + 1]):
+        b = indices[k]
+        dx = xa - pos[b, 0]
+        dy = ya - pos[b, 1]
+        dz = za - pos[b, 2]
+        r2 = dx * dx + dy * dy + dz * dz
+        hab = 0.5 * (ha + h[b])
+        if r2 >= (support * hab) ** 2 or r2 == 0.0:
+            continue
+        inv_r = 1.0 / math.sqrt(r2)
+        inv_h = 1.0 / hab
+        # gradW = F x_ab and x_b - x_a = -x_ab, so L = -sum V_b F x_ab x_ab^T (symmetric)
+        f = -kernel_f_fast(kid, r2 * inv_r * inv_h, inv_r, inv_h) * mass[b] / rho[b]
+        l00 += f * dx * dx
+        l01 += f * dx * dy
+        l02 += f * dx * dz
+        l11 += f * dy * dy
+        l12 += f * dy * dz
+        l22 += f * dz * dz
+    return invert_correction(l00, l01, l02, l01, l11, l12, l02, l12, l22)
+
+
+@pnjit
+def rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, drho, acc, dh, corrected,
+              mode):
+    """The neighbour sums of :func:`compute_rates` (``terms`` filled by :func:`particle_terms` unless
+    ``mode`` is CONTINUITY); no allocation."""
     n = pos.shape[0]
     kid = prm.kid
     support = prm.support
+    symmetric_all = prm.form == STANDARD_SYMMETRIC or prm.form == MODIFIED_SYMMETRIC
+    viscous_av = prm.alpha + prm.beta > 0.0
+    ap_on = prm.form < MODIFIED and prm.ap_epsilon > 0.0
     for a in prange(n):
         xa = pos[a, 0]
         ya = pos[a, 1]
         za = pos[a, 2]
         ha = h[a]
         rhoa = rho[a]
-        # --- 1. kernel-gradient correction matrix L_a = sum_b V_b gradW_ab (x) (x_b - x_a)
+        # --- 1. kernel-gradient correction matrix (identity where not asked)
         m00, m01, m02, m10, m11, m12, m20, m21, m22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
         flag = 0.0
         if correct[a]:
-            l00 = l01 = l02 = l11 = l12 = l22 = 0.0
-            for k in range(offsets[a], offsets[a + 1]):
-                b = indices[k]
-                dx = xa - pos[b, 0]
-                dy = ya - pos[b, 1]
-                dz = za - pos[b, 2]
-                r2 = dx * dx + dy * dy + dz * dz
-                hab = 0.5 * (ha + h[b])
-                if r2 >= (support * hab) ** 2:
-                    continue
-                # gradW = F x_ab and x_b - x_a = -x_ab, so L = -sum V_b F x_ab x_ab^T (symmetric)
-                f = -kernel_f(kid, math.sqrt(r2), hab) * mass[b] / rho[b]
-                l00 += f * dx * dx
-                l01 += f * dx * dy
-                l02 += f * dx * dz
-                l11 += f * dy * dy
-                l12 += f * dy * dz
-                l22 += f * dz * dz
-            m00, m01, m02, m10, m11, m12, m20, m21, m22, flag = invert_correction(
-                l00, l01, l02, l01, l11, l12, l02, l12, l22)
+            m00, m01, m02, m10, m11, m12, m20, m21, m22, flag = correction_matrix(
+                a, pos, rho, mass, h, offsets, indices, kid, support)
         corrected[a] = 1 if flag > 0.0 else 0
+        symmetric = symmetric_all or (prm.form == STANDARD_DIFFERENCE and flag == 0.0)
         # --- 2. rates
         vxa = vel[a, 0]
         vya = vel[a, 1]
         vza = vel[a, 2]
         pa = p[a]
-        pa_rho2 = pa / (rhoa * rhoa)
-        ca = local_sound_speed(rhoa, prm.rho0, prm.c0, prm.gamma)
-        ra = artificial_pressure_coefficient(pa, rhoa, prm.ap_epsilon)
+        if mode != CONTINUITY:
+            pa_rho2 = terms[a, P_OVER_RHO2]
+            ca = terms[a, SOUND]
+            ra = terms[a, AP_COEF]
+            inv_rhoa = terms[a, INV_RHO]
+        else:
+            pa_rho2 = ca = ra = inv_rhoa = 0.0
         sdrho = 0.0
         sx = 0.0
         sy = 0.0
@@ -136,55 +195,63 @@ def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drh
             dz = za - pos[b, 2]
             r2 = dx * dx + dy * dy + dz * dz
             hab = 0.5 * (ha + h[b])
-            if r2 >= (support * hab) ** 2:
+            # beyond the support, or a coincident particle (its gradient is zero): no contribution
+            if r2 >= (support * hab) ** 2 or r2 == 0.0:
                 continue
-            r = math.sqrt(r2)
-            f = kernel_f(kid, r, hab)
+            inv_r = 1.0 / math.sqrt(r2)
+            inv_h = 1.0 / hab
+            q = r2 * inv_r * inv_h
+            f = kernel_f_fast(kid, q, inv_r, inv_h)
             gx0 = f * dx
             gy0 = f * dy
             gz0 = f * dz
-            gx = m00 * gx0 + m01 * gy0 + m02 * gz0
-            gy = m10 * gx0 + m11 * gy0 + m12 * gz0
-            gz = m20 * gx0 + m21 * gy0 + m22 * gz0
+            if flag > 0.0:
+                gx = m00 * gx0 + m01 * gy0 + m02 * gz0
+                gy = m10 * gx0 + m11 * gy0 + m12 * gz0
+                gz = m20 * gx0 + m21 * gy0 + m22 * gz0
+            else:
+                gx = gx0
+                gy = gy0
+                gz = gz0
             mb = mass[b]
-            rhob = rho[b]
             vbx = vxa - vel[b, 0]
             vby = vya - vel[b, 1]
             vbz = vza - vel[b, 2]
-            vdotg = vbx * gx + vby * gy + vbz * gz
-            eta2 = 0.01 * hab * hab
             xdotg = dx * gx + dy * gy + dz * gz
             if mode != MOMENTUM:
                 # continuity, eq. (2)
-                sdrho += mb * vdotg
+                sdrho += mb * (vbx * gx + vby * gy + vbz * gz)
                 if prm.delta > 0.0:
-                    sdrho += prm.delta * hab * prm.c0 * 2.0 * (rhob - rhoa) * (-xdotg) / (r2 + eta2) * mb / rhob
+                    rhob = rho[b]
+                    sdrho += (prm.delta * hab * prm.c0 * 2.0 * (rhob - rhoa) * (-xdotg)
+                              / (r2 + 0.01 * hab * hab) * mb / rhob)
                 if mode == CONTINUITY:
                     continue
+            inv_rhob = terms[b, INV_RHO]
+            # 1 / (r^2 + eta^2), eta = 0.1 h_ab: shared by the artificial and the laminar viscosity
+            inv_den = 1.0 / (r2 + 0.01 * hab * hab)
             # pressure term (coefficient of gradW, with the minus sign of the momentum equation)
-            pb = p[b]
-            if (prm.form == STANDARD_SYMMETRIC or prm.form == MODIFIED_SYMMETRIC
-                    or (prm.form == STANDARD_DIFFERENCE and flag == 0.0)):
-                coef = -mb * (pa_rho2 + pb / (rhob * rhob))
+            if symmetric:
+                coef = -mb * (pa_rho2 + terms[b, P_OVER_RHO2])
             else:  # consistent difference form (standard) or modified pressure, eq. (3)
-                coef = -mb / rhob * (pb - pa) / rhoa
-            vr = vbx * dx + vby * dy + vbz * dz
-            if vr < 0.0 and prm.alpha + prm.beta > 0.0:
-                cbar = 0.5 * (ca + local_sound_speed(rhob, prm.rho0, prm.c0, prm.gamma))
-                coef -= mb * artificial_viscosity(vr, r2, hab, cbar, 0.5 * (rhoa + rhob),
-                                                  prm.alpha, prm.beta)
-            if prm.form < MODIFIED:
-                if prm.ap_epsilon > 0.0:
-                    rab = ra + artificial_pressure_coefficient(pb, rhob, prm.ap_epsilon)
-                    fab = kernel_w(kid, r, hab) / kernel_w(kid, prm.ap_dp, hab)
-                    if prm.ap_n == 4.0:  # Monaghan's n = 4 by multiplication (a power is slow)
-                        fab2 = fab * fab
-                        fn = fab2 * fab2
-                    else:
-                        fn = fab ** prm.ap_n
-                    coef -= mb * rab * fn
+                coef = -mb * inv_rhob * (p[b] - pa) * inv_rhoa
+            if viscous_av:
+                # mu_ab = h v_ab.x_ab / (r^2 + eta^2) for approaching pairs, 0 otherwise (min, not a
+                # branch: whether a pair approaches is random in a disordered flow)
+                mu = hab * min(vbx * dx + vby * dy + vbz * dz, 0.0) * inv_den
+                cbar = 0.5 * (ca + terms[b, SOUND])
+                coef -= mb * monaghan_viscosity(mu, cbar, 0.5 * (rhoa + rho[b]), prm.alpha, prm.beta)
+            if ap_on:
+                # f_ab = W(r) / W(delta p): the normalisation cancels
+                fab = kernel_shape(kid, q) / kernel_shape(kid, prm.ap_dp * inv_h)
+                if prm.ap_n == 4.0:  # Monaghan's n = 4 by multiplication (a power is slow)
+                    fab2 = fab * fab
+                    fn = fab2 * fab2
+                else:
+                    fn = fab ** prm.ap_n
+                coef -= mb * (ra + terms[b, AP_COEF]) * fn
             # laminar viscosity of eq. (4): 2 nu m_b (x_ab . gradW) / (rho_b (r^2 + eta^2)) v_ab
-            visc = 2.0 * prm.nu * mb * xdotg / (rhob * (r2 + eta2))
+            visc = 2.0 * prm.nu * mb * xdotg * inv_rhob * inv_den
             sx += coef * gx + visc * vbx
             sy += coef * gy + visc * vby
             sz += coef * gz + visc * vbz

@@ -8,7 +8,8 @@ every particle ``a``, all particles ``b != a`` with
 .. math:: |x_a - x_b|^2 < r^2
 
 (strict ``<`` on squared distances computed in float64, so no square root is taken and a pair exactly at
-distance ``r`` is *not* a neighbour). It is stored in CSR form: the neighbours of ``a`` are
+distance ``r`` is *not* a neighbour), or, with a radius per particle (see *Per-particle reach* below),
+:math:`|x_a - x_b|^2 < (r_a + r_b)^2`. It is stored in CSR form: the neighbours of ``a`` are
 ``indices[offsets[a]:offsets[a + 1]]``, sorted by ``b`` ascending.
 
 Algorithm (one build)
@@ -27,7 +28,7 @@ Algorithm (one build)
 4. *Count pass* (``prange`` over slots): for particle ``a`` in cell ``(ix, iy, iz)``, scan the 3 x 3
    columns ``(ix + dx, iy + dy)``; in a column the cells ``iz - 1 .. iz + 1`` have consecutive linear
    indices, hence form one contiguous range of slots (about 60 candidates here), which the loop reads
-   linearly and Numba vectorises. Count the candidates with ``d^2 < r^2``.
+   linearly and Numba vectorises. Count the candidates with ``d^2 < (r_a + r_b)^2``.
 5. *Prefix sum* of the counts into ``offsets``.
 6. *Fill pass* (``prange`` over slots): the same scan, testing candidates 64 at a time into a bit mask
    (vectorised like the count), then writing the set bits' particles into row ``a`` (so a rejected
@@ -45,26 +46,39 @@ Every parallel loop is gather-style: iteration ``a`` writes only ``offsets[a + 1
 sorted by ``b``, so the arrays are bit-for-bit independent of the number of threads and of the grid. The
 reductions (bounding box, displacement check) are min/max/integer counts, which are exact in any order.
 
+Per-particle reach
+------------------
+With a variable smoothing length each pair has its own cutoff, :math:`\\kappa h_{ab} = \\kappa (h_a + h_b)/2`.
+A uniform list radius (:math:`\\kappa \\max h`) would carry every pair the largest ``h`` could need: late in
+the dam break ``h`` spans 1.0-1.4 spacings and 42 % of such a list lay outside the support (each costing a
+distance test and, being random, a mispredicted branch). So the search takes a *reach* per particle and
+lists the pairs with :math:`|x_a - x_b| < r_a + r_b`; ``r = \\kappa h / 2`` gives exactly the support pairs,
+and a uniform cutoff ``c`` is the reach ``c / 2`` (halving and doubling are exact in binary floating point,
+so the uniform test is still exactly ``d^2 < c^2``). The cells are as large as the largest pair radius,
+``2 max(r)``.
+
 Verlet skin
 -----------
-:class:`VerletList` builds the list with the radius ``R = cutoff_build + skin`` and reuses it while it is
-provably complete. A pair with current distance ``d < cutoff`` had, at the build, distance
-``d0 <= d + |dx_a| + |dx_b| < cutoff + 2 m`` where ``m`` is the largest displacement of any particle since
-the build, so the list still holds it while ``cutoff + 2 m <= R``, i.e.
+:class:`VerletList` builds the list with the reach ``R_a = r_a + skin / 2`` and reuses it while it is
+provably complete. A pair missing from the list had, at the build, distance
+``d0 >= R_a^0 + R_b^0 = r_a^0 + r_b^0 + skin``; now ``d >= d0 - |dx_a| - |dx_b|``, so it is still not needed
+(``d >= r_a + r_b``) while, for every particle,
 
-.. math:: m \\le (R - \\mathrm{cutoff}) / 2 .
+.. math:: |\\Delta x_a| + (r_a - r_a^0) \\le \\mathrm{skin} / 2 .
 
-With an unchanged cutoff this is the classic ``m <= skin / 2``; a slowly growing smoothing length eats into
-the skin instead of forcing a rebuild at every step, and ``cutoff > R`` always rebuilds. The check is one
-parallel pass over the particles, without allocation, against a copy of the positions kept at the build.
-The list may hold pairs farther apart than ``cutoff`` (up to ``R``): the solver's kernels must return zero
-beyond their support, as SPH kernels do.
+With an unchanged reach this is the classic "no particle has moved half the skin"; a slowly growing
+smoothing length eats into the skin of its own particle instead of forcing a rebuild, and a shrinking one
+gives some back. The check is one parallel pass over the particles, without allocation, against copies of
+the positions and reaches kept at the build. The list may hold pairs farther apart than the cutoff (up to
+``R_a + R_b``): the solver's kernels must return zero beyond their support, as SPH kernels do.
 
 Memory (bytes per particle, ``k`` = neighbours per particle within ``R``)
 -------------------------------------------------------------------------
 - neighbour list: ``4 k`` (int32 ``indices``; up to 25 % spare capacity after growth) + 8 (``offsets``);
 - build workspace: 24 (positions in slot order) + 8 (``order``) + 4 (cell index) + at most 8
   (``cell_start``: at most ``N + 1024`` cells);
+- per-particle reach: + 8 (in slot order) + 16 (:class:`VerletList`: reach at the build, with and without
+  the skin);
 - :class:`VerletList`: + 24 (positions at the build).
 
 On a lattice of spacing 1 with ``R = 2.6 + 0.2`` an interior particle has ``k = 80`` (78 on average over
@@ -168,18 +182,21 @@ def _counting_sort(cell, n_cells, cell_start, order, slot_order):
 
 
 @pnjit
-def _gather_sorted(pos, order, sx, sy, sz):
-    """Positions in cell order, one contiguous array per axis: ``sx[k] = pos[order[k], 0]`` etc."""
+def _gather_sorted(pos, reach, order, sx, sy, sz, sr):
+    """Positions and reaches in cell order, one contiguous array per axis: ``sx[k] = pos[order[k], 0]``,
+    ``sr[k] = reach[order[k]]`` etc."""
     for k in prange(order.shape[0]):
         i = order[k]
         sx[k] = pos[i, 0]
         sy[k] = pos[i, 1]
         sz[k] = pos[i, 2]
+        sr[k] = reach[i]
 
 
 @pnjit
-def _count_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets):
-    """``offsets[a + 1]`` = number of ``b != a`` with ``|x_a - x_b|^2 < r2`` (scan of the 27 cells).
+def _count_pass(sx, sy, sz, sr, order, cell, cell_start, nx, ny, nz, offsets):
+    """``offsets[a + 1]`` = number of ``b != a`` with ``|x_a - x_b|^2 < (r_a + r_b)^2`` (``r`` the reach,
+    ``sr`` in slot order; scan of the 27 cells).
 
     The candidates of one column ``(jx, jy, iz - 1 .. iz + 1)`` are one contiguous slice of the sorted
     coordinates; the loop over a slice (indexed from 0, so Numba needs no negative-index wrap) vectorises.
@@ -197,6 +214,7 @@ def _count_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets):
         xa = sx[k]
         ya = sy[k]
         za = sz[k]
+        ra = sr[k]
         count = 0
         for jx in range(max(ix - 1, 0), min(ix + 2, nx)):
             for jy in range(max(iy - 1, 0), min(iy + 2, ny)):
@@ -206,11 +224,13 @@ def _count_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets):
                 xs = sx[j0:j1]
                 ys = sy[j0:j1]
                 zs = sz[j0:j1]
+                rs = sr[j0:j1]
                 for t in range(xs.shape[0]):
                     dx = xs[t] - xa
                     dy = ys[t] - ya
                     dz = zs[t] - za
-                    count += dx * dx + dy * dy + dz * dz < r2
+                    rab = ra + rs[t]
+                    count += dx * dx + dy * dy + dz * dz < rab * rab
         offsets[a + 1] = count - 1  # the particle itself (d = 0) was counted
 
 
@@ -267,7 +287,7 @@ def _sort_row(row):
 
 
 @pnjit
-def _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, indices):
+def _fill_pass(sx, sy, sz, sr, order, cell, cell_start, nx, ny, nz, offsets, indices):
     """Write the neighbours of each ``a`` into ``indices[offsets[a]:offsets[a + 1]]``, then sort the row.
 
     Candidates are tested 64 at a time into a bit mask (a vectorised loop, the same float64 test as the
@@ -291,6 +311,7 @@ def _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, ind
         xa = sx[k]
         ya = sy[k]
         za = sz[k]
+        ra = sr[k]
         start = offsets[a]
         end = offsets[a + 1]
         p = start
@@ -304,12 +325,14 @@ def _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, ind
                     xs = sx[base:e]
                     ys = sy[base:e]
                     zs = sz[base:e]
+                    rs = sr[base:e]
                     bits = np.uint64(0)
                     for t in range(xs.shape[0]):
                         dx = xs[t] - xa
                         dy = ys[t] - ya
                         dz = zs[t] - za
-                        bits |= np.uint64(dx * dx + dy * dy + dz * dz < r2) << np.uint64(t)
+                        rab = ra + rs[t]
+                        bits |= np.uint64(dx * dx + dy * dy + dz * dz < rab * rab) << np.uint64(t)
                     if base <= k < e:
                         bits &= ~(one << np.uint64(k - base))  # not a neighbour of itself
                     while bits != 0:
@@ -331,26 +354,30 @@ def _sort_rows(offsets, indices):
 
 
 @njit
-def _moved_in(pos, pos0, lim2, start, stop):
-    """Number of particles ``i`` in ``start:stop`` with ``|x_i - x0_i|^2 > lim2`` (or not finite)."""
+def _moved_in(pos, pos0, reach, reach0, half_skin, start, stop):
+    """Number of particles ``i`` in ``start:stop`` that used up their share of the skin:
+    ``|x_i - x0_i| > skin/2 - (reach_i - reach0_i)`` (or a value not finite)."""
     x = pos[start:stop]  # slices indexed from 0: no negative-index wrap, so the loop vectorises
     x0 = pos0[start:stop]
+    r = reach[start:stop]
+    r0 = reach0[start:stop]
     n_moved = 0
     for i in range(x.shape[0]):
         dx = x[i, 0] - x0[i, 0]
         dy = x[i, 1] - x0[i, 1]
         dz = x[i, 2] - x0[i, 2]
-        n_moved += not (dx * dx + dy * dy + dz * dz <= lim2)
+        lim = half_skin - (r[i] - r0[i])
+        n_moved += not (lim >= 0.0 and dx * dx + dy * dy + dz * dz <= lim * lim)
     return n_moved
 
 
 @pnjit
-def _count_moved(pos, pos0, lim2, n_chunks):
+def _count_moved(pos, pos0, reach, reach0, half_skin, n_chunks):
     """:func:`_moved_in` over all particles, in ``n_chunks`` parallel chunks (an exact integer sum)."""
     n = pos.shape[0]
     n_moved = 0
     for c in prange(n_chunks):
-        n_moved += _moved_in(pos, pos0, lim2, c * n // n_chunks, (c + 1) * n // n_chunks)
+        n_moved += _moved_in(pos, pos0, reach, reach0, half_skin, c * n // n_chunks, (c + 1) * n // n_chunks)
     return n_moved
 
 
@@ -462,32 +489,48 @@ class NeighbourBuffers:
     def __init__(self) -> None:
         self.cell = np.empty(0, dtype=np.int32)
         self.order = np.empty(0, dtype=np.int64)
-        self.spos = np.empty((3, 0), dtype=np.float64)
+        self.spos = np.empty((4, 0), dtype=np.float64)  # x, y, z and reach in slot order
         self.cell_start = np.empty(0, dtype=np.int64)
         self.offsets = np.empty(1, dtype=np.int64)
         self.indices = np.empty(0, dtype=np.int32)
+        self.uniform = np.empty(0, dtype=np.float64)  # the reach cutoff / 2 of a uniform-cutoff build
 
     @property
     def nbytes(self) -> int:
         """Bytes held by all buffers."""
         return sum(
-            a.nbytes for a in (self.cell, self.order, self.spos, self.cell_start, self.offsets, self.indices)
+            a.nbytes for a in (self.cell, self.order, self.spos, self.cell_start, self.offsets, self.indices,
+                               self.uniform)
         )
 
 
 def build_neighbour_list(
-    pos, cutoff: float, buffers: NeighbourBuffers | None = None
+    pos, cutoff: float | None, buffers: NeighbourBuffers | None = None, reach=None
 ) -> tuple[np.ndarray, np.ndarray]:
     """CSR neighbour list: ``offsets`` (int64, N + 1) and ``indices`` (int32, M).
 
     Row ``a`` (``indices[offsets[a]:offsets[a + 1]]``) holds every ``b != a`` with
-    ``|x_a - x_b|^2 < cutoff^2``, sorted ascending. With ``buffers`` the arrays are views of reused
-    storage (valid until the next build with the same buffers); without, fresh arrays are returned.
+    ``|x_a - x_b|^2 < cutoff^2``, sorted ascending; or, with a per-particle ``reach`` (``(N,)``, positive;
+    ``cutoff`` then None), every ``b`` with ``|x_a - x_b|^2 < (reach_a + reach_b)^2`` (SPH with a variable
+    smoothing length: ``reach = support h / 2`` gives the pairs within ``support (h_a + h_b) / 2``).
+    A uniform cutoff is the reach ``cutoff / 2`` (exactly: halving is exact). With ``buffers`` the
+    arrays are views of reused storage (valid until the next build with the same buffers); without, fresh
+    arrays are returned.
     """
     pos = _as_positions(pos)
-    cutoff = _check_length(cutoff, "cutoff")
-    buf = NeighbourBuffers() if buffers is None else buffers
     n = pos.shape[0]
+    if reach is None:
+        cutoff = _check_length(cutoff, "cutoff")
+    else:
+        if cutoff is not None:
+            raise InputError("give either a cutoff or a per-particle reach, not both")
+        reach = np.ascontiguousarray(reach, dtype=np.float64)
+        if reach.shape != (n,):
+            raise InputError(f"reach must have shape ({n},), got {reach.shape}")
+        cutoff = _check_length(2.0 * float(reach.max()) if n else 1.0, "twice the largest reach")
+        if not float(reach.min() if n else 1.0) > 0.0:
+            raise InputError(f"every reach must be positive, got a smallest of {float(reach.min())}")
+    buf = NeighbourBuffers() if buffers is None else buffers
     buf.offsets = _grown(buf.offsets, n + 1)
     offsets = buf.offsets[: n + 1]
     offsets[0] = 0
@@ -504,19 +547,23 @@ def build_neighbour_list(
     cell = grid.cell_index(pos, out=buf.cell[:n])
     order = buf.order[:n]
     cell_start = buf.cell_start[: grid.n_cells + 1]
-    sx, sy, sz = buf.spos[0, :n], buf.spos[1, :n], buf.spos[2, :n]
+    sx, sy, sz, sr = buf.spos[0, :n], buf.spos[1, :n], buf.spos[2, :n], buf.spos[3, :n]
     _counting_sort(cell, grid.n_cells, cell_start, order, True)
-    _gather_sorted(pos, order, sx, sy, sz)
+    if reach is None:
+        buf.uniform = _grown(buf.uniform, n)
+        reach = buf.uniform[:n]
+        reach.fill(0.5 * cutoff)
+    _gather_sorted(pos, reach, order, sx, sy, sz, sr)
 
-    r2 = cutoff * cutoff
-    if not r2 > 0.0:  # the count pass relies on d = 0 < r for the particle itself
+    # the count pass relies on d = 0 < r_a + r_a for the particle itself
+    if not (2.0 * float(reach.min())) ** 2 > 0.0:
         raise InputError(f"cutoff {cutoff} is too small (its square underflows)")
-    _count_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets)
+    _count_pass(sx, sy, sz, sr, order, cell, cell_start, nx, ny, nz, offsets)
     m = int(_prefix_sum(offsets))
     buf.indices = _grown(buf.indices, m)
     indices = buf.indices[:m]
     with np.errstate(over="ignore"):  # only matters under NUMBA_DISABLE_JIT: the uint64 product wraps
-        n_bad = _fill_pass(sx, sy, sz, order, cell, cell_start, nx, ny, nz, r2, offsets, indices)
+        n_bad = _fill_pass(sx, sy, sz, sr, order, cell, cell_start, nx, ny, nz, offsets, indices)
     if n_bad:
         raise RuntimeError(f"neighbour search: count and fill passes disagree on {n_bad} rows (a bug)")
     _sort_rows(offsets, indices)
@@ -527,17 +574,21 @@ class VerletList:
     """A neighbour list with a skin, rebuilt only when it may have become incomplete.
 
     ``update(pos, cutoff)`` guarantees that afterwards ``indices[offsets[a]:offsets[a + 1]]`` contains
-    every ``b != a`` with ``|x_a - x_b| < cutoff`` (plus some pairs up to ``radius``). It rebuilds with
-    ``radius = cutoff + skin`` on the first call, after :meth:`invalidate`, when the number of particles
-    changed, when ``cutoff > radius``, or when some particle moved more than ``(radius - cutoff) / 2``
-    since the last build (``skin / 2`` for an unchanged cutoff); see the module docstring for the proof.
+    every ``b != a`` with ``|x_a - x_b| < cutoff`` (plus some pairs up to ``cutoff + skin``);
+    ``update(pos, reach=r)`` every ``b`` with ``|x_a - x_b| < r_a + r_b`` (SPH with a variable smoothing
+    length: ``r = support h / 2``; a uniform cutoff is ``r = cutoff / 2``). It builds with the reach
+    ``r + skin / 2`` and rebuilds on the first call, after :meth:`invalidate`, when the number of particles
+    changed, or when some particle ``a`` has moved more than ``skin / 2 - (r_a - r_a^{build})`` since the
+    last build (``skin / 2`` for an unchanged reach); see the module docstring for the proof.
 
-    It never reorders particles: the solver may call :func:`cell_order` (with ``cell_size=radius``),
-    permute its arrays, then call :meth:`invalidate`; :meth:`order_for_rebuild` does this when a rebuild
-    is due, so that every build finds the particles in its own cell order.
+    It never reorders particles: the solver may call :func:`cell_order` (with ``cell_size`` the largest
+    pair radius, ``2 max(r) + skin``), permute its arrays, then call :meth:`invalidate`;
+    :meth:`order_for_rebuild` does this when a rebuild is due, so that every build finds the particles in
+    its own cell order.
 
-    Attributes: ``offsets`` (int64, N + 1), ``indices`` (int32), ``radius`` (list radius of the last
-    build), ``cutoff`` (cutoff of the last build), ``n_builds``, ``n_updates`` (calls to ``update``).
+    Attributes: ``offsets`` (int64, N + 1), ``indices`` (int32), ``radius`` (largest pair radius of the
+    last build), ``cutoff`` (largest pair cutoff of the last build), ``n_builds``, ``n_updates`` (calls to
+    ``update``).
     """
 
     def __init__(self, skin: float) -> None:
@@ -553,26 +604,44 @@ class VerletList:
         self.n_builds = 0
         self.n_updates = 0
         self._pos0 = np.empty((0, 3), dtype=np.float64)
+        self._reach0 = np.empty(0, dtype=np.float64)   # reach at the build (without the skin)
+        self._reach_build = np.empty(0, dtype=np.float64)  # reach + skin / 2, as built
+        self._uniform = np.empty(0, dtype=np.float64)  # cutoff / 2 for the uniform-cutoff calls
         self._valid = False
 
     def invalidate(self) -> None:
         """Force a rebuild at the next :meth:`update` (call it after permuting the particles)."""
         self._valid = False
 
-    def needs_rebuild(self, pos, cutoff: float) -> bool:
-        """Whether the current list may miss a pair closer than ``cutoff`` (one pass, no allocation)."""
+    def _reach(self, n: int, cutoff, reach) -> np.ndarray:
+        """The per-particle reach of an update: ``reach`` as given, or ``cutoff / 2`` (a reused buffer)."""
+        if reach is not None:
+            if cutoff is not None:
+                raise InputError("give either a cutoff or a per-particle reach, not both")
+            reach = np.ascontiguousarray(reach, dtype=np.float64)
+            if reach.shape != (n,):
+                raise InputError(f"reach must have shape ({n},), got {reach.shape}")
+            return reach
+        cutoff = _check_length(cutoff, "cutoff")
+        if self._uniform.shape != (n,):
+            self._uniform = np.empty(n)
+        self._uniform.fill(0.5 * cutoff)
+        return self._uniform
+
+    def needs_rebuild(self, pos, cutoff: float | None = None, reach=None) -> bool:
+        """Whether the current list may miss a pair closer than the cutoff (or the sum of the reaches):
+        one pass, no allocation."""
         pos = _as_positions(pos)
         if not self._valid or pos.shape != self._pos0.shape:
             return True
-        lim = 0.5 * (self.radius - float(cutoff))
-        if not lim >= 0.0:
-            return True
+        reach = self._reach(pos.shape[0], cutoff, reach)
         n = pos.shape[0]
+        half = 0.5 * self.skin
         if n < SERIAL_CHECK_BELOW:  # cheaper than waking the threads
-            return _moved_in(pos, self._pos0, lim * lim, 0, n) > 0
-        return _count_moved(pos, self._pos0, lim * lim, 64) > 0
+            return _moved_in(pos, self._pos0, reach, self._reach0, half, 0, n) > 0
+        return _count_moved(pos, self._pos0, reach, self._reach0, half, 64) > 0
 
-    def order_for_rebuild(self, pos, cutoff: float) -> np.ndarray | None:
+    def order_for_rebuild(self, pos, cutoff: float | None = None, reach=None) -> np.ndarray | None:
         """If the list needs a rebuild, invalidate it and return the cell order for that build, else None.
 
         The recommended loop, which keeps every build's rows sorted at no cost (the cost of applying
@@ -583,30 +652,38 @@ class VerletList:
                 pos, vel, rho = pos[perm], vel[perm], rho[perm]  # ... every per-particle array
             verlet.update(pos, cutoff)
         """
-        if not self.needs_rebuild(pos, cutoff):
+        if not self.needs_rebuild(pos, cutoff, reach):
             return None
         self.invalidate()
-        return cell_order(pos, float(cutoff) + self.skin)
+        r = self._reach(_as_positions(pos).shape[0], cutoff, reach)
+        return cell_order(pos, 2.0 * float(r.max()) + self.skin)
 
-    def update(self, pos, cutoff: float) -> bool:
-        """Make the list valid for ``pos`` and ``cutoff``; return True if it was rebuilt."""
+    def update(self, pos, cutoff: float | None = None, reach=None) -> bool:
+        """Make the list valid for ``pos`` and ``cutoff`` (or ``reach``); return True if it was rebuilt."""
         self.n_updates += 1
         pos = _as_positions(pos)
-        cutoff = _check_length(cutoff, "cutoff")
-        if not self.needs_rebuild(pos, cutoff):
+        n = pos.shape[0]
+        reach = self._reach(n, cutoff, reach)
+        if n and not float(reach.min()) > 0.0:
+            raise InputError(f"every reach must be positive, got a smallest of {float(reach.min())}")
+        if not self.needs_rebuild(pos, reach=reach):
             return False
-        radius = cutoff + self.skin
-        self.offsets, self.indices = build_neighbour_list(pos, radius, self.buffers)
         if self._pos0.shape != pos.shape:
             self._pos0 = np.empty_like(pos)
+            self._reach0 = np.empty(n)
+            self._reach_build = np.empty(n)
+        np.add(reach, 0.5 * self.skin, out=self._reach_build)
+        self.offsets, self.indices = build_neighbour_list(pos, None, self.buffers, reach=self._reach_build)
         np.copyto(self._pos0, pos)
-        self.radius = radius
-        self.cutoff = cutoff
+        np.copyto(self._reach0, reach)
+        self.radius = 2.0 * float(self._reach_build.max()) if n else 0.0
+        self.cutoff = 2.0 * float(reach.max()) if n else 0.0
         self.n_builds += 1
         self._valid = True
         return True
 
     @property
     def nbytes(self) -> int:
-        """Bytes held (neighbour list, build workspace and the positions at the build)."""
-        return self.buffers.nbytes + self._pos0.nbytes
+        """Bytes held (neighbour list, build workspace, positions and reaches at the build)."""
+        return (self.buffers.nbytes + self._pos0.nbytes + self._reach0.nbytes + self._reach_build.nbytes
+                + self._uniform.nbytes)

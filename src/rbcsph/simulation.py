@@ -28,7 +28,7 @@ import numpy as np
 from rbcsph import walls
 from rbcsph.config import Case
 from rbcsph.equations import (BOTH, CONTINUITY, MODIFIED, MODIFIED_SYMMETRIC, MOMENTUM, STANDARD_DIFFERENCE,
-                              STANDARD_SYMMETRIC, RateParams, compute_rates)
+                              N_TERMS, STANDARD_SYMMETRIC, RateParams, compute_rates)
 from rbcsph.corrections import shepard_filter
 from rbcsph.errors import CollisionError, SimulationError
 from rbcsph.integrators import kick, kick_density, kick_velocity, predict
@@ -138,13 +138,16 @@ class Simulation:
     # ----------------------------------------------------------------------------------------------
     def _refresh_neighbours(self) -> None:
         st = self.state
-        cutoff = self.const.support * float(st.h.max())
         if self.step_count % REORDER_EVERY == 0:
             # same cell size as the list build, so that rows come out sorted without work; the schedule
             # depends on the step number only, so that a resumed run re-sorts exactly when the original did
-            st.permute(cell_order(st.pos, cutoff + self.neighbours.skin))
+            cell = self.const.support * float(st.h.max()) + self.neighbours.skin
+            st.permute(cell_order(st.pos, cell))
             self.neighbours.invalidate()
-        self.neighbours.update(st.pos, cutoff)
+        # pairs within the support of their own h_ab = (h_a + h_b)/2: reach = support h / 2 per particle
+        reach = st.scratch("reach", st.h)
+        np.multiply(st.h, 0.5 * self.const.support, out=reach)
+        self.neighbours.update(st.pos, reach=reach)
 
     def _pressure(self, rho: np.ndarray) -> None:
         st = self.state
@@ -168,8 +171,9 @@ class Simulation:
     def _rates(self, vel: np.ndarray, rho: np.ndarray, h: np.ndarray, mode: int = BOTH) -> None:
         st = self.state
         nb = self.neighbours
+        terms = st.scratch("rate_terms", st.acc, shape=(st.n, N_TERMS))
         compute_rates(st.pos, vel, rho, st.mass, h, st.p, st.correct, nb.offsets, nb.indices,
-                      self.params, st.drho, st.acc, st.dh, st.corrected, mode)
+                      self.params, st.drho, st.acc, st.dh, st.corrected, mode, terms)
         if mode != MOMENTUM and self.case.solver.free_surface_zero_pressure:
             freeze_marked_density(st.drho, st.dh, rho, rho, st.p_fixed)
 

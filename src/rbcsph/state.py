@@ -50,11 +50,12 @@ class ParticleState:
     def n(self) -> int:
         return len(self.ids)
 
-    def scratch(self, name: str, like: np.ndarray) -> np.ndarray:
-        """A work array kept between steps (allocated once)."""
+    def scratch(self, name: str, like: np.ndarray, shape: tuple | None = None) -> np.ndarray:
+        """A work array kept between steps (allocated once), shaped like ``like`` or ``shape``."""
         arr = self.work.get(name)
-        if arr is None or arr.shape != like.shape:
-            arr = np.empty_like(like)
+        shape = like.shape if shape is None else shape
+        if arr is None or arr.shape != shape:
+            arr = np.empty(shape, dtype=like.dtype)
             self.work[name] = arr
         return arr
 
