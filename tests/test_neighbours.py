@@ -519,3 +519,48 @@ def test_verlet_reach_complete_along_a_random_walk():
         assert_complete_reach(v, pos, reach)
         pos = pos + 0.01 * vel
     assert 1 < v.n_builds < 40
+
+
+# ----------------------------------------------------------------------------------------------------
+# per-particle skin (wider for fast particles)
+# ----------------------------------------------------------------------------------------------------
+def test_speed_skin_is_clamped_and_proportional_to_speed():
+    vel = np.array([[0.0, 0.0, 0.0], [3.0, 4.0, 0.0], [0.0, 0.0, -100.0], [0.1, 0.0, 0.0]])
+    out = np.empty(4)
+    neighbours.speed_skin(vel, 0.01, 2.0, 0.1, 1.0, out)  # 2 * lookahead * |v| * dt = 0.04 |v|
+    np.testing.assert_allclose(out, [0.1, 0.2, 1.0, 0.1])
+
+
+def test_verlet_particle_skin_budget_and_completeness():
+    """A particle built with a wider skin may move half of it; the others keep the uniform budget; along a
+    random walk with speed-dependent skins no pair is ever missing."""
+    rng = np.random.default_rng(47)
+    pos = lattice(10) + rng.uniform(-0.05, 0.05, (1000, 3))
+    reach = np.full(1000, 1.3)
+    v = VerletList(0.2)
+    skin = np.full(1000, 0.2)
+    skin[11] = 0.6
+    assert v.update(pos, reach=reach, skin=skin)
+    assert_same((v.offsets, v.indices), brute_reach_csr(pos, reach + 0.5 * skin))
+    moved = pos.copy()
+    moved[11, 0] += 0.29  # < 0.6 / 2
+    assert not v.update(moved, reach=reach)
+    assert_complete_reach(v, moved, reach)
+    moved[12, 0] += 0.11  # > 0.2 / 2
+    assert v.update(moved, reach=reach)  # rebuilt with the uniform skin (none given)
+    with pytest.raises(InputError, match="at least"):
+        v.invalidate()
+        v.update(moved, reach=reach, skin=np.full(1000, 0.1))
+
+    pos = rng.uniform(0.0, 6.0, (1200, 3))
+    vel = rng.normal(0.0, 1.0, pos.shape) * rng.uniform(0.1, 3.0, (1200, 1))
+    reach = np.full(1200, 0.5)
+    v = VerletList(0.1)
+    out = np.empty(1200)
+    for step in range(40):
+        if v.needs_rebuild(pos, reach=reach):
+            neighbours.speed_skin(vel, 0.01, 4.0, 0.1, 0.6, out)
+            assert v.update(pos, reach=reach, skin=out)
+        assert_complete_reach(v, pos, reach)
+        pos = pos + 0.01 * vel
+    assert 1 < v.n_builds < 40

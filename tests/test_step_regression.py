@@ -15,8 +15,11 @@ from rbcsph.config import with_spacing
 from rbcsph.simulation import REORDER_EVERY, Simulation
 
 
-def coarse_sim() -> Simulation:
-    return Simulation.from_case(with_spacing(load_case("dam-break"), 0.0114))
+def coarse_sim(skin: float | None = None) -> Simulation:
+    case = with_spacing(load_case("dam-break"), 0.0114)
+    if skin is not None:
+        case = case.model_copy(update={"solver": case.solver.model_copy(update={"skin": skin})})
+    return Simulation.from_case(case)
 
 
 def test_neighbour_list_is_reused():
@@ -50,3 +53,25 @@ def test_step_allocates_no_particle_arrays():
     assert peak - end < one_array / 2, (peak, end)
     # memory kept alive (a per-step cache, a list that grows) raises the end state
     assert end - start < one_array, (start, end)
+
+
+def test_results_do_not_depend_on_the_skin(monkeypatch):
+    """The per-particle, speed-dependent skin changes which pairs the list carries beyond the support and
+    when it is rebuilt, never a result: the run equals, bit for bit, one with the uniform smallest skin
+    (SKIN_LOOKAHEAD = 0), through rebuilds at different steps and a re-sort."""
+    import numpy as np
+
+    from rbcsph import simulation
+
+    steps = 130
+    speed_skin = coarse_sim(skin=0.01)  # a thin smallest skin, so that the lists are rebuilt often
+    for _ in range(steps):
+        speed_skin.step()
+    monkeypatch.setattr(simulation, "SKIN_LOOKAHEAD", 0.0)
+    uniform = coarse_sim(skin=0.01)
+    for _ in range(steps):
+        uniform.step()
+    assert speed_skin.neighbours.n_builds < uniform.neighbours.n_builds  # the point of the wider skins
+    a, b = speed_skin.snapshot_arrays(), uniform.snapshot_arrays()
+    for name in ("ids", "pos", "vel", "rho", "h"):
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)

@@ -136,7 +136,7 @@ class Solver(_Frozen):
     artificial_viscosity: ArtificialViscosity = ArtificialViscosity()
     artificial_pressure: ArtificialPressure = ArtificialPressure()
     delta_sph: DeltaSPH = DeltaSPH()
-    skin: float = Field(0.2, ge=0, le=2, description="neighbour-list skin, in units of the initial spacing")
+    skin: float = Field(0.2, ge=0, le=2, description="smallest neighbour-list skin, in units of the initial spacing (fast particles get a wider one, up to 1 spacing; results do not depend on it, only the cost)")
     max_collision_passes: int = Field(64, ge=1, description="bound on collision passes per particle per step")
 
     @model_validator(mode="after")

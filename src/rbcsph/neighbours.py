@@ -88,6 +88,7 @@ builds and grow by 25 % when too small; they never shrink. Indices are int32, so
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -356,17 +357,18 @@ def _sort_rows(offsets, indices):
 @njit
 def _moved_in(pos, pos0, reach, reach0, half_skin, start, stop):
     """Number of particles ``i`` in ``start:stop`` that used up their share of the skin:
-    ``|x_i - x0_i| > skin/2 - (reach_i - reach0_i)`` (or a value not finite)."""
+    ``|x_i - x0_i| > skin_i/2 - (reach_i - reach0_i)`` (or a value not finite)."""
     x = pos[start:stop]  # slices indexed from 0: no negative-index wrap, so the loop vectorises
     x0 = pos0[start:stop]
     r = reach[start:stop]
     r0 = reach0[start:stop]
+    hs = half_skin[start:stop]
     n_moved = 0
     for i in range(x.shape[0]):
         dx = x[i, 0] - x0[i, 0]
         dy = x[i, 1] - x0[i, 1]
         dz = x[i, 2] - x0[i, 2]
-        lim = half_skin - (r[i] - r0[i])
+        lim = hs[i] - (r[i] - r0[i])
         n_moved += not (lim >= 0.0 and dx * dx + dy * dy + dz * dz <= lim * lim)
     return n_moved
 
@@ -379,6 +381,17 @@ def _count_moved(pos, pos0, reach, reach0, half_skin, n_chunks):
     for c in prange(n_chunks):
         n_moved += _moved_in(pos, pos0, reach, reach0, half_skin, c * n // n_chunks, (c + 1) * n // n_chunks)
     return n_moved
+
+
+@pnjit
+def speed_skin(vel, dt, lookahead, skin_min, skin_max, out):
+    """Per-particle skin that lasts about ``lookahead`` steps at the particle's present speed:
+    ``clamp(2 lookahead |v| dt, skin_min, skin_max)`` into ``out`` (a particle may use half of its
+    skin before the list must be rebuilt)."""
+    scale = 2.0 * lookahead * dt
+    for i in prange(vel.shape[0]):
+        speed = math.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1] + vel[i, 2] * vel[i, 2])
+        out[i] = min(max(scale * speed, skin_min), skin_max)
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -606,6 +619,7 @@ class VerletList:
         self._pos0 = np.empty((0, 3), dtype=np.float64)
         self._reach0 = np.empty(0, dtype=np.float64)   # reach at the build (without the skin)
         self._reach_build = np.empty(0, dtype=np.float64)  # reach + skin / 2, as built
+        self._half_skin = np.empty(0, dtype=np.float64)  # skin / 2 of each particle, as built
         self._uniform = np.empty(0, dtype=np.float64)  # cutoff / 2 for the uniform-cutoff calls
         self._valid = False
 
@@ -636,7 +650,7 @@ class VerletList:
             return True
         reach = self._reach(pos.shape[0], cutoff, reach)
         n = pos.shape[0]
-        half = 0.5 * self.skin
+        half = self._half_skin
         if n < SERIAL_CHECK_BELOW:  # cheaper than waking the threads
             return _moved_in(pos, self._pos0, reach, self._reach0, half, 0, n) > 0
         return _count_moved(pos, self._pos0, reach, self._reach0, half, 64) > 0
@@ -658,8 +672,13 @@ class VerletList:
         r = self._reach(_as_positions(pos).shape[0], cutoff, reach)
         return cell_order(pos, 2.0 * float(r.max()) + self.skin)
 
-    def update(self, pos, cutoff: float | None = None, reach=None) -> bool:
-        """Make the list valid for ``pos`` and ``cutoff`` (or ``reach``); return True if it was rebuilt."""
+    def update(self, pos, cutoff: float | None = None, reach=None, skin=None) -> bool:
+        """Make the list valid for ``pos`` and ``cutoff`` (or ``reach``); return True if it was rebuilt.
+
+        ``skin``: a skin per particle (``(N,)``, each at least the list's ``skin``) for this build, e.g.
+        larger for fast particles (:func:`speed_skin`), so that a few fast ones do not force a rebuild
+        every few steps; default: the uniform ``skin``. It is used only if this call builds.
+        """
         self.n_updates += 1
         pos = _as_positions(pos)
         n = pos.shape[0]
@@ -672,7 +691,17 @@ class VerletList:
             self._pos0 = np.empty_like(pos)
             self._reach0 = np.empty(n)
             self._reach_build = np.empty(n)
-        np.add(reach, 0.5 * self.skin, out=self._reach_build)
+            self._half_skin = np.empty(n)
+        if skin is None:
+            self._half_skin.fill(0.5 * self.skin)
+        else:
+            skin = np.asarray(skin, dtype=np.float64)
+            if skin.shape != (n,):
+                raise InputError(f"skin must have shape ({n},), got {skin.shape}")
+            if n and not float(skin.min()) >= self.skin:
+                raise InputError(f"every particle's skin must be at least {self.skin}, got {float(skin.min())}")
+            np.multiply(skin, 0.5, out=self._half_skin)
+        np.add(reach, self._half_skin, out=self._reach_build)
         self.offsets, self.indices = build_neighbour_list(pos, None, self.buffers, reach=self._reach_build)
         np.copyto(self._pos0, pos)
         np.copyto(self._reach0, reach)
@@ -686,4 +715,4 @@ class VerletList:
     def nbytes(self) -> int:
         """Bytes held (neighbour list, build workspace, positions and reaches at the build)."""
         return (self.buffers.nbytes + self._pos0.nbytes + self._reach0.nbytes + self._reach_build.nbytes
-                + self._uniform.nbytes)
+                + self._half_skin.nbytes + self._uniform.nbytes)

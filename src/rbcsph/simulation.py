@@ -32,7 +32,7 @@ from rbcsph.equations import (BOTH, CONTINUITY, MODIFIED, MODIFIED_SYMMETRIC, MO
 from rbcsph.corrections import shepard_filter
 from rbcsph.errors import CollisionError, SimulationError
 from rbcsph.integrators import kick, kick_density, kick_velocity, predict
-from rbcsph.neighbours import VerletList, cell_order
+from rbcsph.neighbours import VerletList, cell_order, speed_skin
 from rbcsph.setup import (Constants, check_stability, derived_constants, free_surface_height,
                           initial_particles, wall_arrays)
 from rbcsph.state import (ParticleState, fastest, first_invalid, flag_near_walls, freeze_marked_density,
@@ -40,6 +40,12 @@ from rbcsph.state import (ParticleState, fastest, first_invalid, flag_near_walls
 
 #: Particles are re-sorted by cell (memory locality) every this many steps.
 REORDER_EVERY = 100
+#: A particle's neighbour-list skin lasts about this many steps at its speed at the build (fast particles
+#: get a wider skin, so that a few droplets do not force a rebuild every other step; results do not
+#: depend on the skin, only the cost does: docs/performance.md) ...
+SKIN_LOOKAHEAD = 5
+#: ... up to this many initial spacings.
+SKIN_MAX = 1.0
 #: A particle faster than this many times c0 means the run has blown up.
 BLOWUP_SPEED = 2.0
 
@@ -138,16 +144,28 @@ class Simulation:
     # ----------------------------------------------------------------------------------------------
     def _refresh_neighbours(self) -> None:
         st = self.state
-        if self.step_count % REORDER_EVERY == 0:
-            # same cell size as the list build, so that rows come out sorted without work; the schedule
-            # depends on the step number only, so that a resumed run re-sorts exactly when the original did
-            cell = self.const.support * float(st.h.max()) + self.neighbours.skin
-            st.permute(cell_order(st.pos, cell))
-            self.neighbours.invalidate()
+        nb = self.neighbours
         # pairs within the support of their own h_ab = (h_a + h_b)/2: reach = support h / 2 per particle
         reach = st.scratch("reach", st.h)
+        if self.step_count % REORDER_EVERY == 0:
+            # the build's own cell size, so that rows come out sorted without work; the schedule depends
+            # on the step number only, so that a resumed run re-sorts exactly when the original did
+            np.multiply(st.h, 0.5 * self.const.support, out=reach)
+            skin = self._particle_skin()
+            st.permute(cell_order(st.pos, 2.0 * float(np.max(reach + 0.5 * skin))))
+            nb.invalidate()
         np.multiply(st.h, 0.5 * self.const.support, out=reach)
-        self.neighbours.update(st.pos, reach=reach)
+        if nb.needs_rebuild(st.pos, reach=reach):
+            nb.update(st.pos, reach=reach, skin=self._particle_skin())
+
+    def _particle_skin(self) -> np.ndarray:
+        """Skin of each particle for the next build: enough for SKIN_LOOKAHEAD steps at its present speed,
+        at least ``solver.skin`` and at most SKIN_MAX spacings (:func:`rbcsph.neighbours.speed_skin`)."""
+        st = self.state
+        skin = st.scratch("skin", st.h)
+        smin = self.neighbours.skin
+        speed_skin(st.vel, self.dt, SKIN_LOOKAHEAD, smin, max(smin, SKIN_MAX * self.const.spacing), skin)
+        return skin
 
     def _pressure(self, rho: np.ndarray) -> None:
         st = self.state
