@@ -365,3 +365,64 @@ def test_shepard_bounded(name):
         nb = np.append(indices[offsets[a]:offsets[a + 1]], a)
         assert rho[nb].min() * (1 - 1e-14) <= out[a] <= rho[nb].max() * (1 + 1e-14)
     assert out.std() < 0.5 * rho.std()
+
+
+# ---------------------------------------------------------------------------------------------------
+# pair cache of the Euler step: the force sweep reads the kernel values the density sweep kept
+# ---------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("form", [STANDARD_SYMMETRIC, STANDARD_DIFFERENCE, MODIFIED])
+@pytest.mark.parametrize("correct", [0, 1])
+def test_pair_cache_gives_the_same_forces(name, form, correct):
+    """With float64 pair arrays, STORE then REUSE gives the forces of a fresh evaluation bit for bit (a
+    disordered lattice, every term on: artificial viscosity and pressure, laminar viscosity, the
+    correction); with float32 arrays to within 1e-6 of the largest force."""
+    from rbcsph.equations import CONTINUITY, MOMENTUM, REUSE, STORE
+
+    pos0, h, mass, offsets, indices, _, _ = lattice(name)
+    rng = np.random.default_rng(53)
+    pos = np.ascontiguousarray(pos0 + rng.uniform(-0.1, 0.1, pos0.shape) * DX)
+    n = len(pos)
+    vel = rng.normal(0.0, 0.1, (n, 3))
+    rho = RHO0 * (1.0 + 0.01 * rng.uniform(-1.0, 1.0, n))
+    p = 20.0 ** 2 * RHO0 / 7.0 * ((rho / RHO0) ** 7 - 1.0)
+    prm = params(name, form, g=(0.0, 0.0, -9.81), nu=1e-6, alpha=0.04)._replace(ap_epsilon=0.1)
+    corr = np.full(n, correct, dtype=np.uint8)
+
+    def sweep(mode, cache=0, pair_f=None, pair_ap=None):
+        drho, acc, dh, flags = np.zeros(n), np.zeros((n, 3)), np.zeros(n), np.zeros(n, dtype=np.uint8)
+        compute_rates(pos, vel, rho, mass, h, p, corr, offsets, indices, prm, drho, acc, dh, flags, mode,
+                      None, pair_f, pair_ap, cache)
+        return drho, acc
+
+    fresh_drho, fresh_acc = sweep(CONTINUITY)[0], sweep(MOMENTUM)[1]
+    for dtype, tol in ((np.float64, 0.0), (np.float32, 1e-6)):
+        pair_f = np.full(len(indices), np.nan, dtype=dtype)
+        pair_ap = np.full(len(indices), np.nan, dtype=dtype)
+        drho, _ = sweep(CONTINUITY, STORE, pair_f, pair_ap)
+        np.testing.assert_array_equal(drho, fresh_drho)  # storing changes nothing in the density sweep
+        assert np.all(np.isfinite(pair_f))  # every entry was written (F = 0 outside the support) ...
+        assert np.all(np.isfinite(pair_ap[pair_f != 0.0]))  # ... and the factor of every pair inside
+        _, acc = sweep(MOMENTUM, REUSE, pair_f, pair_ap)
+        if tol == 0.0:
+            np.testing.assert_array_equal(acc, fresh_acc)
+        else:
+            assert np.abs(acc - fresh_acc).max() <= tol * np.abs(fresh_acc).max()
+
+
+def test_pair_cache_misuse_is_refused():
+    from rbcsph.equations import BOTH, CONTINUITY, MOMENTUM, REUSE, STORE
+
+    pos, h, mass, offsets, indices, _, _ = lattice("cubic")
+    n = len(pos)
+    prm = params("cubic", STANDARD_SYMMETRIC)
+    args = (pos, np.zeros((n, 3)), np.full(n, RHO0), mass, h, np.zeros(n), np.zeros(n, dtype=np.uint8),
+            offsets, indices, prm, np.zeros(n), np.zeros((n, 3)), np.zeros(n), np.zeros(n, dtype=np.uint8))
+    short = np.empty(len(indices) - 1)
+    full = np.empty(len(indices))
+    with pytest.raises(ValueError, match="at least as long"):
+        compute_rates(*args, CONTINUITY, None, short, full, STORE)
+    with pytest.raises(ValueError, match="stored by the CONTINUITY"):
+        compute_rates(*args, MOMENTUM, None, full, full, STORE)
+    with pytest.raises(ValueError, match="stored by the CONTINUITY"):
+        compute_rates(*args, BOTH, None, full, full, REUSE)

@@ -75,3 +75,23 @@ def test_results_do_not_depend_on_the_skin(monkeypatch):
     a, b = speed_skin.snapshot_arrays(), uniform.snapshot_arrays()
     for name in ("ids", "pos", "vel", "rho", "h"):
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+def test_pair_cache_settings_agree_closely():
+    """The three pair-cache settings run the same physics: after 60 steps of the coarse dam break the
+    positions agree to far below the spacing (float32 against float64: rounding of the kept kernel values;
+    "off" against float64: the kernel width of the forces is h_{n+1} instead of h_n)."""
+    import numpy as np
+
+    def run(setting: str) -> np.ndarray:
+        case = with_spacing(load_case("dam-break"), 0.0114)
+        case = case.model_copy(update={"solver": case.solver.model_copy(update={"pair_cache": setting})})
+        sim = Simulation.from_case(case)
+        for _ in range(60):
+            sim.step()
+        return sim.fields()["position"]
+
+    ref = run("float64")
+    for setting in ("float32", "off"):
+        diff = np.abs(run(setting) - ref).max()
+        assert 0.0 < diff < 1e-6, (setting, diff)  # different numbers, the same motion (spacing 1.1e-2 m)

@@ -136,7 +136,14 @@ class Solver(_Frozen):
     artificial_viscosity: ArtificialViscosity = ArtificialViscosity()
     artificial_pressure: ArtificialPressure = ArtificialPressure()
     delta_sph: DeltaSPH = DeltaSPH()
-    skin: float = Field(0.2, ge=0, le=2, description="smallest neighbour-list skin, in units of the initial spacing (fast particles get a wider one, up to 1 spacing; results do not depend on it, only the cost)")
+    skin: float = Field(0.2, ge=0, le=2, description="smallest neighbour-list skin, in units of the initial "
+                        "spacing (fast particles get a wider one, up to 1 spacing; results do not depend on it, "
+                        "only the cost)")
+    pair_cache: Literal["float32", "float64", "off"] = Field(
+        "float32", description="euler integrator: keep each pair's kernel gradient and artificial-pressure "
+        "factor from the density sweep for the force sweep (about 40 % less work in it), stored in float32 "
+        "(8 bytes per pair) or float64 (16); the forces then use h at the start of the step. 'off': "
+        "recompute them, with h already advanced (docs/performance.md)")
     max_collision_passes: int = Field(64, ge=1, description="bound on collision passes per particle per step")
 
     @model_validator(mode="after")

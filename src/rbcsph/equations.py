@@ -61,6 +61,12 @@ BOTH = 3
 CONTINUITY = 1
 MOMENTUM = 2
 
+# pair cache (Euler step): the density sweep stores each pair's F and artificial-pressure factor, the force
+# sweep, at the same positions and smoothing lengths, reads them
+NO_CACHE = 0
+STORE = 1
+REUSE = 2
+
 # columns of the per-particle terms (see particle_terms)
 P_OVER_RHO2 = 0   # P / rho^2 [m^2/s^2]
 SOUND = 1         # sound speed c [m/s]
@@ -87,7 +93,7 @@ RateParams = namedtuple("RateParams", [
 
 
 def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drho, acc, dh, corrected,
-                  mode=BOTH, terms=None):
+                  mode=BOTH, terms=None, pair_f=None, pair_ap=None, cache=NO_CACHE):
     """Rates of every particle; see the module docstring for the equations. Gather-style.
 
     ``mode``: BOTH (default), CONTINUITY (only ``drho`` and ``dh``; ``acc`` untouched) or MOMENTUM (only
@@ -95,12 +101,28 @@ def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drh
     forces from the new density (see :mod:`rbcsph.integrators`). ``terms``: an ``(N, N_TERMS)`` work array
     for the per-particle terms (allocated here if not given; the solver passes one kept between steps, so
     that a step allocates nothing).
+
+    Pair cache: with ``cache=STORE`` (``mode`` CONTINUITY) the kernel-gradient factor F and the
+    artificial-pressure factor of every listed pair go to ``pair_f[k]``, ``pair_ap[k]`` (arrays at least
+    as long as ``indices``; F = 0 for a pair outside the support); a following call with ``cache=REUSE``
+    (``mode`` MOMENTUM) at the *same* positions and smoothing lengths reads them instead of evaluating the
+    kernel again (the same numbers if the arrays are float64).
     """
     if terms is None:
         terms = np.empty((rho.shape[0], N_TERMS))
     if mode != CONTINUITY:
         particle_terms(rho, p, prm, terms)
-    rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, drho, acc, dh, corrected, mode)
+    if cache == NO_CACHE:
+        pair_f = pair_ap = _NO_PAIRS
+    elif pair_f is None or pair_ap is None or min(len(pair_f), len(pair_ap)) < offsets[-1]:
+        raise ValueError("the pair cache needs pair_f and pair_ap at least as long as the neighbour list")
+    elif (cache == STORE) != (mode == CONTINUITY) or mode == BOTH:
+        raise ValueError("the pair cache is stored by the CONTINUITY sweep and reused by the MOMENTUM sweep")
+    rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, drho, acc, dh, corrected, mode,
+              pair_f, pair_ap, cache)
+
+
+_NO_PAIRS = np.empty(0)
 
 
 @pnjit
@@ -114,6 +136,17 @@ def particle_terms(rho, p, prm, terms):
         terms[a, SOUND] = local_sound_speed(rho[a], prm.rho0, prm.c0, prm.gamma)
         terms[a, AP_COEF] = artificial_pressure_coefficient(p[a], rho[a], prm.ap_epsilon)
         terms[a, INV_RHO] = inv_rho
+
+
+@njit(inline="always")
+def artificial_pressure_factor(kid, q, q_dp, n):
+    """Monaghan's f_ab^n = (W(r_ab) / W(delta p))^n from q = r/h_ab and q_dp = delta p / h_ab (the kernel
+    normalisation cancels); n = 4 by multiplication (a power is slow)."""
+    fab = kernel_shape(kid, q) / kernel_shape(kid, q_dp)
+    if n == 4.0:
+        fab2 = fab * fab
+        return fab2 * fab2
+    return fab ** n
 
 
 @njit
@@ -149,9 +182,9 @@ def correction_matrix(a, pos, rho, mass, h, offsets, indices, kid, support):
 
 @pnjit
 def rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, drho, acc, dh, corrected,
-              mode):
+              mode, pair_f, pair_ap, cache):
     """The neighbour sums of :func:`compute_rates` (``terms`` filled by :func:`particle_terms` unless
-    ``mode`` is CONTINUITY); no allocation."""
+    ``mode`` is CONTINUITY; ``cache`` NO_CACHE, STORE or REUSE, see there); no allocation."""
     n = pos.shape[0]
     kid = prm.kid
     support = prm.support
@@ -195,13 +228,27 @@ def rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, 
             dz = za - pos[b, 2]
             r2 = dx * dx + dy * dy + dz * dz
             hab = 0.5 * (ha + h[b])
-            # beyond the support, or a coincident particle (its gradient is zero): no contribution
-            if r2 >= (support * hab) ** 2 or r2 == 0.0:
-                continue
-            inv_r = 1.0 / math.sqrt(r2)
-            inv_h = 1.0 / hab
-            q = r2 * inv_r * inv_h
-            f = kernel_f_fast(kid, q, inv_r, inv_h)
+            if cache == REUSE:
+                f = pair_f[k]
+                if f == 0.0:  # outside the support (or coincident): no contribution
+                    continue
+                fn = pair_ap[k]
+            else:
+                # beyond the support, or a coincident particle (its gradient is zero): no contribution
+                if r2 >= (support * hab) ** 2 or r2 == 0.0:
+                    if cache == STORE:
+                        pair_f[k] = 0.0
+                    continue
+                inv_r = 1.0 / math.sqrt(r2)
+                inv_h = 1.0 / hab
+                q = r2 * inv_r * inv_h
+                f = kernel_f_fast(kid, q, inv_r, inv_h)
+                fn = 0.0
+                if ap_on and (mode != CONTINUITY or cache == STORE):
+                    fn = artificial_pressure_factor(kid, q, prm.ap_dp * inv_h, prm.ap_n)
+                if cache == STORE:
+                    pair_f[k] = f
+                    pair_ap[k] = fn
             gx0 = f * dx
             gy0 = f * dy
             gz0 = f * dz
@@ -242,13 +289,6 @@ def rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, 
                 cbar = 0.5 * (ca + terms[b, SOUND])
                 coef -= mb * monaghan_viscosity(mu, cbar, 0.5 * (rhoa + rho[b]), prm.alpha, prm.beta)
             if ap_on:
-                # f_ab = W(r) / W(delta p): the normalisation cancels
-                fab = kernel_shape(kid, q) / kernel_shape(kid, prm.ap_dp * inv_h)
-                if prm.ap_n == 4.0:  # Monaghan's n = 4 by multiplication (a power is slow)
-                    fab2 = fab * fab
-                    fn = fab2 * fab2
-                else:
-                    fn = fab ** prm.ap_n
                 coef -= mb * (ra + terms[b, AP_COEF]) * fn
             # laminar viscosity of eq. (4): 2 nu m_b (x_ab . gradW) / (rho_b (r^2 + eta^2)) v_ab
             visc = 2.0 * prm.nu * mb * xdotg * inv_rhob * inv_den

@@ -5,8 +5,9 @@ which moves each centre by ``vel * dt`` and reflects it at the walls (paper sect
 updated anywhere else, so no particle can cross a wall.
 
 - ``euler`` (the paper's first-order method, default), in the symplectic-Euler order:
-  ``rho += dt drho(x_n, v_n);  h += dt dh;  v += dt a(x_n, v_n, rho_{n+1});  x += dt v_{n+1}``
-  (with reflections). Every update is first order and explicit, but each uses the newest values: the
+  ``rho += dt drho(x_n, v_n, h_n);  v += dt a(x_n, v_n, rho_{n+1}, h_n);  h += dt dh;  x += dt v_{n+1}``
+  (with reflections); with ``solver.pair_cache = "off"`` h is advanced before the forces, which then use
+  ``h_{n+1}`` (and cannot reuse the kernel values of the density sweep). Every update is first order and explicit, but each uses the newest values: the
   forces see the updated density and the centres move with the updated velocity (the collision engine
   needs one velocity for the whole step). Updating density and velocity both from the old state (forward
   Euler proper) is unconditionally unstable for sound waves — the amplification factor of an acoustic
@@ -51,6 +52,13 @@ def kick_velocity(vel, acc, dt):
         vel[a, 0] += dt * acc[a, 0]
         vel[a, 1] += dt * acc[a, 1]
         vel[a, 2] += dt * acc[a, 2]
+
+
+@pnjit
+def kick_scalar(x, rate, dt):
+    """x += dt rate (in place): one per-particle field, e.g. rho or h."""
+    for a in prange(x.shape[0]):
+        x[a] += dt * rate[a]
 
 
 @pnjit

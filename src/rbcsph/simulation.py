@@ -2,13 +2,16 @@
 
 One step of the paper's scheme (:meth:`Simulation.step`, integrator ``euler``):
 
-1. neighbour list (cell-linked list; rebuilt only when a particle has moved half the skin);
+1. neighbour list (cell-linked list; rebuilt only when a particle has used up its skin);
 2. Shepard density renormalisation, every ``shepard_every`` steps;
 3. pressure from the Tait equation (zero for the free-surface particles marked at t = 0), and which
    particles need the kernel-gradient correction (support reaching a wall);
-4. continuity and smoothing-length rates (a gather loop); rho and h advanced by dt;
-5. pressure of the new density; momentum rates (standard or modified form, a second gather loop);
-6. kick: v advanced by dt;
+4. continuity and smoothing-length rates (a gather loop, which keeps each pair's kernel gradient and
+   artificial-pressure factor: ``solver.pair_cache``); rho advanced by dt;
+5. pressure of the new density; momentum rates (standard or modified form, a second gather loop over the
+   same pairs, reading the kept kernel values);
+6. kick: v advanced by dt; then h (with ``pair_cache = "off"``, h is advanced in 4 and the second loop
+   evaluates the kernel again with the new h);
 7. drift with the reflective boundary conditions: the collision engine moves every centre and reflects
    it at the walls (paper section 2);
 8. checks: no NaN, no blow-up; the time advances.
@@ -27,11 +30,12 @@ import numpy as np
 
 from rbcsph import walls
 from rbcsph.config import Case
-from rbcsph.equations import (BOTH, CONTINUITY, MODIFIED, MODIFIED_SYMMETRIC, MOMENTUM, STANDARD_DIFFERENCE,
-                              N_TERMS, STANDARD_SYMMETRIC, RateParams, compute_rates)
+from rbcsph.equations import (BOTH, CONTINUITY, MODIFIED, MODIFIED_SYMMETRIC, MOMENTUM, NO_CACHE, REUSE,
+                              STANDARD_DIFFERENCE, STORE, N_TERMS, STANDARD_SYMMETRIC, RateParams,
+                              compute_rates)
 from rbcsph.corrections import shepard_filter
 from rbcsph.errors import CollisionError, SimulationError
-from rbcsph.integrators import kick, kick_density, kick_velocity, predict
+from rbcsph.integrators import kick, kick_density, kick_scalar, kick_velocity, predict
 from rbcsph.neighbours import VerletList, cell_order, speed_skin
 from rbcsph.setup import (Constants, check_stability, derived_constants, free_surface_height,
                           initial_particles, wall_arrays)
@@ -104,6 +108,8 @@ class Simulation:
     timers: StepTimers = field(default_factory=StepTimers)
     _rates_fresh: bool = False  # symplectic: rates of the current state are in state.acc/drho/dh
     _flags_cleared: int = -1    # correction off: the flags were zeroed (for this many particles)
+    _pair_f: np.ndarray | None = None   # pair cache of the Euler step (kernel-gradient factor F) ...
+    _pair_ap: np.ndarray | None = None  # ... and artificial-pressure factor, per neighbour-list entry
 
     # ----------------------------------------------------------------------------------------------
     @classmethod
@@ -186,12 +192,24 @@ class Simulation:
         self._pressure(rho)
         self._flags(h)
 
-    def _rates(self, vel: np.ndarray, rho: np.ndarray, h: np.ndarray, mode: int = BOTH) -> None:
+    def _pair_cache(self) -> tuple[np.ndarray, np.ndarray]:
+        """The pair-cache arrays, as long as the neighbour list's storage (reallocated only when it grew)."""
+        need = len(self.neighbours.indices)
+        if self._pair_f is None or len(self._pair_f) < need:
+            size = max(need, len(self.neighbours.buffers.indices))
+            dtype = np.float32 if self.case.solver.pair_cache == "float32" else np.float64
+            self._pair_f = np.empty(size, dtype=dtype)
+            self._pair_ap = np.empty(size, dtype=dtype)
+        return self._pair_f, self._pair_ap
+
+    def _rates(self, vel: np.ndarray, rho: np.ndarray, h: np.ndarray, mode: int = BOTH,
+               cache: int = NO_CACHE) -> None:
         st = self.state
         nb = self.neighbours
         terms = st.scratch("rate_terms", st.acc, shape=(st.n, N_TERMS))
+        pair_f, pair_ap = self._pair_cache() if cache != NO_CACHE else (None, None)
         compute_rates(st.pos, vel, rho, st.mass, h, st.p, st.correct, nb.offsets, nb.indices,
-                      self.params, st.drho, st.acc, st.dh, st.corrected, mode, terms)
+                      self.params, st.drho, st.acc, st.dh, st.corrected, mode, terms, pair_f, pair_ap, cache)
         if mode != MOMENTUM and self.case.solver.free_surface_zero_pressure:
             freeze_marked_density(st.drho, st.dh, rho, rho, st.p_fixed)
 
@@ -249,12 +267,21 @@ class Simulation:
         self._shepard()
         self._flags(st.h)
         t2 = _time.perf_counter()
-        self._rates(st.vel, st.rho, st.h, CONTINUITY)      # drho, dh at t_n (no pressure needed)
-        kick_density(st.rho, st.h, st.drho, st.dh, self.dt)
-        self._pressure_and_flags(st.rho, st.h)           # pressure of the new density
-        self._rates(st.vel, st.rho, st.h, MOMENTUM)        # acceleration with rho_{n+1}
-        t3 = _time.perf_counter()
-        kick_velocity(st.vel, st.acc, self.dt)
+        if self.case.solver.pair_cache == "off":
+            self._rates(st.vel, st.rho, st.h, CONTINUITY)  # drho, dh at t_n (no pressure needed)
+            kick_density(st.rho, st.h, st.drho, st.dh, self.dt)
+            self._pressure_and_flags(st.rho, st.h)       # pressure of the new density
+            self._rates(st.vel, st.rho, st.h, MOMENTUM)    # acceleration with rho_{n+1}, h_{n+1}
+            t3 = _time.perf_counter()
+            kick_velocity(st.vel, st.acc, self.dt)
+        else:
+            self._rates(st.vel, st.rho, st.h, CONTINUITY, STORE)  # drho, dh at t_n; kernel values kept
+            kick_scalar(st.rho, st.drho, self.dt)
+            self._pressure_and_flags(st.rho, st.h)       # pressure of the new density
+            self._rates(st.vel, st.rho, st.h, MOMENTUM, REUSE)  # acceleration with rho_{n+1}, h_n
+            t3 = _time.perf_counter()
+            kick_velocity(st.vel, st.acc, self.dt)
+            kick_scalar(st.h, st.dh, self.dt)
         t4 = _time.perf_counter()
         self._drift()
         t5 = _time.perf_counter()
