@@ -7,7 +7,8 @@ its own:
   docs/formulation.md) at a spacing chosen to give about N particles
   (N = 32,000 at the paper's 5.7 mm), dt = min(1e-4 s, 0.8 x the stability limit);
 - ``warmup`` steps, then ``steps`` timed steps: median, min and max time per step, particle-steps per
-  second, and the share of the phases (neighbour search, neighbour loops, walls, other);
+  second, and the share of the phases (neighbour search, neighbour loops, walls, other); then the time
+  of one neighbour-list build on its own (median of 3), since few builds fall into a short timed window;
 - memory: peak resident memory, and per particle its increase over a baseline taken after a tiny run
   (interpreter, libraries and compiled code);
 - start-up: time from process start to the end of the first step, with the Numba cache warm (the tiny
@@ -71,13 +72,22 @@ def _worker(n: int, steps: int, warmup: int, threads: int | None) -> dict:
         sim.step()
         times.append(time.perf_counter() - t0)
     after = sim.timers.as_dict()
+    # one neighbour-list build, timed apart: in a few steps from rest the list is usually reused, so the
+    # step shares above hardly show its cost (late in the dam break ~20 % of the steps rebuild it)
+    builds = []
+    for _ in range(3):
+        sim.neighbours.invalidate()
+        t0 = time.perf_counter()
+        sim._refresh_neighbours()
+        builds.append(time.perf_counter() - t0)
     total = sum(times)
     share = {k: (after[k] - before[k]) / total for k in after}
     med = statistics.median(times)
     return {"particles": sim.state.n, "spacing_m": dx, "dt_s": dt, "threads": used, "steps": steps,
             "step_median_s": med, "step_min_s": min(times), "step_max_s": max(times),
             "particle_steps_per_s": sim.state.n / med, "phase_share": share,
-            "neighbour_builds": sim.neighbours.n_builds - builds0,
+            "neighbour_builds": sim.neighbours.n_builds - builds0 - len(builds),
+            "neighbour_build_median_s": statistics.median(builds),
             "peak_memory_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
             "bytes_per_particle": (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - baseline_kb) * 1024.0
             / sim.state.n,

@@ -149,6 +149,18 @@ def artificial_pressure_factor(kid, q, q_dp, n):
     return fab ** n
 
 
+@njit(inline="always")
+def pair_kernel_values(kid, r2, hab, with_ap, ap_dp, ap_n):
+    """F = (1/r) dW/dr and, if ``with_ap``, the artificial-pressure factor (W/W(delta p))^n (else 0) of a
+    pair at squared distance r2 > 0 inside the support of h_ab: two divisions (1/r, 1/h_ab) per pair."""
+    inv_r = 1.0 / math.sqrt(r2)
+    inv_h = 1.0 / hab
+    q = r2 * inv_r * inv_h
+    f = kernel_f_fast(kid, q, inv_r, inv_h)
+    fn = artificial_pressure_factor(kid, q, ap_dp * inv_h, ap_n) if with_ap else 0.0
+    return f, fn
+
+
 @njit
 def correction_matrix(a, pos, rho, mass, h, offsets, indices, kid, support):
     """L_a^-1 (nine entries, row-major) and a flag (1.0 if L_a was inverted, 0.0 if the identity is used),
@@ -239,13 +251,8 @@ def rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, 
                     if cache == STORE:
                         pair_f[k] = 0.0
                     continue
-                inv_r = 1.0 / math.sqrt(r2)
-                inv_h = 1.0 / hab
-                q = r2 * inv_r * inv_h
-                f = kernel_f_fast(kid, q, inv_r, inv_h)
-                fn = 0.0
-                if ap_on and (mode != CONTINUITY or cache == STORE):
-                    fn = artificial_pressure_factor(kid, q, prm.ap_dp * inv_h, prm.ap_n)
+                f, fn = pair_kernel_values(kid, r2, hab, ap_on and (mode != CONTINUITY or cache == STORE),
+                                           prm.ap_dp, prm.ap_n)
                 if cache == STORE:
                     pair_f[k] = f
                     pair_ap[k] = fn
