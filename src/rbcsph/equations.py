@@ -179,10 +179,8 @@ def correction_matrix(a, pos, rho, mass, h, offsets, indices, kid, support):
         hab = 0.5 * (ha + h[b])
         if r2 >= (support * hab) ** 2 or r2 == 0.0:
             continue
-        inv_r = 1.0 / math.sqrt(r2)
-        inv_h = 1.0 / hab
         # gradW = F x_ab and x_b - x_a = -x_ab, so L = -sum V_b F x_ab x_ab^T (symmetric)
-        f = -kernel_f_fast(kid, r2 * inv_r * inv_h, inv_r, inv_h) * mass[b] / rho[b]
+        f = -pair_kernel_values(kid, r2, hab, False, 1.0, 4.0)[0] * mass[b] / rho[b]
         l00 += f * dx * dx
         l01 += f * dx * dy
         l02 += f * dx * dz

@@ -59,26 +59,29 @@ so the uniform test is still exactly ``d^2 < c^2``). The cells are as large as t
 
 Verlet skin
 -----------
-:class:`VerletList` builds the list with the reach ``R_a = r_a + skin / 2`` and reuses it while it is
-provably complete. A pair missing from the list had, at the build, distance
-``d0 >= R_a^0 + R_b^0 = r_a^0 + r_b^0 + skin``; now ``d >= d0 - |dx_a| - |dx_b|``, so it is still not needed
-(``d >= r_a + r_b``) while, for every particle,
+:class:`VerletList` builds the list with the reach ``R_a = r_a + s_a / 2``, ``s_a`` the skin of particle
+``a`` (uniform by default; :func:`speed_skin` makes it wider for fast particles), and reuses it while it
+is provably complete. A pair missing from the list had, at the build, distance
+``d0 >= R_a^0 + R_b^0 = r_a^0 + r_b^0 + (s_a + s_b) / 2``; now ``d >= d0 - |dx_a| - |dx_b|``, so it is still
+not needed (``d >= r_a + r_b``) while, for every particle,
 
-.. math:: |\\Delta x_a| + (r_a - r_a^0) \\le \\mathrm{skin} / 2 .
+.. math:: |\\Delta x_a| + (r_a - r_a^0) \\le s_a / 2 .
 
-With an unchanged reach this is the classic "no particle has moved half the skin"; a slowly growing
-smoothing length eats into the skin of its own particle instead of forcing a rebuild, and a shrinking one
-gives some back. The check is one parallel pass over the particles, without allocation, against copies of
-the positions and reaches kept at the build. The list may hold pairs farther apart than the cutoff (up to
-``R_a + R_b``): the solver's kernels must return zero beyond their support, as SPH kernels do.
+With an unchanged reach and a uniform skin this is the classic "no particle has moved half the skin"; a
+slowly growing smoothing length eats into the skin of its own particle instead of forcing a rebuild, and a
+shrinking one gives some back. The check is one parallel pass over the particles, without allocation,
+against copies of the positions, reaches and skins kept at the build. The list may hold pairs farther
+apart than the cutoff (up to ``R_a + R_b``): the solver's kernels must return zero beyond their support,
+as SPH kernels do. Which pairs beyond the cutoff are listed, and when the list is rebuilt, never changes a
+result (rows are sorted by index whatever the list radius).
 
 Memory (bytes per particle, ``k`` = neighbours per particle within ``R``)
 -------------------------------------------------------------------------
 - neighbour list: ``4 k`` (int32 ``indices``; up to 25 % spare capacity after growth) + 8 (``offsets``);
 - build workspace: 24 (positions in slot order) + 8 (``order``) + 4 (cell index) + at most 8
   (``cell_start``: at most ``N + 1024`` cells);
-- per-particle reach: + 8 (in slot order) + 16 (:class:`VerletList`: reach at the build, with and without
-  the skin);
+- per-particle reach: + 8 (in slot order) + 24 (:class:`VerletList`: reach at the build, with and without
+  the skin, and the half skin);
 - :class:`VerletList`: + 24 (positions at the build).
 
 On a lattice of spacing 1 with ``R = 2.6 + 0.2`` an interior particle has ``k = 80`` (78 on average over

@@ -160,9 +160,16 @@ class Simulation:
             skin = self._particle_skin()
             st.permute(cell_order(st.pos, 2.0 * float(np.max(reach + 0.5 * skin))))
             nb.invalidate()
-        np.multiply(st.h, 0.5 * self.const.support, out=reach)
-        if nb.needs_rebuild(st.pos, reach=reach):
-            nb.update(st.pos, reach=reach, skin=self._particle_skin())
+        self._ensure_neighbours(st.h)
+
+    def _ensure_neighbours(self, h: np.ndarray) -> None:
+        """Make the list hold every pair within the support of ``h`` (the smoothing lengths the next loop
+        uses: they may have moved since the last check), rebuilding it if the skin no longer covers them."""
+        st = self.state
+        reach = st.scratch("reach", st.h)
+        np.multiply(h, 0.5 * self.const.support, out=reach)
+        if self.neighbours.needs_rebuild(st.pos, reach=reach):
+            self.neighbours.update(st.pos, reach=reach, skin=self._particle_skin())
 
     def _particle_skin(self) -> np.ndarray:
         """Skin of each particle for the next build: enough for SKIN_LOOKAHEAD steps at its present speed,
@@ -218,6 +225,7 @@ class Simulation:
         every = self.case.solver.shepard_every
         if every and self.step_count > 0 and self.step_count % every == 0:
             out = st.scratch("rho_shepard", st.rho)
+            self._ensure_neighbours(st.h)
             nb = self.neighbours
             shepard_filter(st.pos, st.rho, st.mass, st.h, nb.offsets, nb.indices, self.const.kid,
                            self.const.support, out)
@@ -270,6 +278,7 @@ class Simulation:
         if self.case.solver.pair_cache == "off":
             self._rates(st.vel, st.rho, st.h, CONTINUITY)  # drho, dh at t_n (no pressure needed)
             kick_density(st.rho, st.h, st.drho, st.dh, self.dt)
+            self._ensure_neighbours(st.h)                # the list must cover h_{n+1} too
             self._pressure_and_flags(st.rho, st.h)       # pressure of the new density
             self._rates(st.vel, st.rho, st.h, MOMENTUM)    # acceleration with rho_{n+1}, h_{n+1}
             t3 = _time.perf_counter()
@@ -307,6 +316,7 @@ class Simulation:
         rho_p = st.scratch("rho_pred", st.rho)
         h_p = st.scratch("h_pred", st.h)
         predict(st.vel, st.rho, st.h, st.acc, st.drho, st.dh, 0.5 * dt, vel_p, rho_p, h_p)
+        self._ensure_neighbours(h_p)  # the rates use the predicted h
         self._pressure_and_flags(rho_p, h_p)
         t4 = _time.perf_counter()
         self._rates(vel_p, rho_p, h_p)
