@@ -46,7 +46,9 @@ def mark_free_surface(pos: np.ndarray, spacing: float, radius: float, planes: np
     surface = np.zeros(n, dtype=bool)
     for e in _DIRECTIONS:
         sites = pos + spacing * e
-        dist, _ = tree.query(sites, k=1, distance_upper_bound=0.5 * spacing)
-        empty = ~np.isfinite(dist)
-        surface |= empty & _inside_domain(sites, radius, planes, boxes)
+        # only sites inside the domain can make a free surface, and only particles not yet marked need
+        # the query (the queries are most of the set-up time of a large case: 13 s at 10^6 particles)
+        ask = ~surface & _inside_domain(sites, radius, planes, boxes)
+        dist, _ = tree.query(sites[ask], k=1, distance_upper_bound=0.5 * spacing, workers=-1)
+        surface[np.flatnonzero(ask)[~np.isfinite(dist)]] = True
     return surface
