@@ -133,6 +133,18 @@ class Solver(_Frozen):
         "off", description="kernel-gradient correction L^-1 grad W: for particles whose support reaches a "
         "wall ('walls', as the paper), for all particles ('all'), or never ('off', the default: with the "
         "symmetric pressure term the correction was seen to make the dam break unstable)")
+    wall_model: Literal["collisions", "boundary-integral"] = Field(
+        "collisions", description="what the SPH sums know of the walls: 'collisions' (the paper: the walls "
+        "act only through the reflective collisions, the kernel support is cut at them), or "
+        "'boundary-integral' (the collisions as well, and each particle's sums completed by the analytic "
+        "fraction gamma of its kernel inside the fluid and the wall pressure on its gradient; "
+        "docs/formulation.md)")
+    settle_time: float = Field(
+        0.0, ge=0, description="damped settling before t = 0 [s] (0: none): the fluid starts on a lattice, "
+        "whose sums near the walls differ from the wall integrals by a few per cent; it is first let settle "
+        "with its velocities damped (time scale 2 H/(pi c0)), each fluid block held in place by temporary "
+        "walls on its faces inside the tank, its top free; then the velocities are set to 0 and the clock "
+        "starts (docs/formulation.md)")
     artificial_viscosity: ArtificialViscosity = ArtificialViscosity()
     artificial_pressure: ArtificialPressure = ArtificialPressure()
     delta_sph: DeltaSPH = DeltaSPH()
@@ -150,6 +162,10 @@ class Solver(_Frozen):
     def _times(self):
         if self.dt > self.t_end:
             raise ValueError(f"dt = {self.dt} must not exceed t_end = {self.t_end}")
+        if self.wall_model == "boundary-integral" and self.kernel_correction != "off":
+            raise ValueError(f"kernel_correction = {self.kernel_correction!r} cannot be combined with "
+                             "wall_model = 'boundary-integral' (the wall integrals already complete the cut "
+                             "support); set kernel_correction = 'off'")
         return self
 
 

@@ -30,6 +30,18 @@ Momentum, modified-pressure form, eq. (3) with :math:`P_{mod} = (P-P_0) - \rho g
     \nabla W`: we add the volume :math:`1/\rho_b` that makes it an acceleration and take the sign for
     :math:`\nabla` with respect to :math:`\mathbf{x}_a` (docs/formulation.md).
 
+Walls, ``solver.wall_model = "boundary-integral"`` (Kulasegaram et al. 2004; Ferrand et al. 2013), with
+:math:`\gamma_a` the fraction of the kernel inside the fluid and :math:`\nabla\gamma_a` its gradient, both
+from the analytic walls (:mod:`rbcsph.wall_integrals`):
+    :math:`\dot\rho_a = \frac{1}{\gamma_a}\left(\sum_b m_b\,\mathbf{v}_{ab}\cdot\nabla W_{ab}
+    - \rho_a\,\mathbf{v}_a\cdot\nabla\gamma_a\right)` (walls at rest), and the momentum sums divided by
+    :math:`\gamma_a` after the wall pressure term
+    :math:`+\sum_w \frac{P_a + P_w}{\rho_a}\nabla\gamma_{a,w}` (symmetric forms;
+    :math:`\frac{P_w - P_a}{\rho_a}` in the difference forms) is added, with the wall pressure
+    :math:`P_w = P_a + \rho_a\,\mathbf{g}\cdot(\mathbf{x}_w - \mathbf{x}_a)` at the wall point
+    :math:`\mathbf{x}_w` nearest to the particle (:math:`P_{mod,w} = P_{mod,a}` in the modified form).
+    Gravity is not divided. Free slip: no viscous wall term (the collisions' CF is the wall friction).
+
 Smoothing length, variable (Liu & Liu 2003, sect. 4.5): :math:`\dot h_a = -\frac{h_a}{3\rho_a}\dot\rho_a`.
 
 All in one gather loop over particles (:func:`rate_sums`): for each particle the correction matrix is
@@ -89,11 +101,12 @@ RateParams = namedtuple("RateParams", [
     "ap_dp",        # artificial pressure delta p [m]
     "delta",        # delta-SPH coefficient (0: off)
     "variable_h",   # 1: evolve h
+    "wall_bi",      # 1: boundary-integral wall terms (solver.wall_model = "boundary-integral"), 0: collisions only
 ])
 
 
 def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drho, acc, dh, corrected,
-                  mode=BOTH, terms=None, pair_f=None, pair_ap=None, cache=NO_CACHE):
+                  mode=BOTH, terms=None, pair_f=None, pair_ap=None, cache=NO_CACHE, walls=None):
     """Rates of every particle; see the module docstring for the equations. Gather-style.
 
     ``mode``: BOTH (default), CONTINUITY (only ``drho`` and ``dh``; ``acc`` untouched) or MOMENTUM (only
@@ -107,7 +120,14 @@ def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drh
     as long as ``indices``; F = 0 for a pair outside the support); a following call with ``cache=REUSE``
     (``mode`` MOMENTUM) at the *same* positions and smoothing lengths reads them instead of evaluating the
     kernel again (the same numbers if the arrays are float64).
+
+    ``walls``: with ``prm.wall_bi``, the tuple ``(gamma, grad_gamma, hydro)`` of
+    :func:`rbcsph.wall_integrals.wall_fields` at these positions (see "Walls" in the module docstring).
     """
+    if walls is None:
+        if prm.wall_bi:
+            raise ValueError("the boundary-integral wall model needs walls = (gamma, grad_gamma, hydro)")
+        walls = _NO_WALLS
     if terms is None:
         terms = np.empty((rho.shape[0], N_TERMS))
     if mode != CONTINUITY:
@@ -119,10 +139,11 @@ def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drh
     elif (cache == STORE) != (mode == CONTINUITY) or mode == BOTH:
         raise ValueError("the pair cache is stored by the CONTINUITY sweep and reused by the MOMENTUM sweep")
     rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, drho, acc, dh, corrected, mode,
-              pair_f, pair_ap, cache)
+              pair_f, pair_ap, cache, walls[0], walls[1], walls[2])
 
 
 _NO_PAIRS = np.empty(0)
+_NO_WALLS = (np.ones(0), np.zeros((0, 3)), np.zeros((0, 3)))
 
 
 @pnjit
@@ -192,7 +213,7 @@ def correction_matrix(a, pos, rho, mass, h, offsets, indices, kid, support):
 
 @pnjit
 def rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, drho, acc, dh, corrected,
-              mode, pair_f, pair_ap, cache):
+              mode, pair_f, pair_ap, cache, gamma, grad_gamma, hydro):
     """The neighbour sums of :func:`compute_rates` (``terms`` filled by :func:`particle_terms` unless
     ``mode`` is CONTINUITY; ``cache`` NO_CACHE, STORE or REUSE, see there); no allocation."""
     n = pos.shape[0]
@@ -300,11 +321,27 @@ def rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, 
             sx += coef * gx + visc * vbx
             sy += coef * gy + visc * vby
             sz += coef * gz + visc * vbz
+        inv_gamma = 1.0
+        if prm.wall_bi:
+            inv_gamma = 1.0 / gamma[a]
+            if mode != MOMENTUM:
+                # wall term of the continuity equation: d(gamma rho)/dt = sum_b m_b v_ab . gradW_ab
+                sdrho = (sdrho - rhoa * (vxa * grad_gamma[a, 0] + vya * grad_gamma[a, 1]
+                                         + vza * grad_gamma[a, 2])) * inv_gamma
         if mode != MOMENTUM:
             drho[a] = sdrho
             dh[a] = -ha / (3.0 * rhoa) * sdrho if prm.variable_h else 0.0
         if mode == CONTINUITY:
             continue
+        if prm.wall_bi:
+            # wall pressure term: + sum_w (P_a +- P_w)/rho_a grad gamma_w, P_w = P_a + rho_a g.(x_w - x_a)
+            # (standard form; in the modified form P_mod,w = P_mod,a): symmetric 2 P_a/rho_a grad gamma + H,
+            # difference H; then every sum of the particle is divided by gamma_a
+            wcoef = 2.0 * pa_rho2 * rhoa if symmetric else 0.0
+            hyd = 1.0 if prm.form < MODIFIED else 0.0
+            sx = (sx + wcoef * grad_gamma[a, 0] + hyd * hydro[a, 0]) * inv_gamma
+            sy = (sy + wcoef * grad_gamma[a, 1] + hyd * hydro[a, 1]) * inv_gamma
+            sz = (sz + wcoef * grad_gamma[a, 2] + hyd * hydro[a, 2]) * inv_gamma
         if prm.form >= MODIFIED:
             acc[a, 0] = sx
             acc[a, 1] = sy

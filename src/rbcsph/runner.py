@@ -157,6 +157,7 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
         sim, resume_step = _load_for_resume(case, out_dir)
     else:
         sim = Simulation.from_case(case)
+        sim.settle()
         resume_step = -1
     t_end = case.solver.t_end if t_end is None else t_end
     n_end = int(round(t_end / sim.dt))

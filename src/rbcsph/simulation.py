@@ -39,6 +39,7 @@ from rbcsph.integrators import kick, kick_density, kick_scalar, kick_velocity, p
 from rbcsph.neighbours import VerletList, cell_order, speed_skin
 from rbcsph.setup import (Constants, check_stability, derived_constants, free_surface_height,
                           initial_particles, wall_arrays)
+from rbcsph.wall_integrals import WallGeometry, wall_tables
 from rbcsph.state import (ParticleState, fastest, first_invalid, flag_near_walls, freeze_marked_density,
                           update_pressure)
 
@@ -73,7 +74,36 @@ def rate_params(case: Case, const: Constants) -> RateParams:
         alpha=s.artificial_viscosity.alpha, beta=s.artificial_viscosity.beta,
         ap_epsilon=ap.epsilon if ap.enabled else 0.0, ap_n=ap.n,
         ap_dp=ap.delta_p if ap.delta_p is not None else const.spacing,
-        delta=s.delta_sph.delta, variable_h=1 if s.variable_h else 0)
+        delta=s.delta_sph.delta, variable_h=1 if s.variable_h else 0,
+        wall_bi=1 if s.wall_model == "boundary-integral" else 0)
+
+
+def _settling_walls(case: Case) -> tuple[np.ndarray, np.ndarray]:
+    """Temporary walls that hold the fluid block of ``case`` during settling: planes (normal into the
+    block) on the faces of the block that are not on the tank walls, except its top, and the block's box
+    clipped to the tank (for the wall integrals, open at the top)."""
+    if len(case.fluid) != 1:
+        raise SimulationError(f"solver.settle_time > 0 needs one fluid block, the case has {len(case.fluid)}")
+    block = case.fluid[0]
+    lo_t = np.asarray(case.tank.origin, dtype=float)
+    hi_t = lo_t + np.asarray(case.tank.size, dtype=float)
+    lo = np.maximum(np.asarray(block.lo, dtype=float), lo_t)
+    hi = np.minimum(np.asarray(block.hi, dtype=float), hi_t)
+    tol = 1e-9 * float(np.max(hi_t - lo_t))
+    rows = []
+    for k in range(3):
+        normal = np.zeros(3)
+        normal[k] = 1.0
+        if lo[k] > lo_t[k] + tol:
+            point = np.zeros(3)
+            point[k] = lo[k]
+            rows.append(np.concatenate([point, normal]))
+        if k < 2 and hi[k] < hi_t[k] - tol:
+            point = np.zeros(3)
+            point[k] = hi[k]
+            rows.append(np.concatenate([point, -normal]))
+    gates = np.array(rows, dtype=float).reshape(-1, 6)
+    return gates, np.concatenate([lo, hi])
 
 
 @dataclass
@@ -110,6 +140,7 @@ class Simulation:
     _flags_cleared: int = -1    # correction off: the flags were zeroed (for this many particles)
     _pair_f: np.ndarray | None = None   # pair cache of the Euler step (kernel-gradient factor F) ...
     _pair_ap: np.ndarray | None = None  # ... and artificial-pressure factor, per neighbour-list entry
+    wall_geometry: WallGeometry | None = None  # boundary-integral wall model: the walls for the integrals
 
     # ----------------------------------------------------------------------------------------------
     @classmethod
@@ -119,9 +150,10 @@ class Simulation:
         check_stability(case, const)
         planes, boxes = wall_arrays(case)
         state = initial_particles(case, const, planes, boxes)
+        geometry = WallGeometry.from_case(case) if case.solver.wall_model == "boundary-integral" else None
         return cls(case=case, const=const, planes=planes, boxes=boxes, state=state,
                    params=rate_params(case, const),
-                   neighbours=VerletList(skin=case.solver.skin * const.spacing))
+                   neighbours=VerletList(skin=case.solver.skin * const.spacing), wall_geometry=geometry)
 
     @classmethod
     def from_snapshot(cls, case: Case, step: int, arrays: dict) -> "Simulation":
@@ -215,10 +247,28 @@ class Simulation:
         nb = self.neighbours
         terms = st.scratch("rate_terms", st.acc, shape=(st.n, N_TERMS))
         pair_f, pair_ap = self._pair_cache() if cache != NO_CACHE else (None, None)
+        walls_now = self.wall_terms(h, refresh=mode != MOMENTUM)
         compute_rates(st.pos, vel, rho, st.mass, h, st.p, st.correct, nb.offsets, nb.indices,
-                      self.params, st.drho, st.acc, st.dh, st.corrected, mode, terms, pair_f, pair_ap, cache)
+                      self.params, st.drho, st.acc, st.dh, st.corrected, mode, terms, pair_f, pair_ap, cache,
+                      walls_now)
         if mode != MOMENTUM and self.case.solver.free_surface_zero_pressure:
             freeze_marked_density(st.drho, st.dh, rho, rho, st.p_fixed)
+
+    def wall_terms(self, h: np.ndarray | None = None, refresh: bool = True):
+        """(gamma, grad gamma, hydrostatic moment) of every particle at the present positions, for the
+        boundary-integral wall model (None with collisions only). ``refresh=False`` returns those of the
+        last call (the force sweep of the Euler step, at the positions and h of the density sweep)."""
+        if self.wall_geometry is None:
+            return None
+        st = self.state
+        gamma = st.scratch("wall_gamma", st.rho)
+        grad = st.scratch("wall_grad", st.acc)
+        hydro = st.scratch("wall_hydro", st.acc)
+        if refresh:
+            self.wall_geometry.fields(st.pos, st.h if h is None else h,
+                                      wall_tables(self.const.kid, self.const.support),
+                                      self.case.physics.gravity, gamma, grad, hydro)
+        return gamma, grad, hydro
 
     def _shepard(self) -> None:
         st = self.state
@@ -334,6 +384,38 @@ class Simulation:
         self.timers.other += other
 
     # ----------------------------------------------------------------------------------------------
+    def settle(self, duration: float | None = None) -> int:
+        """Damped settling before t = 0 (``solver.settle_time`` unless given): steps with the velocities
+        damped by exp(-dt/tau), tau = 2 H/(pi c0) (a quarter of the slowest acoustic period over pi/2, H the
+        fluid height), each fluid block confined by temporary walls on its faces that lie inside the tank
+        (its top face, the free surface, stays free). Afterwards the velocities are 0, the clock is at
+        t = 0 and the walls are the case's again. Returns the number of settling steps."""
+        duration = self.case.solver.settle_time if duration is None else duration
+        n_steps = int(round(duration / self.dt))
+        if n_steps <= 0:
+            return 0
+        if self.step_count != 0:
+            raise SimulationError("settling is only possible before the first step (t = 0)")
+        gates, box = _settling_walls(self.case)
+        planes, geometry = self.planes, self.wall_geometry
+        self.planes = np.ascontiguousarray(np.vstack([planes, gates]))
+        if geometry is not None:
+            self.wall_geometry = WallGeometry(box[:3], box[3:], True, geometry.boxes, geometry.planes)
+        tau = 2.0 * max(self.const.fluid_height, self.const.spacing) / (math.pi * self.const.c0)
+        damping = math.exp(-self.dt / tau)
+        st = self.state
+        try:
+            for _ in range(n_steps):
+                self.step()
+                st.vel *= damping
+        finally:
+            self.planes, self.wall_geometry = planes, geometry
+        st.vel[:] = 0.0
+        self.step_count = 0
+        self._rates_fresh = False
+        self.neighbours.invalidate()
+        return n_steps
+
     def run(self, t_end: float | None = None, callbacks: Iterable[Callable[["Simulation"], None]] = (),
             progress: Callable[["Simulation"], None] | None = None) -> None:
         """Step until ``t_end`` (default: the case's), calling each callback after every step."""
