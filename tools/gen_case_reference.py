@@ -34,7 +34,10 @@ INTRO = """\
 A case is a TOML file: the tank, the fluid blocks, obstacles and extra planes, the physics, the
 numerics, the output and the probes. Lengths are metres, times seconds, densities kg/m^3, pressures Pa.
 Unknown keys are refused (with a suggestion for a misspelt one), and so is a value of the wrong type or
-out of its range; every error is one line naming the key, the value and the rule.
+out of its range; every error is one line naming the key, the value and the rule. Types are strict: a
+number is a TOML number (an integer is fine for a float key, `dt = 1` is `dt = 1.0`), a flag is a TOML
+boolean, a name a string, so `cf = true` and `dt = "1e-4"` are refused rather than converted (the same
+with `--set` and in Python); NaN and infinity are refused for every float key.
 
 The easiest start is a built-in case, whose file lists every key with a comment (meaning, unit,
 default, and the value of the paper where it comes from there):
@@ -63,6 +66,20 @@ overrides)` returns the frozen `rbcsph.config.Case`, and `case_to_toml(case)` wr
 MODEL_RULES = """\
 Besides the ranges in the tables, the models check: each `tank.size` > 0; `hi` > `lo` on every axis of
 a fluid block and of an obstacle; a plane's `normal` not zero; `solver.dt` <= `solver.t_end`.
+
+Combinations that would be accepted and then not applied are refused:
+- fluid blocks of different `spacing` (the particle mass `rho0 spacing^3`, `h`, the particle radius and
+  the free-surface marking are set from one spacing);
+- `solver.formulation = "modified"` with `solver.artificial_pressure.enabled = true` (the modified form has
+  no artificial pressure; unset, `enabled` is false there), or with a `physics.gravity` not along -z (P_mod
+  carries gravity along -z only);
+- `solver.pressure_gradient = "difference"` in the standard form with `solver.kernel_correction = "off"`
+  (there the difference form applies only to corrected particles);
+- `solver.artificial_pressure.delta_p` set while `enabled = false`.
+
+Keys that are read only in some combinations, and say so above: `solver.pair_cache` (Euler integrator
+only), `solver.c0_factor` (not when `solver.c0` is set), `solver.artificial_pressure.epsilon` and `n`
+(only when it is enabled).
 """
 
 

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rbcsph.case_files import builtin_cases, case_to_toml, validate_case
+from rbcsph.case_files import builtin_cases, case_to_toml, respace, validate_case
 from rbcsph.case_files import load_case as _load_case
 from rbcsph.config import (ArtificialPressure, ArtificialViscosity, BoxObstacle, Case, DeltaSPH, FluidBlock,
                            GaugeProbe, Output, Physics, Plane, PressureProbe, Probes, Solver, Tank, with_spacing)
@@ -56,10 +56,7 @@ def load_case(name_or_path: str | os.PathLike, overrides: Sequence[str] = (), *,
     """
     case = _load_case(name_or_path, list(overrides))
     if spacing is not None:
-        if not spacing > 0:
-            raise InputError(f"spacing = {spacing}: must be > 0")
-        case = with_spacing(case, spacing)
-        validate_case(case)
+        case = respace(case, spacing, option="spacing")
     return case
 
 
@@ -81,6 +78,8 @@ def run(case: Case | str | os.PathLike, out_dir: str | os.PathLike,
 
     if not isinstance(case, Case):
         case = load_case(case)
+    else:  # built in Python: the checks a case file gets when it is loaded
+        validate_case(case)
     run_case(case, out_dir, t_end=t_end, resume=resume, progress=progress, threads=threads,
              callbacks=tuple(callbacks), figures=figures)
     return Results(out_dir)

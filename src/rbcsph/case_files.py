@@ -9,10 +9,11 @@ path, the value given and the rule broken:
 2. apply the overrides ``KEY=VALUE`` in order (``solver.dt=5e-5``, ``tank.open_top=true``,
    ``fluid[0].spacing=0.01``, ``tank.size[2]=0.5``); VALUE is read as a TOML value and, if it is not one,
    taken as a string (``solver.kernel=quintic``); a KEY the models do not have is refused;
-3. build the frozen :class:`~rbcsph.config.Case` (pydantic checks each value and the simple relations);
-4. :func:`validate_case`: the geometry (fluid blocks inside the tank, clear of obstacles and planes,
-   probes in the tank), finite numbers, and the time step against the stability limit of
-   :func:`rbcsph.setup.check_stability`.
+3. build the frozen :class:`~rbcsph.config.Case` (pydantic, strict types: ``solver.dt="1e-4"`` and
+   ``solver.cf=true`` are refused, not converted; each value's range and the simple relations);
+4. :func:`validate_case`: the memory the particles need, the geometry (fluid blocks inside the tank,
+   clear of obstacles and planes, probes in the tank), finite numbers, and the time step against the
+   stability limit of :func:`rbcsph.setup.check_stability`.
 
 :func:`case_to_toml` writes a case back (without comments); reading that text gives the same case.
 """
@@ -31,13 +32,15 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Union
 
+import numpy as np
 import tomli_w
 from pydantic import BaseModel, ValidationError
 
 from rbcsph.config import Case
 from rbcsph.errors import InputError
 
-__all__ = ["builtin_cases", "load_case", "case_from_dict", "validate_case", "case_to_toml", "particle_count"]
+__all__ = ["builtin_cases", "load_case", "case_from_dict", "validate_case", "case_to_toml", "particle_count",
+           "respace"]
 
 _AXES = "xyz"
 
@@ -135,6 +138,18 @@ def _deep_copy(value):
     if isinstance(value, (list, tuple)):
         return [_deep_copy(v) for v in value]
     return value
+
+
+def respace(case: Case, spacing, option: str = "--spacing") -> Case:
+    """``case`` with every fluid block at ``spacing`` [m], validated (``rbcsph run --spacing``): a spacing that
+    is not a finite number > 0 is refused with :class:`InputError`, and so is the case it gives."""
+    if isinstance(spacing, bool) or not isinstance(spacing, (int, float)) or not math.isfinite(spacing) \
+            or not spacing > 0:
+        raise InputError(f"{option} = {_fmt(spacing)}: must be a finite number > 0")
+    data = case.model_dump()
+    for block in data["fluid"]:
+        block["spacing"] = float(spacing)
+    return case_from_dict(data, source=f"{option} {spacing!r}")
 
 
 # --------------------------------------------------------------------------------------------------
@@ -237,6 +252,26 @@ def _spurious(err) -> bool:
     return False
 
 
+def _type_rule(kind: str, given) -> str:
+    """The rule of a strict type error, saying what was given when it is a near miss (a string or a flag
+    where a number is expected)."""
+    rule = _TYPE_RULES.get(kind)
+    if rule is None:
+        return ""
+    if kind in ("float_type", "int_type", "float_parsing", "int_parsing"):
+        if isinstance(given, bool):
+            return f"{rule}, not true/false"
+        if isinstance(given, str):
+            return f"{rule}, not a string (write it without quotes)"
+        if kind == "int_type" and isinstance(given, float):
+            return f"{rule} (no decimal point)"
+    if kind == "bool_type" and isinstance(given, (int, float, str)):
+        return f"{rule} (a TOML boolean, without quotes), not {'a string' if isinstance(given, str) else 'a number'}"
+    if kind == "string_type" and not isinstance(given, str):
+        return f"{rule} (in quotes)"
+    return rule
+
+
 def _explain(err, set_by: Mapping[str, str]) -> str:
     loc = tuple(err["loc"])
     path = _dotted(loc)
@@ -266,7 +301,7 @@ def _explain(err, set_by: Mapping[str, str]) -> str:
                 "too_short": lambda: f"needs at least {ctx.get('min_length')} item(s)",
                 "too_long": lambda: f"has {ctx.get('actual_length')} items, at most {ctx.get('max_length')} allowed",
                 "literal_error": lambda: _literal_rule(given, ctx.get("expected", "")),
-                }.get(kind, lambda: _TYPE_RULES.get(kind, err["msg"]))()
+                }.get(kind, lambda: _type_rule(kind, given) or err["msg"])()
         message = f"{path} = {_fmt(given)}: {rule}"
     origin = next((o for p, o in set_by.items() if _within(path, p) or _within(p, path)), None)
     return f"{message} (from --set {origin})" if origin else message
@@ -386,18 +421,67 @@ def _tuple_length(loc: Sequence) -> int:
 # --------------------------------------------------------------------------------------------------
 # Geometric and physical checks
 # --------------------------------------------------------------------------------------------------
-def _lattice_axes(block) -> list[list[float]]:
-    """Per axis, the particle centres of a block (as :func:`rbcsph.setup.lattice` places them)."""
-    axes = []
-    for a, b in zip(block.lo, block.hi):
-        count = max(1, int(round((b - a) / block.spacing)))
-        axes.append([a + block.spacing * (0.5 + i) for i in range(count)])
-    return axes
+def _axis_counts(block) -> list[float]:
+    """Per axis, the number of particle centres of a block (as :func:`rbcsph.setup.lattice` rounds it), as a
+    float that may be huge or infinite (a tiny spacing): nothing is allocated."""
+    return [max(1.0, float(round((b - a) / block.spacing))) if math.isfinite((b - a) / block.spacing)
+            else math.inf for a, b in zip(block.lo, block.hi)]
+
+
+def _block_particles(block) -> float:
+    return math.prod(_axis_counts(block))
+
+
+def _lattice_axes(block) -> list[np.ndarray]:
+    """Per axis, the particle centres of a block (as :func:`rbcsph.setup.lattice` places them); call only
+    after :func:`_check_memory` has bounded their number."""
+    return [a + block.spacing * (0.5 + np.arange(int(count)))
+            for (a, _), count in zip(zip(block.lo, block.hi), _axis_counts(block))]
 
 
 def particle_count(case: Case) -> int:
-    """Number of fluid particles the case starts with."""
-    return sum(math.prod(len(axis) for axis in _lattice_axes(block)) for block in case.fluid)
+    """Number of fluid particles the case starts with (a validated case: :func:`validate_case` bounds it)."""
+    return sum(int(_block_particles(block)) for block in case.fluid)
+
+
+#: A lower bound of the memory a run takes per particle [bytes], beside its neighbour list: the state arrays
+#: (position, velocity, acceleration, density, h, rates, pressure, mass, ids, flags, scratch) and the
+#: build workspace (docs/performance.md measures 1,229 B per particle in all with the default options).
+MIN_BYTES_PER_PARTICLE = 300
+#: ... and per listed pair: its int32 index (the spare capacity, the skin and the pair cache not counted).
+MIN_BYTES_PER_PAIR = 4
+#: Neighbour indices are int32 (rbcsph.neighbours).
+MAX_PARTICLES = 2 ** 31 - 1
+
+
+def machine_memory() -> int | None:
+    """Physical memory of this machine [bytes], or None where the system does not say."""
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def _check_memory(case: Case) -> None:
+    """Refuse a case whose particles cannot fit: more than the int32 indices allow, or a lower bound of their
+    memory above the machine's (before any array is made, so a tiny spacing is refused at once)."""
+    from rbcsph.kernels import kernel_info
+
+    counts = [_block_particles(block) for block in case.fluid]
+    total = sum(counts)
+    j = max(range(len(counts)), key=counts.__getitem__)
+    spacing = f"fluid[{j}].spacing = {_num(case.fluid[j].spacing)}"
+    if not total <= MAX_PARTICLES:
+        raise InputError(f"{spacing}: the fluid blocks would hold {total:.3g} particles, more than the "
+                         f"{MAX_PARTICLES:,} the neighbour list can index; use a larger spacing")
+    support = kernel_info(case.solver.kernel).support * case.solver.h_factor  # in spacings
+    pairs = 4.0 / 3.0 * math.pi * support ** 3
+    need = total * (MIN_BYTES_PER_PARTICLE + MIN_BYTES_PER_PAIR * pairs)
+    have = machine_memory()
+    if have is not None and need > have:
+        raise InputError(f"{spacing}: the fluid blocks would hold {total:.4g} particles, which need at least "
+                         f"{need / 2 ** 30:.3g} GiB (about {need / total:.0f} B per particle, a lower bound), "
+                         f"more than this machine's {have / 2 ** 30:.3g} GiB of memory; use a larger spacing")
 
 
 def _check_finite(value, path: str) -> None:
@@ -420,16 +504,20 @@ def validate_case(case: Case) -> None:
     """Geometric and physical checks of a case; raises :class:`InputError` naming the key and value.
 
     - all numbers finite;
+    - the particles fit: fewer than 2^31, and a lower bound of their memory (300 B per particle and 4 B per
+      neighbour within the kernel support) within this machine's physical memory;
     - each fluid block and obstacle inside the tank; the particles of each block (spacing/2 from its
       faces) at least the particle radius from the tank walls, the extra planes and the obstacles;
     - no fluid block overlapping an obstacle or another fluid block;
     - probes inside the tank (gauges over its floor), pressure probes not inside an obstacle;
       probe names unique;
+    - the derived constants (c0, the Tait coefficient B, the stability limit) finite and positive;
     - ``solver.dt`` at most the stability limit (:func:`rbcsph.setup.check_stability`).
     """
     from rbcsph.setup import check_stability, derived_constants  # numerics; keeps this module light
 
     _check_finite(case.model_dump(), "")
+    _check_memory(case)
     t = case.tank
     lo_t = tuple(t.origin)
     hi_t = tuple(o + s for o, s in zip(t.origin, t.size))
@@ -457,7 +545,7 @@ def validate_case(case: Case) -> None:
             if _overlap(block.lo, block.hi, obstacle.lo, obstacle.hi, tol):
                 raise InputError(f"{name} (lo = {_fmt(block.lo)}, hi = {_fmt(block.hi)}) overlaps "
                                  f"obstacles[{k}] (lo = {_fmt(obstacle.lo)}, hi = {_fmt(obstacle.hi)})")
-            if all(any(o_lo - radius + tol < c < o_hi + radius - tol for c in axis)
+            if all(np.any((o_lo - radius + tol < axis) & (axis < o_hi + radius - tol))
                    for axis, o_lo, o_hi in zip(axes, obstacle.lo, obstacle.hi)):
                 raise InputError(f"{name}: particles would start closer than the particle radius "
                                  f"{radius:g} m ({radius_note}) to obstacles[{k}] "
@@ -469,7 +557,7 @@ def validate_case(case: Case) -> None:
         walls_of_tank = [(i, lo_t[i], +1.0) for i in range(3)] + \
             [(i, hi_t[i], -1.0) for i in range(3) if not (i == 2 and t.open_top)]
         for i, wall, sign in walls_of_tank:
-            gap = min(sign * (c - wall) for c in axes[i])
+            gap = float(min(sign * (axes[i][0] - wall), sign * (axes[i][-1] - wall)))
             if gap < radius - tol:
                 raise InputError(f"{name}: its particles next to the tank wall {_AXES[i]} = {_num(wall)} "
                                  f"would start {gap:.4g} m from it, less than the particle radius "
@@ -509,7 +597,14 @@ def validate_case(case: Case) -> None:
             raise InputError(f"probes.{k}.name = {_fmt(probe.name)}: another probe has this name")
         names.add(probe.name)
 
-    check_stability(case, derived_constants(case))
+    const = derived_constants(case)
+    derived = {"c0": const.c0, "the Tait coefficient B": const.b, "the stability limit of dt": const.dt_limit}
+    for what, value in derived.items():
+        if not (math.isfinite(value) and value > 0):
+            raise InputError(f"{what} = {_fmt(float(value))} (derived from physics.rho0 = {_num(case.physics.rho0)}, "
+                             f"|physics.gravity| = {const.g:.4g}, solver.c0, solver.gamma = "
+                             f"{_num(case.solver.gamma)}): must be a finite number > 0; check these keys")
+    check_stability(case, const)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -5,26 +5,36 @@ generated from these models, so it cannot drift). Unknown keys are refused. Leng
 seconds, densities kg/m^3, pressures Pa. The models only check each value on its own and the simple
 relations between them; the geometric checks (a fluid block inside the tank, clear of obstacles) and the
 stability limits are in :func:`rbcsph.case_files.validate_case`.
+
+Types are strict (pydantic strict mode), in case files, ``--set`` and Python alike: a number is a number
+(an integer is accepted where a float is expected, ``dt = 1`` is ``dt = 1.0``), a flag is a boolean, a
+name is a string; ``true`` is not 1 and ``"1e-4"`` is not 1e-4. NaN and infinity are refused for every
+float. Arrays may be given as lists or tuples (TOML arrays are lists), their items strictly typed.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Literal, Optional
+from typing import Annotated, Literal, Optional, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, Strict, model_validator
 
-Vec3 = tuple[float, float, float]
+_T = TypeVar("_T")
+#: An array: a TOML array (a list) or a tuple, of strictly typed items (``Strict(False)`` applies to the
+#: container only, the items keep the models' strict mode).
+Array = Annotated[tuple[_T, ...], Strict(False)]
+Vec3 = Annotated[tuple[float, float, float], Strict(False)]
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True, allow_inf_nan=False)
+    model_config = ConfigDict(frozen=True, extra="forbid", validate_default=True, allow_inf_nan=False,
+                              strict=True)
 
 
 class Tank(_Frozen):
     """The tank: the box [origin, origin + size], its six walls reflective (the top one optional)."""
 
-    size: tuple[float, float, float] = Field(description="tank lengths (x, y, z) [m]; each > 0")
+    size: Vec3 = Field(description="tank lengths (x, y, z) [m]; each > 0")
     origin: Vec3 = Field((0.0, 0.0, 0.0), description="corner of the tank with the smallest coordinates [m]")
     open_top: bool = Field(False, description="true: no wall at the top (z = origin + size_z)")
 
@@ -78,7 +88,8 @@ class Physics(_Frozen):
 
     rho0: float = Field(1000.0, gt=0, description="reference density [kg/m^3] (water at 20 C)")
     nu: float = Field(1.0e-6, ge=0, description="kinematic viscosity [m^2/s] (water at 20 C)")
-    gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravitational acceleration [m/s^2]")
+    gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravitational acceleration [m/s^2]; the initial "
+                          "hydrostatic density assumes it along -z, and the modified form requires it there")
 
 
 class ArtificialViscosity(_Frozen):
@@ -91,10 +102,20 @@ class ArtificialViscosity(_Frozen):
 class ArtificialPressure(_Frozen):
     """Monaghan (2000) artificial pressure against the tensile instability."""
 
-    enabled: bool = Field(True, description="apply the term R_ab (W_ab / W(delta_p))^n")
-    epsilon: float = Field(0.1, ge=0, le=1, description="epsilon (paper: 0.1)")
-    n: float = Field(4.0, gt=0, description="exponent n (Monaghan 2000: 4)")
-    delta_p: Optional[float] = Field(None, gt=0, description="delta p [m]; default: the initial spacing")
+    enabled: bool = Field(True, description="apply the term R_ab (W_ab / W(delta_p))^n. Standard form only: "
+                          "with solver.formulation = 'modified' it defaults to false and true is refused "
+                          "(P_mod is not the pressure whose sign the term needs)")
+    epsilon: float = Field(0.1, ge=0, le=1, description="epsilon (paper: 0.1); used only when enabled")
+    n: float = Field(4.0, gt=0, description="exponent n (Monaghan 2000: 4); used only when enabled")
+    delta_p: Optional[float] = Field(None, gt=0, description="delta p [m]; default: the initial spacing; may "
+                                     "be set only when enabled")
+
+    @model_validator(mode="after")
+    def _delta_p_needs_the_term(self):
+        if self.delta_p is not None and not self.enabled:
+            raise ValueError(f"delta_p = {self.delta_p!r} is set but enabled = false: the artificial pressure "
+                             "is off, so delta_p would be ignored; remove delta_p or set enabled = true")
+        return self
 
 
 class DeltaSPH(_Frozen):
@@ -120,7 +141,8 @@ class Solver(_Frozen):
     dt: float = Field(1.0e-4, gt=0, description="time step [s]")
     t_end: float = Field(0.6, gt=0, description="end time [s]")
     c0: Optional[float] = Field(None, gt=0, description="speed of sound [m/s]; default c0_factor x sqrt(2 g H)")
-    c0_factor: float = Field(10.0, ge=1, description="c0 = c0_factor x the largest expected speed")
+    c0_factor: float = Field(10.0, ge=1, description="c0 = c0_factor x the largest expected speed; not used "
+                             "when c0 is set")
     gamma: float = Field(7.0, gt=1, description="Tait exponent")
     cr: float = Field(1.0, ge=0, le=1, description="coefficient of restitution CR at the walls")
     cf: float = Field(0.0, ge=0, le=1, description="coefficient of friction CF at the walls")
@@ -137,19 +159,51 @@ class Solver(_Frozen):
     artificial_pressure: ArtificialPressure = ArtificialPressure()
     delta_sph: DeltaSPH = DeltaSPH()
     skin: float = Field(0.2, ge=0, le=2, description="smallest neighbour-list skin, in units of the initial "
-                        "spacing (fast particles get a wider one, up to 1 spacing; results do not depend on it, "
-                        "only the cost)")
+                        "spacing (fast particles get a wider one, up to 1 spacing). Which pairs are listed "
+                        "does not change a result, but the particles are re-sorted by cells of this size, "
+                        "which reorders the sums: results agree to round-off, and in a chaotic flow that "
+                        "round-off can grow (docs/validation.md); otherwise it sets only the cost")
     pair_cache: Literal["float32", "float64", "off"] = Field(
-        "float32", description="euler integrator: keep each pair's kernel gradient and artificial-pressure "
+        "float32", description="euler integrator only (the symplectic integrator evaluates each rate once "
+        "per stage and does not read this key): keep each pair's kernel gradient and artificial-pressure "
         "factor from the density sweep for the force sweep (about 40 % less work in it), stored in float32 "
         "(8 bytes per pair) or float64 (16); the forces then use h at the start of the step. 'off': "
         "recompute them, with h already advanced (docs/performance.md)")
-    max_collision_passes: int = Field(64, ge=1, description="bound on collision passes per particle per step")
+    max_collision_passes: int = Field(64, ge=1, le=1_000_000,
+                                      description="bound on collision passes per particle per step")
 
     @model_validator(mode="after")
     def _times(self):
         if self.dt > self.t_end:
             raise ValueError(f"dt = {self.dt} must not exceed t_end = {self.t_end}")
+        return self
+
+    @model_validator(mode="before")
+    @classmethod
+    def _artificial_pressure_default(cls, data):
+        # the modified form has no artificial pressure: there 'enabled' defaults to false (given true, it is
+        # refused below); data that is not a plain table is left to the type checks
+        if isinstance(data, dict) and data.get("formulation") == "modified":
+            ap = data.get("artificial_pressure", {})
+            if isinstance(ap, dict) and "enabled" not in ap:
+                data = {**data, "artificial_pressure": {**ap, "enabled": False}}
+        return data
+
+    @model_validator(mode="after")
+    def _no_ignored_combination(self):
+        """Combinations that would be accepted and then silently not applied are refused."""
+        if self.formulation == "modified" and self.artificial_pressure.enabled:
+            raise ValueError(
+                'solver.artificial_pressure.enabled = true with solver.formulation = "modified": the modified '
+                "form has no artificial pressure (P_mod is not the pressure whose sign the term needs); set "
+                'solver.artificial_pressure.enabled = false, or use solver.formulation = "standard"')
+        if (self.formulation == "standard" and self.pressure_gradient == "difference"
+                and self.kernel_correction == "off"):
+            raise ValueError(
+                'solver.pressure_gradient = "difference" with solver.kernel_correction = "off": in the standard '
+                "form the difference form applies only to particles whose kernel gradient is corrected, so it "
+                'would never be used; set solver.kernel_correction = "walls" or "all", or '
+                'solver.pressure_gradient = "symmetric"')
         return self
 
 
@@ -182,8 +236,8 @@ class Probes(_Frozen):
     """Probes sampled into probes.csv."""
 
     every: float = Field(0.005, gt=0, description="sampling interval [s]")
-    gauges: tuple[GaugeProbe, ...] = Field((), description="water-height gauges")
-    pressure: tuple[PressureProbe, ...] = Field((), description="pressure probes")
+    gauges: Array[GaugeProbe] = Field((), description="water-height gauges")
+    pressure: Array[PressureProbe] = Field((), description="pressure probes")
 
 
 class Case(_Frozen):
@@ -194,18 +248,40 @@ class Case(_Frozen):
     kind: Literal["generic", "hydrostatic", "dam-break"] = Field(
         "generic", description="which checks and figures to produce at the end")
     tank: Tank
-    fluid: tuple[FluidBlock, ...] = Field(min_length=1, description="fluid blocks")
-    obstacles: tuple[BoxObstacle, ...] = Field((), description="solid boxes inside the tank")
-    planes: tuple[Plane, ...] = Field((), description="extra reflective planes")
+    fluid: Array[FluidBlock] = Field(min_length=1, description="fluid blocks (all with the same spacing)")
+    obstacles: Array[BoxObstacle] = Field((), description="solid boxes inside the tank")
+    planes: Array[Plane] = Field((), description="extra reflective planes")
     physics: Physics = Physics()
     solver: Solver = Solver()
     output: Output = Output()
     probes: Probes = Probes()
 
+    @model_validator(mode="after")
+    def _one_spacing(self):
+        # mass rho0 spacing^3, h, the particle radius, the free-surface marking, delta_p and the skin are
+        # all set from one spacing (rbcsph.setup): blocks of other spacings would get wrong masses
+        for j, block in enumerate(self.fluid[1:], start=1):
+            if block.spacing != self.fluid[0].spacing:
+                raise ValueError(
+                    f"fluid[{j}].spacing = {block.spacing!r} differs from fluid[0].spacing = "
+                    f"{self.fluid[0].spacing!r}: all fluid blocks must have the same spacing (the particle "
+                    "mass, h and the free-surface marking are set from one spacing)")
+        return self
+
+    @model_validator(mode="after")
+    def _modified_form_gravity(self):
+        gx, gy, gz = self.physics.gravity
+        if self.solver.formulation == "modified" and not (gx == 0.0 and gy == 0.0 and gz <= 0.0):
+            raise ValueError(
+                f"physics.gravity = [{gx!r}, {gy!r}, {gz!r}] with solver.formulation = \"modified\": the "
+                "modified pressure P_mod = P - rho0 |g| (H - z) carries gravity along -z only; give "
+                "gravity = [0, 0, -g], or use solver.formulation = \"standard\"")
+        return self
+
     @property
     def spacing(self) -> float:
-        """The smallest initial spacing of the fluid blocks [m]."""
-        return min(block.spacing for block in self.fluid)
+        """The initial spacing of the fluid blocks (one for all, see ``_one_spacing``) [m]."""
+        return self.fluid[0].spacing
 
 
 def with_spacing(case: Case, spacing: float) -> Case:

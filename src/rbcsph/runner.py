@@ -149,7 +149,6 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
              callbacks: Iterable[Callable[[Simulation], None]] = (), figures: bool | None = None) -> dict:
     """Run ``case`` (or resume it from ``out_dir``) and write its output; return the summary dict."""
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     n_threads = set_threads(threads)
     t_start = time.perf_counter()
     if resume:
@@ -158,6 +157,7 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
     else:
         sim = Simulation.from_case(case)
         resume_step = -1
+    out_dir.mkdir(parents=True, exist_ok=True)  # only once the case is set up: a refused one leaves nothing
     t_end = case.solver.t_end if t_end is None else t_end
     n_end = int(round(t_end / sim.dt))
     recorder = Recorder(sim, out_dir, resume=resume, resume_step=resume_step)

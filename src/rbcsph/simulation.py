@@ -4,12 +4,13 @@ One step of the paper's scheme (:meth:`Simulation.step`, integrator ``euler``):
 
 1. neighbour list (cell-linked list; rebuilt only when a particle has used up its skin);
 2. Shepard density renormalisation, every ``shepard_every`` steps;
-3. pressure from the Tait equation (zero for the free-surface particles marked at t = 0), and which
-   particles need the kernel-gradient correction (support reaching a wall);
+3. which particles need the kernel-gradient correction (support reaching a wall); no pressure yet, the
+   continuity sweep does not use it;
 4. continuity and smoothing-length rates (a gather loop, which keeps each pair's kernel gradient and
    artificial-pressure factor: ``solver.pair_cache``); rho advanced by dt;
-5. pressure of the new density; momentum rates (standard or modified form, a second gather loop over the
-   same pairs, reading the kept kernel values);
+5. pressure of the new density from the Tait equation (zero for the free-surface particles marked at
+   t = 0); momentum rates (standard or modified form, a second gather loop over the same pairs, reading
+   the kept kernel values);
 6. kick: v advanced by dt; then h (with ``pair_cache = "off"``, h is advanced in 4 and the second loop
    evaluates the kernel again with the new h);
 7. drift with the reflective boundary conditions: the collision engine moves every centre and reflects
@@ -45,8 +46,9 @@ from rbcsph.state import (ParticleState, fastest, first_invalid, flag_near_walls
 #: Particles are re-sorted by cell (memory locality) every this many steps.
 REORDER_EVERY = 100
 #: A particle's neighbour-list skin lasts about this many steps at its speed at the build (fast particles
-#: get a wider skin, so that a few droplets do not force a rebuild every other step; results do not
-#: depend on the skin, only the cost does: docs/performance.md) ...
+#: get a wider skin, so that a few droplets do not force a rebuild every other step; which pairs are listed
+#: never changes a result, but the periodic re-sort uses the build's cell size, so the order of the sums,
+#: hence the round-off, moves with the skin: docs/performance.md) ...
 SKIN_LOOKAHEAD = 5
 #: ... up to this many initial spacings.
 SKIN_MAX = 1.0

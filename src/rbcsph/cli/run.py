@@ -31,8 +31,7 @@ def register(app: typer.Typer) -> None:
         Examples: 'rbcsph run dam-break', 'rbcsph run hydrostatic --kernel quintic',
         'rbcsph run my_case.toml --set solver.dt=5e-5', 'rbcsph run dam-break --resume runs/dam-break'.
         """
-        from rbcsph.case_files import load_case, validate_case
-        from rbcsph.config import with_spacing
+        from rbcsph.case_files import load_case, respace
         from rbcsph.errors import InputError
         from rbcsph.runner import run_case
 
@@ -45,10 +44,7 @@ def register(app: typer.Typer) -> None:
             overrides.append(f"solver.formulation={formulation!r}".replace("'", '"'))
         loaded = load_case(case, overrides)
         if spacing is not None:
-            if not spacing > 0:
-                raise InputError(f"--spacing = {spacing}: must be > 0")
-            loaded = with_spacing(loaded, spacing)
-            validate_case(loaded)
+            loaded = respace(loaded, spacing)
         if resume is not None and out is not None and Path(out) != Path(resume):
             raise InputError("--out and --resume name different directories: a resumed run continues in "
                              "its own directory (give only --resume DIR)")
