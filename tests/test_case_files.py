@@ -174,3 +174,142 @@ def test_cli_cases_and_show(tmp_path):
     assert bad.exit_code == 2 and bad.stderr.startswith("error: solver.dt = -1")
     resolved = runner.invoke(app, ["case", "show", "hydrostatic", "--set", "solver.kernel=quintic"])
     assert tomllib.loads(resolved.stdout)["solver"]["kernel"] == "quintic"
+
+
+# -- strict types: no coercion between booleans, strings and numbers (issue 11) -----------------------------
+# each: (TOML key in the dam-break file, the line as written there, the bad value, what the message says)
+STRICT_IN_FILES = [
+    ("[solver]", "cf = 0.0", "cf = true", ["solver.cf = true", "must be a number, not true/false"]),
+    ("[solver]", "shepard_every = 30", "shepard_every = true", ["solver.shepard_every = true", "integer"]),
+    ("[solver.artificial_pressure]", "n = 4.0", "n = true", ["solver.artificial_pressure.n = true", "number"]),
+    ("[solver.artificial_pressure]", "n = 4.0", 'n = "1e-4"', ['solver.artificial_pressure.n = "1e-4"',
+                                                               "not a string"]),
+    ("[probes]", "every = 0.005", 'every = "1e-4"', ['probes.every = "1e-4"', "must be a number"]),
+    ("[solver]", "dt = 1.0e-4", 'dt = "1e-4"', ['solver.dt = "1e-4"', "must be a number"]),
+    ("[tank]", "open_top = false", "open_top = 0", ["tank.open_top = 0", "true or false"]),
+    ("[tank]", "open_top = false", 'open_top = "false"', ['tank.open_top = "false"', "true or false"]),
+    ("[solver]", "shepard_every = 30", "shepard_every = 30.0", ["solver.shepard_every = 30.0", "integer"]),
+    ("[[fluid]]", "spacing = 0.0057", "spacing = false", ["fluid[0].spacing = false", "number"]),
+    ("[tank]", "size = [0.420, 0.228, 0.440]", 'size = [0.420, "0.228", 0.440]', ['tank.size[1] = "0.228"',
+                                                                                   "number"]),
+    ("[solver]", "dt = 1.0e-4", "dt = nan", ["solver.dt = nan", "finite"]),
+    ("[physics]", "gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, 0.0, -inf]", ["physics.gravity[2] = -inf",
+                                                                               "finite"]),
+]
+
+
+def _dam_break_with(line: str, replacement: str) -> str:
+    text = builtin_cases()["dam-break"].read_text()
+    assert sum(1 for row in text.splitlines() if row.split("#")[0].strip() == line) == 1, line
+    return "\n".join(replacement if row.split("#")[0].strip() == line else row for row in text.splitlines())
+
+
+@pytest.mark.parametrize("table, line, bad, expected", STRICT_IN_FILES)
+def test_files_are_strictly_typed(tmp_path, table, line, bad, expected):
+    path = tmp_path / "strict.toml"
+    path.write_text(_dam_break_with(line, bad))
+    with pytest.raises(InputError) as info:
+        load_case(path)
+    message = str(info.value)
+    assert "\n" not in message and "strict.toml" in message
+    for text in expected:
+        assert text in message, (text, message)
+
+
+@pytest.mark.parametrize("override, expected", [
+    ("solver.cf=true", "solver.cf = true: must be a number, not true/false"),
+    ('solver.dt="1e-4"', 'solver.dt = "1e-4": must be a number, not a string'),
+    ("solver.variable_h=1", "solver.variable_h = 1: must be true or false"),
+    ('solver.variable_h="true"', 'solver.variable_h = "true": must be true or false'),
+    ("name=3", "name = 3: must be a string"),
+    ("solver.max_collision_passes=1e3", "solver.max_collision_passes = 1000.0: must be an integer"),
+    ("solver.c0=-inf", "solver.c0 = -inf: must be a finite number"),
+    ("solver.artificial_pressure.delta_p=nan", "solver.artificial_pressure.delta_p = nan: must be a finite"),
+])
+def test_overrides_are_strictly_typed(override, expected):
+    assert expected in _error([override])
+
+
+def test_an_integer_is_a_number():
+    """A TOML integer for a float key is the same number (dt = 1 is dt = 1.0): accepted, stored as a float."""
+    case = load_case("dam-break", ["physics.rho0=998", "tank.size=[1, 1, 1]"])
+    assert case.physics.rho0 == 998.0 and isinstance(case.physics.rho0, float)
+    assert case.tank.size == (1.0, 1.0, 1.0) and all(isinstance(x, float) for x in case.tank.size)
+
+
+def test_python_api_is_strict(tmp_path):
+    """Building a case in Python gets the same strict types; rbcsph.run validates a built Case, refusing it
+    before it writes anything; load_case(spacing=) refuses what --spacing refuses."""
+    import pydantic
+
+    import rbcsph
+    from rbcsph.config import ArtificialPressure, FluidBlock, Solver, Tank
+
+    for build in (lambda: Solver(cf=True), lambda: Solver(dt="1e-4"), lambda: Solver(shepard_every=True),
+                  lambda: ArtificialPressure(n=True), lambda: Tank(size=(1.0, 1.0, float("nan"))),
+                  lambda: Tank(size=(1.0, 1.0, 1.0), open_top=1)):
+        with pytest.raises(pydantic.ValidationError):
+            build()
+    assert Solver(dt=1, t_end=2).dt == 1.0
+    outside = Case(name="outside", tank=Tank(size=(0.4, 0.1, 0.3)),
+                   fluid=(FluidBlock(lo=(0.0, 0.0, 0.0), hi=(0.5, 0.1, 0.2), spacing=0.02),))
+    out = tmp_path / "never"
+    with pytest.raises(InputError, match=r"fluid\[0\]\.hi\[0\] = 0.5 is outside the tank"):
+        rbcsph.run(outside, out)
+    assert not out.exists()
+    for spacing in (True, float("inf"), float("nan"), -0.01, "0.01"):
+        with pytest.raises(InputError, match="spacing = .*: must be a finite number > 0"):
+            rbcsph.load_case("dam-break", spacing=spacing)
+
+
+# -- accepted-then-ignored combinations are refused (issue 11) ----------------------------------------------
+@pytest.mark.parametrize("overrides, expected", [
+    (["fluid=[{lo = [0, 0, 0], hi = [0.1, 0.2, 0.2], spacing = 0.01}, "
+      "{lo = [0.2, 0, 0], hi = [0.3, 0.2, 0.2], spacing = 0.02}]"],
+     ["fluid[1].spacing = 0.02 differs from fluid[0].spacing = 0.01", "same spacing"]),
+    (['solver.formulation="modified"'],  # dam-break.toml says enabled = true
+     ["solver.artificial_pressure.enabled = true", '"modified"', "enabled = false"]),
+    (['solver.formulation="modified"', "solver.artificial_pressure.enabled=false", "physics.gravity=[1, 0, -9.81]"],
+     ["physics.gravity = [1.0, 0.0, -9.81]", "along -z"]),
+    (['solver.pressure_gradient="difference"'], ['solver.pressure_gradient = "difference"', "kernel_correction"]),
+    (["solver.artificial_pressure.enabled=false", "solver.artificial_pressure.delta_p=0.01"],
+     ["solver.artificial_pressure.delta_p = 0.01", "enabled = false"]),
+])
+def test_ignored_combinations_are_refused(overrides, expected):
+    message = _error(overrides)
+    for text in expected:
+        assert text in message, (text, message)
+
+
+def test_artificial_pressure_follows_the_formulation():
+    """Unset, artificial pressure is off in the modified form (which has none) and on in the standard form:
+    hydrostatic.toml leaves it unset, so '--formulation standard' applies it; the allowed combinations load."""
+    hydro = load_case("hydrostatic")
+    assert hydro.solver.formulation == "modified" and not hydro.solver.artificial_pressure.enabled
+    assert load_case("hydrostatic", ['solver.formulation="standard"']).solver.artificial_pressure.enabled
+    load_case("dam-break", ['solver.pressure_gradient="difference"', 'solver.kernel_correction="walls"'])
+    load_case("dam-break", ['solver.formulation="modified"', "solver.artificial_pressure.enabled=false"])
+    load_case("dam-break", ["solver.artificial_pressure.delta_p=0.005"])
+
+
+def test_particles_that_cannot_fit_are_refused_at_once():
+    """A spacing whose particles exceed the int32 neighbour indices or a lower bound of the machine's memory
+    is refused before any array is made (so in well under a second, not after filling the memory)."""
+    import time
+
+    from rbcsph.case_files import MIN_BYTES_PER_PAIR, MIN_BYTES_PER_PARTICLE, machine_memory
+
+    for spacing in (1e-6, 1e-300):
+        start = time.perf_counter()
+        message = _error([f"fluid[0].spacing={spacing!r}"])
+        assert time.perf_counter() - start < 1.0
+        assert f"fluid[0].spacing = {spacing:g}" in message and "larger spacing" in message
+    memory = machine_memory()
+    if memory is None:
+        pytest.skip("this system does not report its memory")
+    # a spacing whose lower bound of memory is twice the machine's (and below the int32 bound when it can be)
+    per_particle = MIN_BYTES_PER_PARTICLE + MIN_BYTES_PER_PAIR * 4.0 / 3.0 * 3.141592653589793 * 2.4 ** 3
+    particles = 2.0 * memory / per_particle
+    spacing = (0.114 * 0.228 * 0.228 / particles) ** (1.0 / 3.0)
+    message = _error([f"fluid[0].spacing={spacing!r}"])
+    assert ("GiB of memory" in message) or (particles > 2 ** 31 - 1 and "can index" in message), message
