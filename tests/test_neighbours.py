@@ -397,24 +397,6 @@ def test_verlet_reorder_then_invalidate():
     assert_same((v.offsets, v.indices), kdtree_csr(pos, v.radius))
 
 
-def test_order_for_rebuild_gives_the_build_its_own_cell_order():
-    rng = np.random.default_rng(37)
-    pos = rng.uniform(-4.0, 4.0, (3000, 3))
-    v = VerletList(0.2)
-    for step in range(6):
-        perm = v.order_for_rebuild(pos, 0.7)
-        if perm is not None:
-            pos = pos[perm]
-            assert v.update(pos, 0.7)
-            n = len(pos)
-            np.testing.assert_array_equal(v.buffers.order[:n], np.arange(n))  # rows needed no sort
-        else:
-            assert not v.update(pos, 0.7)
-        assert_complete(v, pos, 0.7)
-        pos = pos + rng.uniform(-0.04, 0.04, pos.shape)
-    assert 1 < v.n_builds < 6
-
-
 @pytest.mark.parametrize("n", [0, 1])
 def test_verlet_with_zero_and_one_particle(n):
     v = VerletList(0.1)

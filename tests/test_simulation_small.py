@@ -73,9 +73,15 @@ def test_still_water_modified_pressure(kernel):
     assert disp < 1e-9
     assert pmod < 1e-6
     assert np.abs(out["velocity"]).max() < 1e-9
-    # the hydrostatic pressure is carried analytically: P = P_mod + rho0 g (H - z)
-    np.testing.assert_allclose(out["pressure"], hydrostatic_reference(sim.case, out["position"], sim.const),
-                               rtol=0, atol=1e-6)
+    # the hydrostatic pressure is carried analytically, P = P_mod + rho0 g (H - z): checked against the
+    # still-water pressure computed here from the lattice, H the top layer of centres (z = 0.95 m, its
+    # particles marked as the free surface and kept at P = 0), not against the program's own formula
+    z = start[:, 2]
+    top = z.max()
+    assert top == pytest.approx(0.95, abs=1e-12)
+    np.testing.assert_allclose(out["pressure"], 1000.0 * G * (top - z), rtol=0, atol=1e-6)
+    assert np.all(out["free_surface"][z > top - 1e-9] == 1) and np.all(out["free_surface"][z < top - 1e-9] == 0)
+    assert out["pressure"][z < 0.06].min() == pytest.approx(1000.0 * G * 0.9, abs=1e-6)  # the bottom layer
 
 
 def test_still_water_standard_form():

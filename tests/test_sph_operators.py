@@ -19,6 +19,8 @@ Theory checked:
   the correction.
 - modified-pressure form: P_mod constant (zero or not) gives no acceleration at all (gravity is inside
   P_mod), and a linear P_mod gives exactly -G/rho.
+- delta-SPH density diffusion: a density bump at rest diffuses (the bump loses density to the neighbours
+  within its support, the total sum V drho is zero, the peak falls and no value leaves its range).
 - viscosity: a uniform velocity produces no viscous (laminar or artificial) force and no density change;
   the artificial viscosity is zero for separating pairs (v_ab . x_ab >= 0); the laminar term of Morris et
   al. (1997) approximates nu lap(v): nu * 2 for v_x = z^2 and 0 for a linear shear v_x = gamma z.
@@ -31,7 +33,7 @@ import functools
 import numpy as np
 import pytest
 
-from rbcsph.corrections import artificial_viscosity, shepard_density
+from rbcsph.corrections import monaghan_viscosity, shepard_density
 from rbcsph.equations import MODIFIED, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC, RateParams, compute_rates
 from rbcsph.kernels import KERNELS, kernel_f
 from rbcsph.neighbours import VerletList, build_neighbour_list
@@ -290,17 +292,76 @@ def test_uniform_velocity_no_viscous_force(name):
         assert np.all(drho == 0.0)
 
 
+@pytest.mark.parametrize("name", NAMES)
+def test_delta_sph_diffuses_a_density_bump(name):
+    """delta-SPH (Molteni & Colagrossi 2009) at rest: a bump of +0.1 % in one interior particle's density.
+
+    The term is delta h c0 sum_b 2 (rho_b - rho_a) (x_ba . grad W_ab) / (r^2 + 0.01 h^2) V_b, with
+    x_ba . grad W_ab > 0 (grad W points from b to a times dW/dr < 0): the bump particle loses density,
+    its neighbours within the support gain it, the others are untouched, and sum_a V_a drho_a = 0 (the
+    pair terms are antisymmetric up to V_a V_b). The bump particle's rate equals the docstring's formula
+    summed here in numpy. Integrated forward, the peak falls, no density leaves [rho0, peak] (a diffusion
+    keeps its extremes) and sum V drho stays zero. Without delta the fluid at rest has drho = 0."""
+    pos, h, mass, offsets, indices, interior, _ = lattice(name)
+    n = len(pos)
+    a = int(np.flatnonzero(interior)[0])
+    rho = np.full(n, RHO0)
+    rho[a] *= 1.001
+    vel = np.zeros((n, 3))
+    drho0, _, _ = rates(name, vel, rho, np.zeros(n), 0, params(name, STANDARD_SYMMETRIC))
+    assert np.all(drho0 == 0.0)
+    delta = 0.1
+    prm = params(name, STANDARD_SYMMETRIC, delta=delta)
+    drho, _, _ = rates(name, vel, rho, np.zeros(n), 0, prm)
+    neighbours = indices[offsets[a]:offsets[a + 1]]
+    inside = np.array([np.linalg.norm(pos[a] - pos[b]) < KERNELS[name].support * H_FACTOR * DX for b in neighbours])
+    assert drho[a] < 0.0
+    assert np.all(drho[neighbours[inside]] > 0.0)
+    others = np.ones(n, dtype=bool)
+    others[a] = False
+    others[neighbours[inside]] = False
+    assert np.all(drho[others] == 0.0)
+    volume = mass / rho
+    assert abs(np.sum(volume * drho)) < 1e-12 * np.sum(np.abs(volume * drho))
+    # the docstring's formula, term by term
+    kid, c0 = KERNELS[name].kid, prm.c0
+    expected = 0.0
+    for b in neighbours:
+        x_ab = pos[a] - pos[b]
+        r = float(np.sqrt(x_ab @ x_ab))
+        grad = kernel_f(kid, r, h[a]) * x_ab
+        expected += (delta * h[a] * c0 * 2.0 * (rho[b] - rho[a]) * float(-x_ab @ grad)
+                     / (r * r + 0.01 * h[a] ** 2) * mass[b] / rho[b])
+    assert drho[a] == pytest.approx(expected, rel=1e-12)
+    # forward in time (dt well below h / (delta c0)): the bump spreads out
+    dt = 2e-4
+    peak = rho[a]
+    for _ in range(20):
+        drho, _, _ = rates(name, vel, rho, np.zeros(n), 0, prm)
+        assert abs(np.sum(mass / rho * drho)) < 1e-12 * np.sum(np.abs(mass / rho * drho))
+        rho = rho + dt * drho
+        assert rho[a] < peak
+        peak = rho[a]
+        assert rho.min() >= RHO0 * (1 - 1e-12) and rho.max() <= rho[a] * (1 + 1e-12)
+    assert rho[a] - RHO0 < 0.9 * 1e-3 * RHO0
+
+
 def test_artificial_viscosity_pair():
-    """Pi_ab = (-alpha c mu + beta mu^2)/rho_bar for approaching pairs (v_ab . x_ab < 0), 0 otherwise."""
+    """Pi_ab = (-alpha c mu + beta mu^2)/rho_bar with mu = h v_ab.x_ab/(r^2 + 0.01 h^2), v_ab.x_ab clipped at
+    0 as the rate loop does: zero for separating pairs (v_ab . x_ab >= 0), positive for approaching ones."""
     hab, cbar, rhobar, alpha, beta = 0.012, 20.0, 1000.0, 0.5, 1.0
     r2 = 0.01 ** 2
+
+    def pi(vr):
+        return monaghan_viscosity(hab * min(vr, 0.0) / (r2 + 0.01 * hab * hab), cbar, rhobar, alpha, beta)
+
     for vr in (0.0, 1e-12, 0.3, 5.0):
-        assert artificial_viscosity(vr, r2, hab, cbar, rhobar, alpha, beta) == 0.0
+        assert pi(vr) == 0.0
     vr = -0.3 * 0.01
-    mu = hab * vr / (r2 + 0.01 * hab * hab)
-    pi = artificial_viscosity(vr, r2, hab, cbar, rhobar, alpha, beta)
-    assert pi > 0.0
-    assert pi == pytest.approx((-alpha * cbar * mu + beta * mu * mu) / rhobar, rel=1e-15)
+    mu = vr * hab / (r2 + 0.0144e-4)
+    assert pi(vr) > 0.0
+    assert pi(vr) == pytest.approx((alpha * cbar * 0.3 * 0.01 * hab / 1.0144e-4
+                                    + beta * mu * mu) / rhobar, rel=1e-12)
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -38,16 +38,10 @@ TRACE_MIN = 0.1
 
 
 @njit(inline="always")
-def artificial_viscosity(vr, r2, hab, cbar, rhobar, alpha, beta):
-    """Monaghan's Pi_ab for a pair with v_ab . x_ab = vr and |x_ab|^2 = r2 (zero when separating)."""
-    if vr >= 0.0:
-        return 0.0
-    return monaghan_viscosity(hab * vr / (r2 + 0.01 * hab * hab), cbar, rhobar, alpha, beta)
-
-
-@njit(inline="always")
 def monaghan_viscosity(mu, cbar, rhobar, alpha, beta):
-    """Pi_ab = (-alpha cbar mu + beta mu^2) / rhobar for an approaching pair, given mu_ab (< 0)."""
+    """Pi_ab = (-alpha cbar mu + beta mu^2) / rhobar, given mu_ab (< 0 for an approaching pair; the rate
+    loop passes mu_ab = h v_ab.x_ab / (r^2 + 0.01 h^2) with v_ab.x_ab clipped at 0, so that a separating
+    pair gets mu = 0 and Pi = 0)."""
     return (-alpha * cbar * mu + beta * mu * mu) / rhobar
 
 

@@ -6,9 +6,11 @@ gradient with respect to :math:`\mathbf{x}_a`, corrected by :math:`\mathbf{L}_a^
 
 Continuity, eq. (2):
     :math:`\dot\rho_a = \sum_b m_b\,\mathbf{v}_{ab}\cdot\nabla W_{ab}`
-    (+ optional delta-SPH diffusion :math:`\delta h c_0 \sum_b 2(\rho_b-\rho_a)
-    \frac{\mathbf{x}_{ab}\cdot\nabla W_{ab}}{|\mathbf{x}_{ab}|^2 + 0.01h^2}\frac{m_b}{\rho_b}`,
-    Molteni & Colagrossi 2009, sign such that density is smoothed).
+    (+ optional delta-SPH diffusion :math:`\delta h_{ab} c_0 \sum_b 2(\rho_b-\rho_a)
+    \frac{\mathbf{x}_{ba}\cdot\nabla W_{ab}}{|\mathbf{x}_{ab}|^2 + 0.01h_{ab}^2}\frac{m_b}{\rho_b}`,
+    Molteni & Colagrossi 2009, with :math:`\mathbf{x}_{ba} = -\mathbf{x}_{ab}`: since
+    :math:`\mathbf{x}_{ab}\cdot\nabla W_{ab} < 0`, a denser neighbour raises :math:`\rho_a`, so density
+    diffuses from high to low).
 
 Momentum, standard form, eq. (4):
     :math:`\dot{\mathbf{v}}_a = -\sum_b m_b\left(\frac{P_a}{\rho_a^2} + \frac{P_b}{\rho_b^2} + \Pi_{ab}
@@ -200,6 +202,8 @@ def rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, 
     support = prm.support
     symmetric_all = prm.form == STANDARD_SYMMETRIC or prm.form == MODIFIED_SYMMETRIC
     viscous_av = prm.alpha + prm.beta > 0.0
+    # artificial pressure: standard form only (a case with it enabled in the modified form is refused,
+    # rbcsph.config.Solver; P_mod is not the pressure whose sign the term needs)
     ap_on = prm.form < MODIFIED and prm.ap_epsilon > 0.0
     for a in prange(n):
         xa = pos[a, 0]

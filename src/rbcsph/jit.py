@@ -4,12 +4,14 @@ Every hot loop in rbcsph is decorated with :func:`njit` or :func:`pnjit` from th
 ``numba.njit`` directly, so that the options live in one place:
 
 - ``njit``: serial, inlined-friendly scalar maths (kernels, equation of state, collision rules),
-  ``cache=True``, ``fastmath=False`` (results must be reproducible and independent of thread count).
+  ``cache=True`` (except with ``RBCSPH_SERIAL=1``, see below), ``fastmath=False`` (results must be
+  reproducible and independent of thread count).
 - ``pnjit``: the same with ``parallel=True``, for loops over particles written with ``prange``.
   All such loops are *gather* loops: iteration ``a`` writes only to entries of particle ``a``.
 
 Set the environment variable ``RBCSPH_SERIAL=1`` to compile the ``pnjit`` loops without threading
-(useful to debug or to compare results), or ``NUMBA_DISABLE_JIT=1`` to run everything as plain Python.
+(useful to debug or to compare results; it also switches Numba's on-disk cache off, see ``_COMMON``), or
+``NUMBA_DISABLE_JIT=1`` to run everything as plain Python.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ _COMMON = dict(cache=PARALLEL, nogil=True, error_model="numpy")
 
 
 def njit(*args, **kwargs):
-    """Serial ``numba.njit`` with the project's options (``cache=True``)."""
+    """Serial ``numba.njit`` with the project's options (``cache=True`` unless ``RBCSPH_SERIAL=1``)."""
     opts = dict(_COMMON)
     opts.update(kwargs)
     if args and callable(args[0]):

@@ -292,7 +292,9 @@ def _sort_row(row):
 
 @pnjit
 def _fill_pass(sx, sy, sz, sr, order, cell, cell_start, nx, ny, nz, offsets, indices):
-    """Write the neighbours of each ``a`` into ``indices[offsets[a]:offsets[a + 1]]``, then sort the row.
+    """Write the neighbours of each ``a`` into ``indices[offsets[a]:offsets[a + 1]]``, in the order the cells
+    are scanned (sorted by index only when the particles are in cell order; :func:`_sort_rows` sorts them
+    afterwards).
 
     Candidates are tested 64 at a time into a bit mask (a vectorised loop, the same float64 test as the
     count pass), then the set bits are extracted with a de Bruijn multiply: the work per rejected
@@ -598,9 +600,9 @@ class VerletList:
     last build (``skin / 2`` for an unchanged reach); see the module docstring for the proof.
 
     It never reorders particles: the solver may call :func:`cell_order` (with ``cell_size`` the largest
-    pair radius, ``2 max(r) + skin``), permute its arrays, then call :meth:`invalidate`;
-    :meth:`order_for_rebuild` does this when a rebuild is due, so that every build finds the particles in
-    its own cell order.
+    pair radius, ``2 max(r) + skin``), permute its arrays, then call :meth:`invalidate`, so that the next
+    build finds the particles in its own cell order (``Simulation._refresh_neighbours`` does this every
+    ``REORDER_EVERY`` steps).
 
     Attributes: ``offsets`` (int64, N + 1), ``indices`` (int32), ``radius`` (largest pair radius of the
     last build), ``cutoff`` (largest pair cutoff of the last build), ``n_builds``, ``n_updates`` (calls to
@@ -657,23 +659,6 @@ class VerletList:
         if n < SERIAL_CHECK_BELOW:  # cheaper than waking the threads
             return _moved_in(pos, self._pos0, reach, self._reach0, half, 0, n) > 0
         return _count_moved(pos, self._pos0, reach, self._reach0, half, 64) > 0
-
-    def order_for_rebuild(self, pos, cutoff: float | None = None, reach=None) -> np.ndarray | None:
-        """If the list needs a rebuild, invalidate it and return the cell order for that build, else None.
-
-        The recommended loop, which keeps every build's rows sorted at no cost (the cost of applying
-        ``perm`` to the state arrays is far below that of sorting rows after particles drift)::
-
-            perm = verlet.order_for_rebuild(pos, cutoff)
-            if perm is not None:
-                pos, vel, rho = pos[perm], vel[perm], rho[perm]  # ... every per-particle array
-            verlet.update(pos, cutoff)
-        """
-        if not self.needs_rebuild(pos, cutoff, reach):
-            return None
-        self.invalidate()
-        r = self._reach(_as_positions(pos).shape[0], cutoff, reach)
-        return cell_order(pos, 2.0 * float(r.max()) + self.skin)
 
     def update(self, pos, cutoff: float | None = None, reach=None, skin=None) -> bool:
         """Make the list valid for ``pos`` and ``cutoff`` (or ``reach``); return True if it was rebuilt.

@@ -41,7 +41,9 @@ def fail(message: str, code: int = 2) -> None:
 
 
 def user_errors(func):
-    """Decorator: turn :class:`RbcsphError` (and ``ValueError`` from validation) into a one-line error."""
+    """Decorator: turn :class:`RbcsphError` (every user error: :class:`~rbcsph.errors.InputError` from
+    validation included) into a one-line error with exit status 2; anything else is a bug and keeps its
+    traceback."""
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
