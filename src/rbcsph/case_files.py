@@ -536,7 +536,7 @@ def validate_case(case: Case) -> None:
         inside(f"obstacles[{k}]", obstacle.lo, obstacle.hi)
 
     radius = case.solver.radius if case.solver.radius is not None else 0.5 * case.spacing
-    radius_note = "solver.radius" if case.solver.radius is not None else "half the smallest spacing"
+    radius_note = "solver.radius" if case.solver.radius is not None else "half the spacing"
     for j, block in enumerate(case.fluid):
         name = f"fluid[{j}]"
         inside(name, block.lo, block.hi)
