@@ -34,7 +34,7 @@ import time
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Callable
 
 import pytest
 import tomli_w
@@ -78,7 +78,7 @@ def _model_field(loc):
     """The pydantic field of the key at ``loc`` (list indices skipped), or None for an array item."""
     model = config.Case
     fld = None
-    for i, part in enumerate(loc):
+    for part in loc:
         if isinstance(part, int):
             continue
         fld = model.model_fields[part]
