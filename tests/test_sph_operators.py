@@ -81,7 +81,7 @@ def params(name, form, g=(0.0, 0.0, 0.0), nu=0.0, alpha=0.0, beta=0.0, delta=0.0
     return RateParams(kid=info.kid, support=float(info.support), form=int(form), rho0=RHO0, c0=20.0,
                       gamma=7.0, nu=float(nu), gx=float(g[0]), gy=float(g[1]), gz=float(g[2]),
                       alpha=float(alpha), beta=float(beta), ap_epsilon=0.0, ap_n=4.0, ap_dp=DX,
-                      delta=float(delta), variable_h=0)
+                      delta=float(delta), variable_h=0, wall_bi=0)
 
 
 def rates(name, vel, rho, p, correct, prm):

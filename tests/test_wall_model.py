@@ -1,0 +1,181 @@
+"""The boundary-integral wall model (solver.wall_model = "boundary-integral") in the SPH sums.
+
+- Pressure near a plane, an edge and a corner, on a lattice filling the corner of a large tank: the sums
+  over the cut support miss the wall's share; gamma and grad gamma of rbcsph.wall_integrals complete them.
+  For a constant and for a hydrostatic pressure the wall-completed acceleration is compared with the exact
+  one (0), and its error with that of the truncated sums alone (collisions only). The residual is the
+  lattice quadrature error of the sums near the wall (first layer at dx/2 from it; the integrals themselves
+  are exact to 1e-5, tests/test_wall_integrals.py); it falls as h/dx grows. Measured, constant pressure,
+  cubic, largest |a| relative to the truncated sums': h = 2 dx: plane 2.9 %, edge 8.0 %, corner 11.7 %;
+  3 dx: 1.2 %, 4.2 %, 6.4 % (Wendland C2: edge 5.1 %); 4 dx: 0.4 %, 2.5 %, 3.8 %. Tested at 3 dx.
+- The continuity wall term: fluid translating rigidly towards a wall is compressed (rho v.grad gamma).
+- wall_model = "collisions" gives the paper dam break of the previous version bit for bit
+  (tests/data, made by tools/make_collisions_reference.py at commit d05fc13).
+- Still water in the standard form (gravity, Tait): the coarse reservoir stays closer to hydrostatic.
+- Settling: the clock and velocities start at 0, the temporary walls are gone afterwards.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rbcsph.case_files import load_case
+from rbcsph.config import with_spacing
+from rbcsph.equations import STANDARD_SYMMETRIC, RateParams, compute_rates
+from rbcsph.kernels import KERNELS
+from rbcsph.neighbours import VerletList
+from rbcsph.simulation import Simulation, _settling_walls
+from rbcsph.wall_integrals import WallGeometry, wall_tables
+
+RHO0 = 1000.0
+DX = 0.01
+HF = 3.0          # h / dx for the operator tests
+SIDE = 16         # lattice of SIDE^3 particles in the corner x, y, z > 0 of a large tank
+G = 9.81
+# error of the wall-completed sums / error of the truncated sums (measured at 3 dx: see the docstring)
+TOLERANCE = {"plane": 0.02, "edge": 0.06, "corner": 0.09}
+
+
+def params(name, wall_bi, gz=0.0):
+    info = KERNELS[name]
+    return RateParams(kid=info.kid, support=float(info.support), form=STANDARD_SYMMETRIC, rho0=RHO0, c0=20.0,
+                      gamma=7.0, nu=0.0, gx=0.0, gy=0.0, gz=float(gz), alpha=0.0, beta=0.0, ap_epsilon=0.0,
+                      ap_n=4.0, ap_dp=DX, delta=0.0, variable_h=0, wall_bi=int(wall_bi))
+
+
+def corner_lattice(name):
+    info = KERNELS[name]
+    ax = DX * (0.5 + np.arange(SIDE))
+    pos = np.ascontiguousarray(np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), axis=-1).reshape(-1, 3))
+    n = len(pos)
+    h = np.full(n, HF * DX)
+    vl = VerletList(skin=0.0)
+    vl.update(pos, info.support * HF * DX)
+    geo = WallGeometry((0, 0, 0), (1.0, 1.0, 1.0), True, np.zeros((0, 6)), np.zeros((0, 6)))
+    gamma, grad, hydro = np.empty(n), np.empty((n, 3)), np.empty((n, 3))
+    geo.fields(pos, h, wall_tables(info.kid, info.support), (0.0, 0.0, -G), gamma, grad, hydro)
+    return pos, h, vl, (gamma, grad, hydro)
+
+
+def accelerations(name, p, rho, wall_bi, vel=None, gz=0.0):
+    pos, h, vl, walls = corner_lattice(name)
+    n = len(pos)
+    drho, acc, dh = np.empty(n), np.empty((n, 3)), np.empty(n)
+    vel = np.zeros((n, 3)) if vel is None else vel
+    compute_rates(pos, vel, rho, np.full(n, RHO0 * DX ** 3), h, p, np.zeros(n, np.uint8), vl.offsets,
+                  vl.indices, params(name, wall_bi, gz), drho, acc, dh, np.zeros(n, np.uint8),
+                  walls=walls if wall_bi else None)
+    return pos, drho, acc
+
+
+def probe_sets(pos, name):
+    """Particles of the first layer on a face (plane), along an edge and at the corner, whose supports
+    stay clear of the lattice's far sides (which are not walls)."""
+    reach = KERNELS[name].support * HF * DX
+    first = pos < DX
+    far_ok = np.all(pos < SIDE * DX - reach, axis=1)
+    n_walls = first.sum(axis=1)
+    clear = np.all(pos[:, :2] > reach, axis=1) & first[:, 2]
+    return {"plane": clear & far_ok, "edge": (n_walls == 2) & first[:, 2] & far_ok,
+            "corner": (n_walls == 3) & far_ok}
+
+
+@pytest.mark.parametrize("name", ["cubic", "wendland-c2"])
+def test_constant_pressure_is_in_equilibrium_near_walls(name):
+    pos, *_ = corner_lattice(name)
+    n = len(pos)
+    p = np.full(n, 5000.0)
+    rho = np.full(n, RHO0)
+    _, _, acc_cut = accelerations(name, p, rho, wall_bi=False)
+    _, _, acc_bi = accelerations(name, p, rho, wall_bi=True)
+    for where, sel in probe_sets(pos, name).items():
+        assert sel.sum() > 0, where
+        cut = np.linalg.norm(acc_cut[sel], axis=1).max()
+        err = np.linalg.norm(acc_bi[sel], axis=1).max()
+        assert cut > 1.0, where             # the truncated sums push the layer into the walls
+        assert err <= TOLERANCE[where] * cut, (where, err, cut)
+
+
+@pytest.mark.parametrize("name", ["cubic", "wendland-c2"])
+def test_hydrostatic_pressure_balances_gravity_near_walls(name):
+    """P = rho0 g (H - z) with gravity: the exact acceleration is 0."""
+    pos, *_ = corner_lattice(name)
+    n = len(pos)
+    depth = 0.3
+    p = RHO0 * G * (depth - pos[:, 2])
+    rho = np.full(n, RHO0)
+    _, _, acc_cut = accelerations(name, p, rho, wall_bi=False, gz=-G)
+    _, _, acc_bi = accelerations(name, p, rho, wall_bi=True, gz=-G)
+    for where, sel in probe_sets(pos, name).items():
+        cut = np.linalg.norm(acc_cut[sel], axis=1).max()
+        err = np.linalg.norm(acc_bi[sel], axis=1).max()
+        # plus the lattice error of the linear part, as in the bulk (1.5-1.8 %, tests/test_sph_operators.py)
+        assert err <= (TOLERANCE[where] + 0.02) * cut, (where, err, cut)
+
+
+def test_rigid_motion_into_a_wall_compresses():
+    """v uniform towards the floor: no relative motion, so only the wall term changes the density:
+    drho/dt = -rho v . grad gamma / gamma > 0 near the floor, 0 far from it."""
+    name = "cubic"
+    pos, h, _, (gamma, grad, _) = corner_lattice(name)
+    n = len(pos)
+    vel = np.zeros((n, 3))
+    vel[:, 2] = -0.1
+    rho = np.full(n, RHO0)
+    _, drho_bi, _ = accelerations(name, np.zeros(n), rho, wall_bi=True, vel=vel)
+    _, drho_cut, _ = accelerations(name, np.zeros(n), rho, wall_bi=False, vel=vel)
+    sel = probe_sets(pos, name)["plane"]
+    np.testing.assert_allclose(drho_cut[sel], 0.0, atol=1e-9)
+    expected = -RHO0 * (vel[sel, 2] * grad[sel, 2]) / gamma[sel]
+    np.testing.assert_allclose(drho_bi[sel], expected, rtol=1e-2)
+    assert np.all(drho_bi[sel] > 0.0)
+
+
+def test_collisions_model_reproduces_the_previous_version_bit_for_bit():
+    ref = np.load(Path(__file__).parent / "data" / "dam_break_22mm_300steps_d05fc13.npz")
+    sim = Simulation.from_case(with_spacing(load_case("dam-break", ["solver.wall_model=collisions"]), 0.0228))
+    for _ in range(300):
+        sim.step()
+    st = sim.state
+    order = np.argsort(st.ids)
+    for key, now in (("pos", st.pos), ("vel", st.vel), ("rho", st.rho), ("h", st.h)):
+        assert np.array_equal(now[order], ref[key]), key
+
+
+def _hydro_rms(model, t_end, n=10):
+    case = with_spacing(load_case("hydrostatic", ["solver.formulation=standard",
+                                                  f"solver.wall_model={model}"]), 1.0 / n)
+    sim = Simulation.from_case(case)
+    for _ in range(int(round(t_end / sim.dt))):
+        sim.step()
+    f = sim.fields()
+    from rbcsph.setup import free_surface_height
+
+    err = f["pressure"] - RHO0 * G * (free_surface_height(case) - f["position"][:, 2])
+    return float(np.sqrt(np.mean(err ** 2))) / (RHO0 * G * 1.0)
+
+
+@pytest.mark.slow
+def test_standard_form_still_water_is_closer_to_hydrostatic():
+    """10^3 particles, 0.15 s: measured RMS error 0.21 rho0 g H with collisions only, 0.07 with the wall
+    integrals (the rest is mostly the free surface, see docs/validation.md)."""
+    bi = _hydro_rms("boundary-integral", 0.15)
+    assert bi <= 0.10, bi
+    assert _hydro_rms("collisions", 0.15) > 0.15
+
+
+def test_settling_restarts_the_clock_and_removes_the_gates():
+    case = with_spacing(load_case("dam-break", ["solver.wall_model=boundary-integral", "solver.settle_time=0.003"]),
+                        0.0228)
+    gates, box = _settling_walls(case)
+    assert gates.shape == (1, 6) and gates[0, 0] == pytest.approx(0.114) and gates[0, 3] == -1.0
+    assert box[5] == pytest.approx(0.228)
+    sim = Simulation.from_case(case)
+    planes = sim.planes.copy()
+    x0 = sim.state.pos.copy()
+    assert sim.settle() == 30
+    assert sim.step_count == 0 and np.all(sim.state.vel == 0.0)
+    assert np.array_equal(sim.planes, planes)
+    assert np.all(sim.state.pos[:, 0] <= 0.114 - 0.5 * 0.0228 + 1e-12)  # held by the gate
+    assert not np.array_equal(sim.state.pos, x0)  # it did move
