@@ -32,8 +32,11 @@ Rules, exactly as implemented (one particle, one time step)
    Starts that are already too close to a wall are invalid input (reject them with
    :func:`clearance_violations`; :func:`step_particle` does). The engine still does something safe
    with them: a centre behind a contact plane that moves further behind (``d(B) < d(A) < -tol``)
-   counts as crossing it at ``s = 0`` and is put back on the fluid side; a centre that starts inside
-   an expanded box ignores that box for the step.
+   counts as crossing it at ``s = 0`` and is put back on the fluid side; likewise a centre that starts
+   inside an expanded box (deeper than ``tol``) and moves deeper behind the box's nearest face counts as
+   crossing that face alone at ``s = 0``, and otherwise ignores that box for the step. (A long step may
+   leave a centre up to its ``tol`` inside; a shorter next step has a smaller ``tol``, so such a start
+   is reachable from valid ones, and ignoring the box then let the particle run into it.)
 3. The earliest crossing ``s_min`` over all planes and boxes is treated first. All walls (planes and box
    faces) crossed with ``s <= s_min + 1e-9`` (``s`` is a fraction of the current segment) are crossed
    *at the same instant* (an edge or a corner) and are treated together: this counts as
@@ -165,6 +168,31 @@ def _slab(a, b, lo, hi):
 
 
 @njit
+def _nearest_face_exit(ax, ay, az, bx, by, bz, lox, loy, loz, hix, hiy, hiz, depth0):
+    """A start ``depth0`` inside an expanded box (rule 2): ``(0, tx, ty, tz)`` selecting the nearest face
+    if the segment goes deeper behind it (a crossing at ``s = 0``, as for a plane), else no crossing."""
+    inf = _INF
+    if ax - lox == depth0:
+        if bx > ax:
+            return 0.0, 0.0, -inf, -inf
+    elif hix - ax == depth0:
+        if bx < ax:
+            return 0.0, 0.0, -inf, -inf
+    elif ay - loy == depth0:
+        if by > ay:
+            return 0.0, -inf, 0.0, -inf
+    elif hiy - ay == depth0:
+        if by < ay:
+            return 0.0, -inf, 0.0, -inf
+    elif az - loz == depth0:
+        if bz > az:
+            return 0.0, -inf, -inf, 0.0
+    elif bz < az:
+        return 0.0, -inf, -inf, 0.0
+    return _NO_CROSSING, -inf, -inf, -inf
+
+
+@njit
 def _box_entry(ax, ay, az, bx, by, bz, boxes, j, radius, tol):
     """Slab test of segment A -> B against expanded box ``j``.
 
@@ -183,8 +211,8 @@ def _box_entry(ax, ay, az, bx, by, bz, boxes, j, radius, tol):
         return _NO_CROSSING, tx, ty, tz
     if t_in < 0.0:  # the start is inside or on the surface
         depth0 = min(min(ax - lox, hix - ax), min(min(ay - loy, hiy - ay), min(az - loz, hiz - az)))
-        if depth0 > tol:  # invalid start (inside the expanded box): ignore this box
-            return _NO_CROSSING, tx, ty, tz
+        if depth0 > tol:  # invalid start (inside the expanded box): only its nearest face can act
+            return _nearest_face_exit(ax, ay, az, bx, by, bz, lox, loy, loz, hix, hiy, hiz, depth0)
     tm = 0.5 * (max(t_in, 0.0) + min(t_out, 1.0))
     mx, my, mz = ax + tm * (bx - ax), ay + tm * (by - ay), az + tm * (bz - az)
     depth = min(min(mx - lox, hix - mx), min(min(my - loy, hiy - my), min(mz - loz, hiz - mz)))
