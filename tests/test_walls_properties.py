@@ -481,7 +481,7 @@ def test_wall_guarantee_at_scale(master_seed, record_property):
     that need more collisions than it allows, the smallest index first, and step_particle raises
     CollisionError naming the particle."""
     record_property("seed", master_seed)
-    checked = reported = collisions = 0
+    checked = reported = 0
     for k in range(SCENARIOS):
         rng = np.random.default_rng([master_seed, k])
         sc = _scenario(rng)
