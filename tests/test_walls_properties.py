@@ -343,7 +343,7 @@ def _particles(rng, sc, n=PER_SCENARIO):
     planes, boxes, size = sc["planes"], sc["boxes"], sc["size"]
     free = sc["origin"] + rng.uniform(0.0, 1.0, size=(n, 3)) * size
     free_dir = _unit(rng.normal(size=(n, 3)))
-    aim, aim_dir = _aimed(rng, sc, 2 * n)
+    aim, aim_dir = _aimed(rng, sc, 3 * n // 2)  # (about 55 % of them are valid starts)
     pos = np.vstack([free[: n // 3], aim])
     dirs = np.vstack([free_dir[: n // 3], aim_dir])
     keep = np.setdiff1d(np.arange(len(pos)), clearance_violations(pos, sc["radius"], planes, boxes, tol=0.0))
@@ -425,9 +425,10 @@ def _check_step(sc, c0, v0, c1, v1, nc, paths, tol, tag):
 
 
 def _run_scenario(sc, pos, vel, tag):
-    """STEPS_AT_SCALE steps; returns the number of particle paths checked and of pass-bound reports."""
+    """STEPS_AT_SCALE steps; returns the numbers of particle paths checked, of pass-bound reports and of
+    checked paths with several collisions, and the most collisions in one of them."""
     radius, planes, boxes, cr, cf = sc["radius"], sc["planes"], sc["boxes"], sc["cr"], sc["cf"]
-    checked = reported = 0
+    checked = reported = several = most = 0
     tol = np.zeros(len(pos))
     for step in range(STEPS_AT_SCALE):
         n = len(pos)
@@ -468,8 +469,10 @@ def _run_scenario(sc, pos, vel, tag):
         _check_step(sc, pos[ok], vel[ok], c1[ok], v1[ok], nc[ok], paths[ok], tol[ok], f"{tag}, step {step}")
         checked += int(ok.sum())
         reported += int((~ok).sum())
+        several += int(np.count_nonzero(nc >= 2))
+        most = max(most, int(nc.max()))
         pos, vel, tol = np.ascontiguousarray(c1[ok]), np.ascontiguousarray(v1[ok]), tol[ok]
-    return checked, reported
+    return checked, reported, several, most
 
 
 def test_wall_guarantee_at_scale(master_seed, record_property):
@@ -481,17 +484,19 @@ def test_wall_guarantee_at_scale(master_seed, record_property):
     that need more collisions than it allows, the smallest index first, and step_particle raises
     CollisionError naming the particle."""
     record_property("seed", master_seed)
-    checked = reported = 0
+    checked = reported = several = most = 0
     for k in range(SCENARIOS):
         rng = np.random.default_rng([master_seed, k])
         sc = _scenario(rng)
         pos, vel = _particles(rng, sc)
         tag = f"RBCSPH_TEST_SEED={master_seed}, scenario {k}"
-        c, r = _run_scenario(sc, pos, vel, tag)
+        c, r, s, m = _run_scenario(sc, pos, vel, tag)
         checked += c
         reported += r
-    print(f"wall guarantee: {checked} particle steps checked over {SCENARIOS} scenarios, "
-          f"{reported} reached the pass bound {MAX_PASSES} (reported, as they must be)")
+        several += s
+        most = max(most, m)
+    print(f"wall guarantee: {checked} particle steps checked over {SCENARIOS} scenarios ({several} with "
+          f"2 to {most} collisions), {reported} reached the pass bound {MAX_PASSES} (reported, as they must be)")
     assert checked >= 10_000
     # the bound is for input that breaks the method: here the sharp wedges between tilted planes and
     # walls with a small CR (measured: 0.1 to 0.2 % of the paths); an engine that left particles behind a
