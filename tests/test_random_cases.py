@@ -211,19 +211,21 @@ def test_random_case_step_beyond_pass_bound_names_the_particle():
     its id; the victim is one of those (its neighbours may be thrown too, by the forces of that step)."""
     rng = np.random.default_rng([_SEED, 10_000])
     case = random_case(rng, "pass-bound")
-    case = case.model_copy(update=dict(solver=case.solver.model_copy(update=dict(cr=1.0, cf=0.0))))
+    # (constant h: with variable h, the divergence of such a velocity can drive h below zero within the
+    # step, and the neighbour search refuses it before the drift is reached)
+    solver = case.solver.model_copy(update=dict(cr=1.0, cf=0.0, variable_h=False))
+    case = case.model_copy(update=dict(solver=solver))
     sim = rbcsph.Simulation.from_case(case)
-    for _ in range(3):
-        sim.step()
     victim = int(rng.integers(sim.state.n))
+    victim_id = int(sim.state.ids[victim])
     direction = rng.normal(size=3)
     sim.state.vel[victim] = 1e3 * max(case.tank.size) / sim.dt * direction / np.linalg.norm(direction)
     with pytest.raises(CollisionError) as info:
         sim.step()
     message = str(info.value)
     print(message)
-    bad = np.flatnonzero(sim.state.ncoll < 0)
-    assert victim in bad, f"RBCSPH_TEST_SEED={_SEED}: particle {victim} did not reach the bound"
+    bad = np.flatnonzero(sim.state.ncoll < 0)  # (internal order: the step may re-sort the particles)
+    assert victim_id in sim.state.ids[bad], f"RBCSPH_TEST_SEED={_SEED}: particle {victim_id} did not reach the bound"
     assert f"particle {sim.state.ids[bad[0]]} needed more than {case.solver.max_collision_passes} " \
-        f"collision passes in step 4" in message, f"RBCSPH_TEST_SEED={_SEED}: {message}"
+        f"collision passes in step 1" in message, f"RBCSPH_TEST_SEED={_SEED}: {message}"
     assert "\n" not in message
