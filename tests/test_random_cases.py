@@ -188,9 +188,10 @@ def test_random_cases_keep_every_particle_inside(record_property):
     of t = 0 and no centre is closer than r to a wall or inside an obstacle expanded by r; or the run
     stops with a clean RbcsphError. At least 3/8 of the cases must run all their steps, so that a clean
     error is not a way out (an engine that left centres behind the walls would stop nearly every case
-    with a CollisionError). Measured: 70 to 75 % run all their steps (about 23 of 32, a standard
-    deviation of 2.5: the bound of 12 is 4 of them below); the others blow up (SimulationError), most of
-    them with the kernel-gradient correction on (half of those cases, against 1 % without it)."""
+    with a CollisionError: with the position reflection switched off, 7 of 32 ran). Measured over 30
+    seeds: 19 to 28 of 32 run all their steps (mean 23, standard deviation 2.3: the bound of 12 is nearly
+    5 of them below); the others blow up (SimulationError), most of them with the kernel-gradient
+    correction on (half of those cases, against 1 % without it)."""
     record_property("seed", _SEED)
     print(f"\nRBCSPH_TEST_SEED={_SEED}")
     completed = particles = collisions = 0
