@@ -110,6 +110,10 @@ class Simulation:
     _flags_cleared: int = -1    # correction off: the flags were zeroed (for this many particles)
     _pair_f: np.ndarray | None = None   # pair cache of the Euler step (kernel-gradient factor F) ...
     _pair_ap: np.ndarray | None = None  # ... and artificial-pressure factor, per neighbour-list entry
+    #: called as ``observer(sim, vel, rho, h)`` right after every evaluation of the momentum rates (with
+    #: the arrays they used; ``state.acc`` holds the result, ``state.pos`` the positions): diagnostics
+    #: such as the force budget (:mod:`rbcsph.budget_recorder`) that must see the forces of the step
+    force_observers: list = field(default_factory=list)
 
     # ----------------------------------------------------------------------------------------------
     @classmethod
@@ -219,6 +223,9 @@ class Simulation:
                       self.params, st.drho, st.acc, st.dh, st.corrected, mode, terms, pair_f, pair_ap, cache)
         if mode != MOMENTUM and self.case.solver.free_surface_zero_pressure:
             freeze_marked_density(st.drho, st.dh, rho, rho, st.p_fixed)
+        if mode != CONTINUITY:
+            for observe in self.force_observers:
+                observe(self, vel, rho, h)
 
     def _shepard(self) -> None:
         st = self.state
