@@ -164,3 +164,23 @@ def test_cli_writes_the_budget(tmp_path):
     assert (out / "budget.png").stat().st_size > 10_000
     bad = CliRunner().invoke(app, ["budget", "dam-break", "--select", "front-layer", "--out", str(out)])
     assert bad.exit_code == 2 and "error: selection 'front-layer'" in bad.output
+
+
+def test_a_recorded_run_is_the_same_run():
+    """A run with a budget recorder (every 10 steps, across the re-sort at step 100) ends bit for bit where
+    the same run without one ends; the recorder's sph_sum equals the solver's acceleration (float32 pair
+    cache: 1e-5 relative)."""
+    from rbcsph.budget_recorder import BudgetRecorder, resolve_selection
+
+    plain = Simulation.from_case(column())
+    plain.run(t_end=120 * plain.dt)
+    sim = Simulation.from_case(column())
+    rec = BudgetRecorder({"wall": resolve_selection(sim, "back-wall-layer"), "all": resolve_selection(sim, "all")},
+                         every=10).attach(sim)
+    sim.run(t_end=120 * sim.dt)
+    for key in ("position", "velocity", "density", "smoothing_length"):
+        np.testing.assert_array_equal(sim.fields()[key], plain.fields()[key])
+    record = rec.record()
+    assert len(record.t) == 12 and record.t[-1] == pytest.approx(110 * sim.dt)
+    np.testing.assert_allclose(record.term("all", "sph_sum"), record.term("all", "solver_acceleration"),
+                               rtol=1e-5, atol=1e-4)

@@ -38,4 +38,13 @@ def test_custom_case(tmp_path):
 
 @pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.py")), ids=lambda p: p.name)
 def test_every_example_is_tested(path):
-    assert path.stem in {"dam_break_with_obstacle", "custom_case"}, f"add a test for {path.name}"
+    assert path.stem in {"dam_break_with_obstacle", "custom_case", "back_wall_budget"}, f"add a test for {path.name}"
+
+
+def test_back_wall_budget(tmp_path):
+    """500 particles to t = 0.02 s: the budget files and both figures are written, the windows reported."""
+    out = run_example("back_wall_budget.py", "--spacing", "0.0228", "--t-end", "0.02", "--every", "0.005",
+                      "--out", str(tmp_path))
+    assert "window 0.00-0.13 s" in out and "layer-1-upper" in out
+    for name in ("budget.csv", "selection.csv", "layers.csv", "budget.png", "back_wall_layers.png"):
+        assert (tmp_path / name).exists(), name

@@ -9,7 +9,8 @@ are spheres, Newton's restitution law with coefficients CR and CF) and the SPH s
 __version__ = "0.1.0"
 
 # The Python interface (rbcsph.api), imported on first use so that 'import rbcsph' stays cheap.
-_API = ("load_case", "run", "Results", "Simulation", "ProbeSampler", "Case", "Tank", "FluidBlock",
+_API = ("load_case", "run", "Results", "Simulation", "ProbeSampler", "force_budget", "ForceBudget",
+        "record_budget", "BudgetRecord", "BudgetBox", "BUDGET_TERMS", "Case", "Tank", "FluidBlock",
         "BoxObstacle", "Plane", "Physics", "Solver", "ArtificialViscosity", "ArtificialPressure", "DeltaSPH",
         "Output", "Probes", "GaugeProbe", "PressureProbe", "with_spacing", "builtin_cases", "case_to_toml",
         "validate_case", "RbcsphError", "InputError", "SimulationError", "CollisionError")

@@ -10,6 +10,11 @@ Everything here is also importable from ``rbcsph`` itself::
     last = results.snapshot(-1)            # dict of arrays, in the particle order of t = 0
     print(last["position"].shape, last["pressure"].max())
 
+Force budget of a set of particles (which term of the momentum equation moves them, and what the
+collisions take out): ``rbcsph.force_budget(sim, ids)`` at one instant, or
+``rbcsph.record_budget(case, out_dir, {"wall": "back-wall-layer"}, t_end=0.25)`` over a run
+(``rbcsph budget`` on the command line; :mod:`rbcsph.budget`).
+
 A case can also be built in Python from the configuration classes (:class:`Case`, :class:`Tank`,
 :class:`FluidBlock`, :class:`BoxObstacle`, :class:`Plane`, :class:`Solver`, ...; the keys are those of a
 case file, see ``docs/case-files.md``); the objects are frozen: change one with
@@ -30,12 +35,17 @@ from rbcsph.case_files import builtin_cases, case_to_toml, validate_case
 from rbcsph.case_files import load_case as _load_case
 from rbcsph.config import (ArtificialPressure, ArtificialViscosity, BoxObstacle, Case, DeltaSPH, FluidBlock,
                            GaugeProbe, Output, Physics, Plane, PressureProbe, Probes, Solver, Tank, with_spacing)
+from rbcsph.budget import TERMS as BUDGET_TERMS
+from rbcsph.budget import ForceBudget, force_budget
+from rbcsph.budget_recorder import BudgetRecord, record_budget
+from rbcsph.budget_recorder import Box as BudgetBox
 from rbcsph.errors import CollisionError, InputError, RbcsphError, SimulationError
 from rbcsph.probes import ProbeSampler
 from rbcsph.simulation import Simulation
 
 __all__ = [
     "load_case", "run", "Results", "Simulation", "ProbeSampler",
+    "force_budget", "ForceBudget", "record_budget", "BudgetRecord", "BudgetBox", "BUDGET_TERMS",
     "Case", "Tank", "FluidBlock", "BoxObstacle", "Plane", "Physics", "Solver", "ArtificialViscosity",
     "ArtificialPressure", "DeltaSPH", "Output", "Probes", "GaugeProbe", "PressureProbe",
     "with_spacing", "builtin_cases", "case_to_toml", "validate_case",

@@ -4,6 +4,7 @@
   Martin & Moyce (1952) reference tables, the comparison metrics and the dam-break figures.
 - :mod:`rbcsph.analysis.hydrostatic`: pressure errors of the still-water reservoir and the
   Fig. 10-like pressure figures.
+- :mod:`rbcsph.analysis.budget`: the figure of a recorded force budget (:mod:`rbcsph.budget_recorder`).
 
 Pure NumPy/SciPy/matplotlib (object API, Agg): nothing here needs the solver.
 """

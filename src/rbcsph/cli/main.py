@@ -7,6 +7,7 @@ Each command group lives in its own module of this package and registers itself 
 - ``rbcsph validate ...``       the paper's validation (Tables I-IX, Figs. 1-9)      -> ``cli/validate.py``
 - ``rbcsph run ...``            run a case (built-in name or TOML file)              -> ``cli/run.py``
 - ``rbcsph bench``              performance benchmark                                -> ``cli/bench.py``
+- ``rbcsph budget CASE``        force budget of a set of particles during a run     -> ``cli/budget.py``
 - ``rbcsph cases`` / ``case``   list and print the built-in case files              -> ``cli/cases.py``
 """
 
@@ -34,7 +35,7 @@ app = typer.Typer(
 def _register() -> None:
     import importlib
 
-    for name in ("collide", "validate", "run", "bench", "cases"):
+    for name in ("collide", "validate", "run", "bench", "budget", "cases"):
         try:
             module = importlib.import_module(f"rbcsph.cli.{name}")
         except ModuleNotFoundError as exc:  # a command group not written yet
