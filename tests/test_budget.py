@@ -150,37 +150,44 @@ def test_cli_writes_the_budget(tmp_path):
                                       "--threads", "1"])
     assert result.exit_code == 0, result.output
     rows = list(csv.DictReader(line for line in open(out / "budget.csv") if not line.startswith("#")))
-    assert {r["t"] for r in rows} == {"0.0", "0.005"}
+    times = sorted({float(r["t"]) for r in rows})  # window means: steps 0-49 and 50-99
+    assert times == pytest.approx([24.5e-4, 74.5e-4])
     assert {r["selection"] for r in rows} == {"back-wall-layer", "box"}
     assert [r["term"] for r in rows[:10]] == [*TERMS, "sph_sum", "solver_acceleration", "total"]
+    t0, t1 = sorted({r["t"] for r in rows}, key=float)
     by = {(r["t"], r["selection"], r["term"]): np.array([float(r[k]) for k in ("ax", "ay", "az")]) for r in rows}
     for sel in ("back-wall-layer", "box"):
-        np.testing.assert_allclose(by["0.005", sel, "sph_sum"], by["0.005", sel, "solver_acceleration"],
+        np.testing.assert_allclose(by[t1, sel, "sph_sum"], by[t1, sel, "solver_acceleration"],
                                    rtol=1e-5, atol=1e-5)
-        np.testing.assert_allclose(sum(by["0.005", sel, t] for t in TERMS), by["0.005", sel, "total"], atol=1e-9)
-    assert by["0.0", "back-wall-layer", "pressure_own"][0] < 0  # into the wall at t = 0
+        np.testing.assert_allclose(sum(by[t1, sel, t] for t in TERMS), by[t1, sel, "total"], atol=1e-9)
+    assert by[t0, "back-wall-layer", "pressure_own"][0] < 0  # into the wall at t = 0
     sel_rows = list(csv.DictReader(line for line in open(out / "selection.csv") if not line.startswith("#")))
-    assert sel_rows[0]["particles"] == "100" and float(sel_rows[0]["x"]) == pytest.approx(0.0114)
+    assert sel_rows[0]["particles"] == "100" and float(sel_rows[0]["x"]) == pytest.approx(0.0114, abs=1e-5)
     assert (out / "budget.png").stat().st_size > 10_000
     bad = CliRunner().invoke(app, ["budget", "dam-break", "--select", "front-layer", "--out", str(out)])
     assert bad.exit_code == 2 and "error: selection 'front-layer'" in bad.output
 
 
 def test_a_recorded_run_is_the_same_run():
-    """A run with a budget recorder (every 10 steps, across the re-sort at step 100) ends bit for bit where
-    the same run without one ends; the recorder's sph_sum equals the solver's acceleration (float32 pair
-    cache: 1e-5 relative)."""
+    """A run with a budget recorder (windows of 10 steps, across the re-sort at step 100) ends bit for bit
+    where the same run without one ends; the recorder's sph_sum equals the solver's acceleration (float32
+    pair cache: 1e-5 relative); over a window, the mean of the total (SPH terms + collisions) times the
+    window's length is the change of the selection's mean velocity (Euler: v_n+1 = v_n + dt (a + coll))."""
     from rbcsph.budget_recorder import BudgetRecorder, resolve_selection
 
     plain = Simulation.from_case(column())
     plain.run(t_end=120 * plain.dt)
     sim = Simulation.from_case(column())
-    rec = BudgetRecorder({"wall": resolve_selection(sim, "back-wall-layer"), "all": resolve_selection(sim, "all")},
-                         every=10).attach(sim)
+    wall = resolve_selection(sim, "back-wall-layer")
+    rec = BudgetRecorder({"wall": wall, "all": resolve_selection(sim, "all")}, every=10).attach(sim)
+    sim.run(t_end=110 * sim.dt)
+    v110 = sim.fields()["velocity"][wall].mean(axis=0)
     sim.run(t_end=120 * sim.dt)
     for key in ("position", "velocity", "density", "smoothing_length"):
         np.testing.assert_array_equal(sim.fields()[key], plain.fields()[key])
     record = rec.record()
-    assert len(record.t) == 12 and record.t[-1] == pytest.approx(110 * sim.dt)
+    assert len(record.t) == 12 and record.t[-1] == pytest.approx(114.5 * sim.dt)
+    v120 = sim.fields()["velocity"][wall].mean(axis=0)
+    np.testing.assert_allclose(record.term("wall", "total")[-1] * 10 * sim.dt, v120 - v110, rtol=1e-6, atol=1e-9)
     np.testing.assert_allclose(record.term("all", "sph_sum"), record.term("all", "solver_acceleration"),
                                rtol=1e-5, atol=1e-4)

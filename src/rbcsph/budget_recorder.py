@@ -1,19 +1,19 @@
 """Recording a force budget during a run: ``budget.csv``, ``selection.csv``, ``budget.png``.
 
 A :class:`BudgetRecorder` is a force observer of the :class:`~rbcsph.simulation.Simulation` (called right
-after the momentum rates of a step, with the arrays they used): every ``every`` steps it evaluates
+after the momentum rates of a step, with the arrays they used): at every step it evaluates
 :func:`rbcsph.budget.force_budget` of its selections with the solver's own acceleration for the kick, so
-that the collision column is the drift of that very step (Euler). The selections are fixed at t = 0 by
-particle ids. :func:`record_budget` runs a case with one and writes:
+that the collision column is the drift of that very step (Euler), and it writes the mean over windows of
+``every`` seconds. The selections are fixed at t = 0 by particle ids. :func:`record_budget` runs a case
+with one and writes (every value a window mean, ``t`` the mean time of the window's positions [s]):
 
 - ``budget.csv``: ``t, selection, term, ax, ay, az``: the mean over the selection of each term
   (:data:`rbcsph.budget.TERMS`), then ``sph_sum`` (the SPH terms), ``solver_acceleration`` (the mean of
   the solver's acceleration, which ``sph_sum`` must equal up to the float32 pair cache) and ``total``
-  (SPH terms + collisions: the mean velocity change of the step / dt) [m/s^2]; ``t`` is the time of the
-  positions the forces were evaluated at [s];
+  (SPH terms + collisions: the mean velocity change over the window / its length) [m/s^2];
 - ``selection.csv``: ``t, selection, particles, x, y, z, vx, vy, vz, p, rho, colliding``: the mean
   position [m], velocity [m/s], pressure [Pa] and density [kg/m^3] of the selection (those the forces
-  used), and how many of its particles the step's drift reflected;
+  used), and how many of its particles a step's drift reflected (per step);
 - ``budget.png``: the x and z components of each term against time, one row per selection.
 """
 
@@ -73,10 +73,14 @@ def resolve_selection(sim: Simulation, spec) -> np.ndarray:
 
 @dataclass
 class BudgetRecorder:
-    """Force observer that samples the budget of named selections (particle ids) every ``every`` steps.
+    """Force observer that evaluates the budget of named selections (particle ids) at every step and
+    keeps its mean over windows of ``every`` steps.
 
-    ``times`` (list of t [s]); ``means``: one ``(n_selections, len(ROWS), 3)`` array per sample;
-    ``motion``: one ``(n_selections, len(MOTION_COLUMNS))`` array per sample.
+    Averaging over every step, not sampling one, matters for the collisions: a particle at a wall is
+    reflected in one step out of several, so one step's collision term is a spike, while the window mean
+    is the momentum the walls took out over the window per unit time. ``times``: the mean time of the
+    positions in each window [s]; ``means``: one ``(n_selections, len(ROWS), 3)`` array per window;
+    ``motion``: one ``(n_selections, len(MOTION_COLUMNS))`` array per window (window means too).
     """
 
     selections: dict[str, np.ndarray]
@@ -88,20 +92,28 @@ class BudgetRecorder:
 
     def __post_init__(self):
         if self.every < 1:
-            raise InputError(f"budget: sample every {self.every} steps: must be >= 1")
+            raise InputError(f"budget: average over {self.every} steps: must be >= 1")
         for name, ids in self.selections.items():
             if len(ids) == 0:
                 raise InputError(f"budget: selection {name!r} holds no particle")
         self._union = np.unique(np.concatenate([np.asarray(v, dtype=np.int64) for v in self.selections.values()]))
         self._rows = {name: np.searchsorted(self._union, np.asarray(ids, dtype=np.int64))
                       for name, ids in self.selections.items()}
+        self._reset()
+
+    def _reset(self) -> None:
+        n = len(self.selections)
+        self._count = 0
+        self._t = 0.0
+        self._sum = np.zeros((n, len(ROWS), 3))
+        self._motion = np.zeros((n, len(MOTION_COLUMNS)))
 
     def attach(self, sim: Simulation) -> "BudgetRecorder":
         sim.force_observers.append(self)
         return self
 
     def __call__(self, sim: Simulation, vel, rho, h) -> None:
-        if sim.step_count % self.every or sim.step_count == self._last_step:
+        if sim.step_count == self._last_step:  # (the symplectic step's first call, on resume)
             return
         self._last_step = sim.step_count
         st = sim.state
@@ -111,23 +123,31 @@ class BudgetRecorder:
         idx = where[self._union]
         pos, v, acc = st.pos[idx], vel[idx], st.acc[idx]
         per = b.per_particle
-        mean = np.empty((len(self.selections), len(ROWS), 3))
-        mot = np.empty((len(self.selections), len(MOTION_COLUMNS)))
         for s, rows in enumerate(self._rows.values()):
             terms = per[rows].mean(axis=0)
-            mean[s, :len(TERMS)] = terms
-            mean[s, len(TERMS)] = terms[:N_SPH_TERMS].sum(axis=0)
-            mean[s, len(TERMS) + 1] = acc[rows].mean(axis=0)
-            mean[s, len(TERMS) + 2] = terms.sum(axis=0)
+            self._sum[s, :len(TERMS)] += terms
+            self._sum[s, len(TERMS)] += terms[:N_SPH_TERMS].sum(axis=0)
+            self._sum[s, len(TERMS) + 1] += acc[rows].mean(axis=0)
+            self._sum[s, len(TERMS) + 2] += terms.sum(axis=0)
             hit = np.any(per[rows, COLLISIONS] != 0.0, axis=1)
-            mot[s] = (len(rows), *pos[rows].mean(axis=0), *v[rows].mean(axis=0), b.pressure[rows].mean(),
-                      b.density[rows].mean(), int(hit.sum()))
-        self.times.append(sim.time)
-        self.means.append(mean)
-        self.motion.append(mot)
+            self._motion[s] += (len(rows), *pos[rows].mean(axis=0), *v[rows].mean(axis=0),
+                                b.pressure[rows].mean(), b.density[rows].mean(), hit.sum())
+        self._t += sim.time
+        self._count += 1
+        if (sim.step_count + 1) % self.every == 0:
+            self._flush()
+
+    def _flush(self) -> None:
+        if self._count:
+            self.times.append(self._t / self._count)
+            self.means.append(self._sum / self._count)
+            self.motion.append(self._motion / self._count)
+        self._reset()
 
     # ----------------------------------------------------------------------------------------------
     def record(self) -> "BudgetRecord":
+        """The windows so far (a last, partial window included)."""
+        self._flush()
         n = len(self.selections)
         return BudgetRecord(
             selections=tuple(self.selections), rows=ROWS, t=np.array(self.times),
@@ -160,7 +180,7 @@ class BudgetRecord:
         out.mkdir(parents=True, exist_ok=True)
         with open(out / BUDGET_CSV, "w", newline="") as f:
             f.write("# force budget: mean acceleration of the selected particles by term [m/s^2] "
-                    "(rbcsph.budget); t [s]: time of the positions\n")
+                    "(rbcsph.budget), averaged over the steps of a window; t [s]: mean time of the window\n")
             w = csv.writer(f, lineterminator="\n")
             w.writerow(("t", "selection", "term", "ax", "ay", "az"))
             for i, t in enumerate(self.t):
@@ -169,13 +189,13 @@ class BudgetRecord:
                         w.writerow((repr(float(t)), name, row, *(repr(float(v)) for v in self.mean[i, s, r])))
         with open(out / SELECTION_CSV, "w", newline="") as f:
             f.write("# mean position [m], velocity [m/s], pressure [Pa], density [kg/m^3] of each selection; "
-                    "colliding: particles reflected by the step's drift\n")
+                    "colliding: particles reflected by a step's drift; means over the window\n")
             w = csv.writer(f, lineterminator="\n")
             w.writerow(("t", "selection", *MOTION_COLUMNS))
             for i, t in enumerate(self.t):
                 for s, name in enumerate(self.selections):
                     m = self.motion[i, s]
-                    w.writerow((repr(float(t)), name, int(m[0]), *(repr(float(v)) for v in m[1:-1]), int(m[-1])))
+                    w.writerow((repr(float(t)), name, int(round(m[0])), *(repr(float(v)) for v in m[1:])))
         return out / BUDGET_CSV, out / SELECTION_CSV
 
 
@@ -183,7 +203,7 @@ def record_budget(case: Case, out_dir: str | os.PathLike, selections=None, *, ev
                   t_end: float | None = None, threads: int | None = None, progress: bool = False,
                   figure: bool = True, callbacks=()) -> BudgetRecord:
     """Run ``case`` to ``t_end`` (default ``solver.t_end``) recording the force budget of ``selections``
-    every ``every`` seconds, and write ``budget.csv``, ``selection.csv`` and (``figure``) ``budget.png``
+    at every step, averaged over windows of ``every`` seconds, and write ``budget.csv``, ``selection.csv`` and (``figure``) ``budget.png``
     into ``out_dir``.
 
     ``selections``: a dict ``name -> spec`` or a list of specs (named by themselves; see

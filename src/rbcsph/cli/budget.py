@@ -18,7 +18,7 @@ def register(app: typer.Typer) -> None:
         out: Path = typer.Option(..., "--out", help="output directory (budget.csv, selection.csv, budget.png)"),
         spacing: Optional[float] = typer.Option(None, "--spacing", help="particle spacing in m for every fluid block"),
         t_end: Optional[float] = typer.Option(None, "--t-end", help="end time in s (default: solver.t_end)"),
-        every: float = typer.Option(0.005, "--every", help="sampling interval in s"),
+        every: float = typer.Option(0.005, "--every", help="averaging window in s (the budget is evaluated at every step)"),
         select: list[str] = typer.Option(
             [], "--select", help="back-wall-layer (centres within one spacing of the wall x = tank origin at "
                                  "t = 0) | back-wall-layer-K (the K-th layer) | all; repeatable"),
