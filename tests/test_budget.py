@@ -191,3 +191,19 @@ def test_a_recorded_run_is_the_same_run():
     np.testing.assert_allclose(record.term("wall", "total")[-1] * 10 * sim.dt, v120 - v110, rtol=1e-6, atol=1e-9)
     np.testing.assert_allclose(record.term("all", "sph_sum"), record.term("all", "solver_acceleration"),
                                rtol=1e-5, atol=1e-4)
+
+
+def test_record_reads_back(tmp_path):
+    """BudgetRecord.write then .read gives the same arrays (floats written with repr)."""
+    from rbcsph.budget_recorder import BudgetRecord, BudgetRecorder, resolve_selection
+
+    sim = Simulation.from_case(column())
+    rec = BudgetRecorder({"wall": resolve_selection(sim, "back-wall-layer")}, every=5).attach(sim)
+    sim.run(t_end=12 * sim.dt)
+    record = rec.record()
+    record.write(tmp_path)
+    back = BudgetRecord.read(tmp_path)
+    assert back.selections == record.selections and back.rows == record.rows and len(back.t) == 3
+    np.testing.assert_array_equal(back.t, record.t)
+    np.testing.assert_array_equal(back.mean, record.mean)
+    np.testing.assert_array_equal(back.motion, record.motion)

@@ -175,6 +175,28 @@ class BudgetRecord:
         """``(T, 3)`` mean position of one selection [m]."""
         return self.motion[:, self.selections.index(selection), 1:4]
 
+    @classmethod
+    def read(cls, out_dir: str | os.PathLike) -> "BudgetRecord":
+        """The record written by :meth:`write` into ``out_dir`` (budget.csv and selection.csv)."""
+        out = Path(out_dir)
+        for name in (BUDGET_CSV, SELECTION_CSV):
+            if not (out / name).exists():
+                raise InputError(f"budget: no {name} in {out}")
+        budget = _read_csv(out / BUDGET_CSV)
+        motion = _read_csv(out / SELECTION_CSV)
+        times = sorted({float(r["t"]) for r in budget}, key=float)
+        selections = tuple(dict.fromkeys(r["selection"] for r in budget))
+        rows = tuple(dict.fromkeys(r["term"] for r in budget))
+        ti = {t: i for i, t in enumerate(times)}
+        mean = np.full((len(times), len(selections), len(rows), 3), np.nan)
+        for r in budget:
+            mean[ti[float(r["t"])], selections.index(r["selection"]), rows.index(r["term"])] = (
+                float(r["ax"]), float(r["ay"]), float(r["az"]))
+        mot = np.full((len(times), len(selections), len(MOTION_COLUMNS)), np.nan)
+        for r in motion:
+            mot[ti[float(r["t"])], selections.index(r["selection"])] = [float(r[c]) for c in MOTION_COLUMNS]
+        return cls(selections=selections, rows=rows, t=np.array(times), mean=mean, motion=mot)
+
     def write(self, out_dir: str | os.PathLike) -> tuple[Path, Path]:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -234,6 +256,11 @@ def record_budget(case: Case, out_dir: str | os.PathLike, selections=None, *, ev
         from rbcsph.analysis.budget import budget_figure
         budget_figure(record, Path(out_dir) / BUDGET_PNG, title=f"{case.name}, spacing {sim.const.spacing * 1e3:g} mm")
     return record
+
+
+def _read_csv(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(line for line in f if not line.startswith("#")))
 
 
 def _spec_name(spec, k: int) -> str:

@@ -9,9 +9,9 @@ from matplotlib.figure import Figure
 DPI = 150
 
 
-def save_figure(fig: Figure, path) -> Path:
+def save_figure(fig: Figure, path, dpi: int = DPI) -> Path:
     """Write ``fig`` as a PNG at ``path`` (parents created) and return the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=dpi)
     return path

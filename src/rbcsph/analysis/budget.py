@@ -24,13 +24,15 @@ _STYLE = {
 }
 
 
-def budget_figure(record, path, title: str = "") -> Path:
-    """One row per selection, columns x and z: each term's mean acceleration and the total [m/s^2]."""
-    n = len(record.selections)
+def budget_figure(record, path, title: str = "", selections=None, dpi: int = 100) -> Path:
+    """One row per selection (default all of ``record``), columns x and z: each term's mean acceleration
+    and the total [m/s^2]."""
+    names = tuple(record.selections if selections is None else selections)
+    n = len(names)
     fig = Figure(figsize=(9.0, 2.8 * n + 0.6))
     FigureCanvasAgg(fig)
     axes = fig.subplots(n, 2, squeeze=False, sharex=True)
-    for s, name in enumerate(record.selections):
+    for s, name in enumerate(names):
         for c, (comp, label) in enumerate(((0, "x"), (2, "z"))):
             ax = axes[s, c]
             for row, style in _STYLE.items():
@@ -45,4 +47,4 @@ def budget_figure(record, path, title: str = "") -> Path:
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    return save_figure(fig, path)
+    return save_figure(fig, path, dpi=dpi)
