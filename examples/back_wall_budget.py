@@ -4,8 +4,8 @@ Runs the paper's dam break (built-in case ``dam-break``, standard form) with a f
 (``rbcsph.record_budget``) of four selections fixed at t = 0: the layer of particles touching the back wall
 x = 0 (centres within one spacing), the next layer, and the parts of both that start above z = 0.1 m
 (where the sheet stays). Writes into ``--out``: ``budget.csv``, ``selection.csv``, ``budget.png`` (see
-``rbcsph budget``), ``layers.csv`` (column height at the back wall, as ``rbcsph.analysis.column_height``)
-and ``back_wall_layers.png`` (mean x and z of the layers, the column height, side views); prints the
+``rbcsph budget``), ``layers.csv`` (column height at the back wall, as ``rbcsph.analysis.column_height``),
+``side_views.npz`` (all positions at the side-view times, particle order of t = 0) and ``back_wall_layers.png`` (mean x and z of the layers, the column height, side views); prints the
 window means quoted in docs/validation.md.
 
     python examples/back_wall_budget.py --spacing 0.0057 --t-end 0.25 --out runs/budget-5.7mm
@@ -60,6 +60,7 @@ def main() -> None:
                                callbacks=[watch])
     heights = np.array([(0.0, column_height(rbcsph.Simulation.from_case(case).fields()["position"], s))] + heights)
     np.savetxt(args.out / "layers.csv", heights, delimiter=",", header="t,column_height", comments="")
+    np.savez_compressed(args.out / "side_views.npz", **{f"t{tv:.2f}": pos for tv, pos in views.items()})
     layer_ids = {k: v for k, v in zip(("layer-1", "layer-2"), _layer_ids(case))}
     figure(rec, heights, views, layer_ids, s, args.out / "back_wall_layers.png")
     report(rec, heights, s)
