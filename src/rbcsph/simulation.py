@@ -143,6 +143,10 @@ class Simulation:
     _pair_f: np.ndarray | None = None   # pair cache of the Euler step (kernel-gradient factor F) ...
     _pair_ap: np.ndarray | None = None  # ... and artificial-pressure factor, per neighbour-list entry
     wall_geometry: WallGeometry | None = None  # boundary-integral wall model: the walls for the integrals
+    #: called as ``observer(sim, vel, rho, h)`` right after every evaluation of the momentum rates (with
+    #: the arrays they used; ``state.acc`` holds the result, ``state.pos`` the positions): diagnostics
+    #: such as the force budget (:mod:`rbcsph.budget_recorder`) that must see the forces of the step
+    force_observers: list = field(default_factory=list)
 
     # ----------------------------------------------------------------------------------------------
     @classmethod
@@ -255,6 +259,9 @@ class Simulation:
                       walls_now)
         if mode != MOMENTUM and self.case.solver.free_surface_zero_pressure:
             freeze_marked_density(st.drho, st.dh, rho, rho, st.p_fixed)
+        if mode != CONTINUITY:
+            for observe in self.force_observers:
+                observe(self, vel, rho, h)
 
     def wall_terms(self, h: np.ndarray | None = None, refresh: bool = True):
         """(gamma, grad gamma, hydrostatic moment) of every particle at the present positions, for the
