@@ -130,6 +130,16 @@ def test_probe_on_a_thin_obstacle_reads_its_own_side_only():
     assert 100.0 < pressure_at((0.5, 0.5, 0.5), pos, p, vol, h) < 900.0     # without the plate: both sides
 
 
+def test_segment_parallel_to_a_box_face_outside_it_is_not_hidden():
+    """A particle at the probe's x, beside a plate it does not reach in x, is seen (the slab of the axis
+    along which the segment does not move is empty outside the plate)."""
+    plate = np.array([[0.5, 0.0, 0.0, 0.52, 1.0, 1.0]])
+    pos = np.array([[0.3, 0.25, 0.5]])
+    value = pressure_at((0.3, 0.2, 0.5), pos, np.array([500.0]), np.array([1e-6]), np.array([0.06]),
+                        boxes=plate)
+    assert value == pytest.approx(500.0)
+
+
 def tiny_obstacle_case(t_end: float):
     """dam-break-obstacle at 22.8 mm (500 particles), probes every 5 steps."""
     return with_spacing(load_case("dam-break-obstacle", [f"solver.t_end={t_end}", "probes.every=5e-4",

@@ -134,8 +134,9 @@ def _hidden_by_boxes(point: np.ndarray, pos: np.ndarray, boxes: np.ndarray) -> n
                 b = (hi[i] - point[i]) / d[:, i]
                 parallel = d[:, i] == 0.0
                 inside = (point[i] > lo[i]) & (point[i] < hi[i])
+                # parallel to the slab: no constraint inside it, empty outside it (t0 = inf)
                 a = np.where(parallel, np.where(inside, -np.inf, np.inf), a)
-                b = np.where(parallel, np.where(inside, np.inf, -np.inf), b)
+                b = np.where(parallel, np.inf, b)
                 t0 = np.maximum(t0, np.minimum(a, b))
                 t1 = np.minimum(t1, np.maximum(a, b))
         hidden |= t1 - t0 > 1e-9
