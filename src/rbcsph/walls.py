@@ -5,8 +5,8 @@ bounces off the walls by Newton's restitution law, with a coefficient of restitu
 velocity normal to the wall and a coefficient of friction ``CF`` for the velocity parallel to it. No
 ghost particles and no repulsive forces: the walls act only through these collisions.
 
-Geometry
---------
+Geometry (the shapes and their distances are in :mod:`rbcsph.geometry`)
+-----------------------------------------------------------------------
 - ``planes``: ``(P, 6)`` rows ``[px, py, pz, nx, ny, nz]``, a point ``P`` of the wall plane and its unit
   normal ``n`` pointing into the fluid (build them with :func:`make_planes` or :func:`tank_planes`).
 - ``boxes``: ``(B, 6)`` rows ``[xmin, ymin, zmin, xmax, ymax, zmax]``, solid axis-aligned obstacles
@@ -66,18 +66,24 @@ With these rules the engine reproduces all nine tables of the paper (``r = 0.01`
 Code layout (as fbpic does): scalar maths in small ``@njit`` functions (:func:`signed_distance`,
 :func:`reflect_point`, :func:`reflect_velocity`, :func:`particle_step`), one ``prange`` gather loop
 over particles (:func:`collide_particles`, called by the SPH solver every step), and Python-level
-helpers that validate user input (:func:`make_planes`, :func:`tank_planes`, :func:`make_boxes`,
-:func:`clearance_violations`, :func:`step_particle`, :func:`trace_step`).
+helpers that validate user input (:func:`clearance_violations`, :func:`step_particle`,
+:func:`trace_step`). The wall shapes themselves (distances to planes and boxes, the expanded box, the
+builders :func:`~rbcsph.geometry.make_planes`, :func:`~rbcsph.geometry.tank_planes` and
+:func:`~rbcsph.geometry.make_boxes`, re-exported here) live in :mod:`rbcsph.geometry`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
 from rbcsph.errors import CollisionError, InputError
+from rbcsph.geometry import (as_planes, box_depth, clearance_mask, make_boxes, make_planes, plane_distance,
+                             plane_signed_distance, slab, tank_planes)
 from rbcsph.jit import njit, pnjit, prange
+
+__all__ = ["MAX_PASSES", "DIST_RTOL", "SIMULTANEOUS_TOL", "signed_distance", "reflect_point", "reflect_velocity",
+           "particle_step", "collide_particles", "clearance_violations", "step_particle", "trace_step",
+           "make_planes", "tank_planes", "make_boxes"]
 
 MAX_PASSES = 64
 """Default bound on the number of collision passes for one particle in one step."""
@@ -90,7 +96,6 @@ SIMULTANEOUS_TOL = 1e-9
 
 _NO_CROSSING = 2.0  # any value > 1: "this segment does not cross that wall"
 _PENDING = -2  # ncoll mark, inside collide_particles only: "this particle needs the full rules"
-_INF = np.inf
 
 
 # --------------------------------------------------------------------------------------------------
@@ -99,7 +104,7 @@ _INF = np.inf
 @njit
 def signed_distance(x, y, z, px, py, pz, nx, ny, nz, radius):
     """Signed distance of the point ``(x, y, z)`` to the contact plane: ``(X - P).n - r``."""
-    return (x - px) * nx + (y - py) * ny + (z - pz) * nz - radius
+    return plane_signed_distance(x, y, z, px, py, pz, nx, ny, nz) - radius
 
 
 @njit
@@ -150,21 +155,6 @@ def _plane_crossing(ax, ay, az, bx, by, bz, planes, k, radius, tol):
 
 
 @njit
-def _slab(a, b, lo, hi):
-    """Entry and exit parameters of segment ``a -> b`` (one axis) through the slab ``[lo, hi]``."""
-    delta = b - a
-    if delta == 0.0:
-        if lo < a < hi:
-            return -_INF, _INF
-        return _INF, -_INF
-    t1 = (lo - a) / delta
-    t2 = (hi - a) / delta
-    if delta > 0.0:
-        return t1, t2
-    return t2, t1
-
-
-@njit
 def _box_entry(ax, ay, az, bx, by, bz, boxes, j, radius, tol):
     """Slab test of segment A -> B against expanded box ``j``.
 
@@ -174,21 +164,19 @@ def _box_entry(ax, ay, az, bx, by, bz, boxes, j, radius, tol):
     """
     lox, loy, loz = boxes[j, 0] - radius, boxes[j, 1] - radius, boxes[j, 2] - radius
     hix, hiy, hiz = boxes[j, 3] + radius, boxes[j, 4] + radius, boxes[j, 5] + radius
-    tx, fx = _slab(ax, bx, lox, hix)
-    ty, fy = _slab(ay, by, loy, hiy)
-    tz, fz = _slab(az, bz, loz, hiz)
+    tx, fx = slab(ax, bx, lox, hix)
+    ty, fy = slab(ay, by, loy, hiy)
+    tz, fz = slab(az, bz, loz, hiz)
     t_in = max(tx, max(ty, tz))
     t_out = min(fx, min(fy, fz))
     if not (t_in < t_out and t_in < 1.0 and t_out > 0.0):
         return _NO_CROSSING, tx, ty, tz
     if t_in < 0.0:  # the start is inside or on the surface
-        depth0 = min(min(ax - lox, hix - ax), min(min(ay - loy, hiy - ay), min(az - loz, hiz - az)))
-        if depth0 > tol:  # invalid start (inside the expanded box): ignore this box
+        if box_depth(ax, ay, az, boxes, j, radius) > tol:  # invalid start (inside the expanded box): ignore this box
             return _NO_CROSSING, tx, ty, tz
     tm = 0.5 * (max(t_in, 0.0) + min(t_out, 1.0))
     mx, my, mz = ax + tm * (bx - ax), ay + tm * (by - ay), az + tm * (bz - az)
-    depth = min(min(mx - lox, hix - mx), min(min(my - loy, hiy - my), min(mz - loz, hiz - mz)))
-    if not depth > tol:  # grazing a face, edge or corner: no entry
+    if not box_depth(mx, my, mz, boxes, j, radius) > tol:  # grazing a face, edge or corner: no entry
         return _NO_CROSSING, tx, ty, tz
     return t_in, tx, ty, tz
 
@@ -365,102 +353,10 @@ def collide_particles(pos, vel, dt, radius, planes, boxes, cr, cf, max_passes, n
     return -1
 
 
-@pnjit
-def _clearance_mask(pos, radius, planes, boxes, tol, out):
-    """``out[a] = True`` where centre ``a`` is closer than ``radius`` to a wall or inside an expanded box."""
-    for a in prange(pos.shape[0]):
-        x, y, z = pos[a, 0], pos[a, 1], pos[a, 2]
-        bad = False
-        for k in range(planes.shape[0]):
-            d = signed_distance(x, y, z, planes[k, 0], planes[k, 1], planes[k, 2],
-                                planes[k, 3], planes[k, 4], planes[k, 5], radius)
-            if not d >= -tol:
-                bad = True
-        for j in range(boxes.shape[0]):
-            depth = min(min(x - (boxes[j, 0] - radius), (boxes[j, 3] + radius) - x),
-                        min(min(y - (boxes[j, 1] - radius), (boxes[j, 4] + radius) - y),
-                            min(z - (boxes[j, 2] - radius), (boxes[j, 5] + radius) - z)))
-            if depth > tol:
-                bad = True
-        out[a] = bad
-
-
 # --------------------------------------------------------------------------------------------------
 # Python-level helpers: build and check walls, one particle with validated input
 # --------------------------------------------------------------------------------------------------
-_EMPTY = np.zeros((0, 6), dtype=np.float64)
-
-
-def make_planes(points, normals) -> np.ndarray:
-    """Planes ``(P, 6)`` from points ``(P, 3)`` on the walls and normals ``(P, 3)`` towards the fluid.
-
-    Normals are normalised; a zero (or non-finite) normal raises :class:`InputError`.
-    """
-    pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
-    nrm = np.atleast_2d(np.asarray(normals, dtype=np.float64))
-    if pts.ndim != 2 or pts.shape[1] != 3 or nrm.shape != pts.shape:
-        raise InputError(f"planes need points and normals of shape (P, 3); got {pts.shape} and {nrm.shape}")
-    if not (np.all(np.isfinite(pts)) and np.all(np.isfinite(nrm))):
-        raise InputError("plane points and normals must be finite numbers")
-    length = np.sqrt(np.sum(nrm * nrm, axis=1))
-    for k in range(len(length)):
-        if not length[k] > 1e-300:
-            raise InputError(f"plane {k}: the normal {tuple(float(v) for v in nrm[k])} is zero")
-    return np.ascontiguousarray(np.hstack([pts, nrm / length[:, None]]))
-
-
-def tank_planes(lx: float, ly: float, lz: float, open_top: bool = False,
-                origin: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
-    """The walls of the tank ``origin + [0, lx] x [0, ly] x [0, lz]``, normals inwards.
-
-    Rows in the order x-min, x-max, y-min, y-max, z-min (floor), z-max (lid, left out if ``open_top``).
-    """
-    sizes = (float(lx), float(ly), float(lz))
-    for name, value in zip(("lx", "ly", "lz"), sizes):
-        if not (np.isfinite(value) and value > 0.0):
-            raise InputError(f"tank size {name} must be a positive number, got {value!r}")
-    o = np.asarray(origin, dtype=np.float64).reshape(3)
-    rows = []
-    for axis in range(3):
-        lo = o.copy()
-        hi = o.copy()
-        hi[axis] += sizes[axis]
-        n = np.zeros(3)
-        n[axis] = 1.0
-        rows.append(np.concatenate([lo, n]))
-        if axis < 2 or not open_top:
-            rows.append(np.concatenate([hi, -n]))
-    return np.ascontiguousarray(np.array(rows, dtype=np.float64))
-
-
-def make_boxes(rows) -> np.ndarray:
-    """Box obstacles ``(B, 6)`` ``[xmin, ymin, zmin, xmax, ymax, zmax]``, checked (``min < max``)."""
-    if rows is None:
-        return _EMPTY.copy()
-    b = np.asarray(rows, dtype=np.float64)
-    if b.size == 0:
-        return _EMPTY.copy()
-    b = np.atleast_2d(b)
-    if b.ndim != 2 or b.shape[1] != 6:
-        raise InputError(f"box obstacles need rows [xmin, ymin, zmin, xmax, ymax, zmax]; got shape {b.shape}")
-    if not np.all(np.isfinite(b)):
-        raise InputError("box obstacle bounds must be finite numbers")
-    for j, row in enumerate(b):
-        if not np.all(row[:3] < row[3:]):
-            raise InputError(f"box obstacle {j}: need xmin < xmax, ymin < ymax, zmin < zmax; got {row.tolist()}")
-    return np.ascontiguousarray(b)
-
-
-def _as_planes(planes) -> np.ndarray:
-    if planes is None:
-        return _EMPTY.copy()
-    p = np.asarray(planes, dtype=np.float64)
-    if p.size == 0:
-        return _EMPTY.copy()
-    p = np.atleast_2d(p)
-    if p.ndim != 2 or p.shape[1] != 6:
-        raise InputError(f"planes need rows [px, py, pz, nx, ny, nz]; got shape {p.shape}")
-    return make_planes(p[:, :3], p[:, 3:])
+_as_planes = as_planes  # (the name this module used before rbcsph.geometry)
 
 
 def clearance_violations(pos, radius: float, planes, boxes=None, tol: float = 1e-12) -> np.ndarray:
@@ -470,7 +366,7 @@ def clearance_violations(pos, radius: float, planes, boxes=None, tol: float = 1e
     if p.ndim != 2 or p.shape[1] != 3:
         raise InputError(f"positions need shape (N, 3); got {p.shape}")
     out = np.zeros(p.shape[0], dtype=np.bool_)
-    _clearance_mask(p, float(radius), _as_planes(planes), make_boxes(boxes), float(tol), out)
+    clearance_mask(p, float(radius), as_planes(planes), make_boxes(boxes), float(tol), out)
     return np.flatnonzero(out)
 
 
@@ -500,15 +396,14 @@ def _check_start(c, radius, planes, boxes):
         return
     where = "(" + ", ".join(f"{x:g}" for x in c) + ")"
     for k, row in enumerate(planes):
-        gap = float(np.dot(c - row[:3], row[3:]))
+        gap = float(plane_distance(c[0], c[1], c[2], planes, k))
         if gap - radius < -_START_TOL:
             side = "behind (outside the domain)" if gap < 0.0 else f"at {gap:g} from"
             raise InputError(f"the start position {where} is {side} wall {k} (point {row[:3].tolist()}, "
                              f"normal {row[3:].tolist()}): it must be at least the radius {radius:g} "
                              "inside the domain")
     for j, row in enumerate(boxes):
-        depth = np.min(np.minimum(c - (row[:3] - radius), (row[3:] + radius) - c))
-        if depth > _START_TOL:
+        if box_depth(c[0], c[1], c[2], boxes, j, radius) > _START_TOL:
             raise InputError(f"the start position {where} is closer than the radius {radius:g} to box "
                              f"obstacle {j} {row.tolist()} (or inside it)")
 
@@ -523,7 +418,7 @@ def step_particle(c0, v0, dt: float, radius: float, planes, boxes=None, cr: floa
     """
     dt, radius, cr, cf = float(dt), float(radius), float(cr), float(cf)
     c, v = _check_inputs(c0, v0, dt, radius, cr, cf)
-    pl, bx = _as_planes(planes), make_boxes(boxes)
+    pl, bx = as_planes(planes), make_boxes(boxes)
     _check_start(c, radius, pl, bx)
     pos = c.reshape(1, 3).copy()
     vel = v.reshape(1, 3).copy()
@@ -541,7 +436,7 @@ def trace_step(c0, v0, dt: float, radius: float, planes, boxes=None, cr: float =
     ``path`` of shape ``(ncollisions + 2, 3)``: ``C0``, the contact points, ``Cf`` (for figures)."""
     dt, radius, cr, cf = float(dt), float(radius), float(cr), float(cf)
     c, v = _check_inputs(c0, v0, dt, radius, cr, cf)
-    pl, bx = _as_planes(planes), make_boxes(boxes)
+    pl, bx = as_planes(planes), make_boxes(boxes)
     _check_start(c, radius, pl, bx)
     path = np.zeros((int(max_passes) + 2, 3))
     out = particle_step(c[0], c[1], c[2], v[0], v[1], v[2], dt, radius, pl, bx, cr, cf,

@@ -1,0 +1,282 @@
+r"""The analytic wall shapes: planes and axis-aligned boxes, and the distances that every module needs.
+
+This is the one place where the shapes of the walls are written down; the collision engine
+(:mod:`rbcsph.walls`), the near-wall flags (:mod:`rbcsph.state`), the free-surface marking
+(:mod:`rbcsph.free_surface`), the probes (:mod:`rbcsph.probes`) and the checks of a case file
+(:mod:`rbcsph.case_files`) all use these functions, so a new wall shape is added here once.
+
+Shapes
+------
+- ``planes``: ``(P, 6)`` float64 rows ``[px, py, pz, nx, ny, nz]``, a point ``P`` of the wall plane and its
+  unit normal ``n`` pointing into the fluid; the solid is the half-space behind it. Signed distance of a
+  point ``X``: :math:`d(X) = (X - P)\cdot n` (positive on the fluid side).
+- ``boxes``: ``(B, 6)`` float64 rows ``[xmin, ymin, zmin, xmax, ymax, zmax]``, solid inside, fluid outside.
+  Distance of a point to a box: the Euclidean distance to its nearest point, 0 inside. The box *expanded
+  by r* has every face moved out by ``r`` (sharp edges and corners, as the collisions use it); the *depth*
+  of a point in it is the distance to its nearest face, positive inside.
+
+Either array may have zero rows. Scalar maths are small ``@njit`` functions of a point and one row
+(``(x, y, z, planes, k)``), which inline into the callers' loops; :func:`clearance_mask` is the one loop
+over points. The Python builders (:func:`make_planes`, :func:`tank_planes`, :func:`make_boxes`,
+:func:`as_planes`) check user input and raise :class:`rbcsph.errors.InputError`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from rbcsph.errors import InputError
+from rbcsph.jit import njit, pnjit, prange
+
+#: The smallest upward component of a plane normal for the plane to be a floor under a vertical line.
+FLOOR_NZ_MIN = 1e-12
+
+_EMPTY = np.zeros((0, 6), dtype=np.float64)
+
+
+# --------------------------------------------------------------------------------------------------
+# Planes
+# --------------------------------------------------------------------------------------------------
+@njit
+def plane_signed_distance(x, y, z, px, py, pz, nx, ny, nz):
+    """Signed distance ``(X - P).n`` of the point ``(x, y, z)`` to the plane through ``P`` with unit
+    normal ``n`` (positive on the fluid side)."""
+    return (x - px) * nx + (y - py) * ny + (z - pz) * nz
+
+
+@njit
+def plane_distance(x, y, z, planes, k):
+    """Signed distance of ``(x, y, z)`` to plane ``k`` (row ``[px, py, pz, nx, ny, nz]``)."""
+    return plane_signed_distance(x, y, z, planes[k, 0], planes[k, 1], planes[k, 2],
+                                 planes[k, 3], planes[k, 4], planes[k, 5])
+
+
+@njit
+def plane_height_at(x, y, planes, k):
+    """Height ``z`` of plane ``k`` above ``(x, y)`` if it faces up (``nz > FLOOR_NZ_MIN``), else ``-inf``."""
+    nz = planes[k, 5]
+    if not nz > FLOOR_NZ_MIN:
+        return -np.inf
+    return planes[k, 2] - (planes[k, 3] * (x - planes[k, 0]) + planes[k, 4] * (y - planes[k, 1])) / nz
+
+
+@njit
+def segment_behind_plane(ax, ay, az, bx, by, bz, planes, k):
+    """Fraction of the segment ``A -> B`` (in ``[0, 1]``) that lies behind plane ``k`` (in the solid)."""
+    d0 = plane_distance(ax, ay, az, planes, k)
+    d1 = plane_distance(bx, by, bz, planes, k)
+    if d0 >= 0.0 and d1 >= 0.0:
+        return 0.0
+    if d0 < 0.0 and d1 < 0.0:
+        return 1.0
+    s = d0 / (d0 - d1)  # the crossing
+    return s if d0 < 0.0 else 1.0 - s
+
+
+# --------------------------------------------------------------------------------------------------
+# Boxes
+# --------------------------------------------------------------------------------------------------
+@njit
+def box_distance(x, y, z, boxes, j):
+    """Euclidean distance from ``(x, y, z)`` to box ``j`` (0 inside or on it)."""
+    ex = max(boxes[j, 0] - x, x - boxes[j, 3], 0.0)
+    ey = max(boxes[j, 1] - y, y - boxes[j, 4], 0.0)
+    ez = max(boxes[j, 2] - z, z - boxes[j, 5], 0.0)
+    return math.sqrt(ex * ex + ey * ey + ez * ez)
+
+
+@njit
+def box_nearest_point(x, y, z, boxes, j):
+    """The point of box ``j`` nearest to ``(x, y, z)`` (the point itself inside the box)."""
+    return (min(max(x, boxes[j, 0]), boxes[j, 3]), min(max(y, boxes[j, 1]), boxes[j, 4]),
+            min(max(z, boxes[j, 2]), boxes[j, 5]))
+
+
+@njit
+def box_depth(x, y, z, boxes, j, r):
+    """Depth of ``(x, y, z)`` inside box ``j`` expanded by ``r`` on every side: the distance to its nearest
+    face, positive inside, negative outside (then minus the largest distance beyond a face's plane)."""
+    lox, loy, loz = boxes[j, 0] - r, boxes[j, 1] - r, boxes[j, 2] - r
+    hix, hiy, hiz = boxes[j, 3] + r, boxes[j, 4] + r, boxes[j, 5] + r
+    return min(min(x - lox, hix - x), min(min(y - loy, hiy - y), min(z - loz, hiz - z)))
+
+
+@njit
+def inside_expanded_box(x, y, z, boxes, j, r, tol):
+    """True if ``(x, y, z)`` is inside box ``j`` expanded by ``r``, deeper than ``tol``."""
+    return box_depth(x, y, z, boxes, j, r) > tol
+
+
+@njit
+def box_top_at(x, y, boxes, j):
+    """Height of the top face of box ``j`` if its footprint covers ``(x, y)`` (edges included), else ``-inf``."""
+    if boxes[j, 0] <= x <= boxes[j, 3] and boxes[j, 1] <= y <= boxes[j, 4]:
+        return boxes[j, 5]
+    return -np.inf
+
+
+@njit
+def slab(a, b, lo, hi):
+    """Entry and exit parameters of segment ``a -> b`` (one axis) through the open slab ``(lo, hi)``:
+    ``(-inf, inf)`` for a segment along the slab inside it, ``(inf, -inf)`` (empty) outside it."""
+    delta = b - a
+    if delta == 0.0:
+        if lo < a < hi:
+            return -np.inf, np.inf
+        return np.inf, -np.inf
+    t1 = (lo - a) / delta
+    t2 = (hi - a) / delta
+    if delta > 0.0:
+        return t1, t2
+    return t2, t1
+
+
+@njit
+def segment_in_box(ax, ay, az, bx, by, bz, boxes, j):
+    """Fraction of the segment ``A -> B`` (in ``[0, 1]``) inside box ``j`` (slab method); 0 if it misses."""
+    ex, lx = slab(ax, bx, boxes[j, 0], boxes[j, 3])
+    ey, ly = slab(ay, by, boxes[j, 1], boxes[j, 4])
+    ez, lz = slab(az, bz, boxes[j, 2], boxes[j, 5])
+    t0 = max(max(0.0, ex), max(ey, ez))
+    t1 = min(min(1.0, lx), min(ly, lz))
+    return max(t1 - t0, 0.0)
+
+
+# --------------------------------------------------------------------------------------------------
+# All walls
+# --------------------------------------------------------------------------------------------------
+@njit
+def nearest_wall_distance(x, y, z, planes, boxes):
+    """Distance from ``(x, y, z)`` to the nearest wall: the smallest signed plane distance and box
+    distance (negative behind a plane); ``inf`` without walls."""
+    best = np.inf
+    for k in range(planes.shape[0]):
+        d = plane_distance(x, y, z, planes, k)
+        if d < best:
+            best = d
+    for j in range(boxes.shape[0]):
+        d = box_distance(x, y, z, boxes, j)
+        if d < best:
+            best = d
+    return best
+
+
+@njit
+def floor_height_at(x, y, planes, boxes):
+    """The highest solid surface under a vertical line at ``(x, y)``: the top of a box whose footprint
+    covers it, or an upward-facing plane there (:func:`box_top_at`, :func:`plane_height_at`); ``-inf``
+    if none."""
+    best = -np.inf
+    for j in range(boxes.shape[0]):
+        best = max(best, box_top_at(x, y, boxes, j))
+    for k in range(planes.shape[0]):
+        best = max(best, plane_height_at(x, y, planes, k))
+    return best
+
+
+@njit
+def segment_blocked(ax, ay, az, bx, by, bz, planes, boxes, tol):
+    """True if more than the fraction ``tol`` of the segment ``A -> B`` runs through a solid (behind a
+    plane or inside a box): a wall stands between ``A`` and ``B``."""
+    for k in range(planes.shape[0]):
+        if segment_behind_plane(ax, ay, az, bx, by, bz, planes, k) > tol:
+            return True
+    for j in range(boxes.shape[0]):
+        if segment_in_box(ax, ay, az, bx, by, bz, boxes, j) > tol:
+            return True
+    return False
+
+
+@pnjit
+def clearance_mask(points, r, planes, boxes, tol, out):
+    """``out[a] = True`` where point ``a`` is closer than ``r`` to a plane (``d - r < -tol``, or not a
+    number) or inside a box expanded by ``r`` (deeper than ``tol``); False where it is clear of all walls."""
+    for a in prange(points.shape[0]):
+        x, y, z = points[a, 0], points[a, 1], points[a, 2]
+        bad = False
+        for k in range(planes.shape[0]):
+            if not plane_distance(x, y, z, planes, k) - r >= -tol:
+                bad = True
+        for j in range(boxes.shape[0]):
+            if inside_expanded_box(x, y, z, boxes, j, r, tol):
+                bad = True
+        out[a] = bad
+
+
+# --------------------------------------------------------------------------------------------------
+# Builders (Python, checked input)
+# --------------------------------------------------------------------------------------------------
+def make_planes(points, normals) -> np.ndarray:
+    """Planes ``(P, 6)`` from points ``(P, 3)`` on the walls and normals ``(P, 3)`` towards the fluid.
+
+    Normals are normalised; a zero (or non-finite) normal raises :class:`InputError`.
+    """
+    pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    nrm = np.atleast_2d(np.asarray(normals, dtype=np.float64))
+    if pts.ndim != 2 or pts.shape[1] != 3 or nrm.shape != pts.shape:
+        raise InputError(f"planes need points and normals of shape (P, 3); got {pts.shape} and {nrm.shape}")
+    if not (np.all(np.isfinite(pts)) and np.all(np.isfinite(nrm))):
+        raise InputError("plane points and normals must be finite numbers")
+    length = np.sqrt(np.sum(nrm * nrm, axis=1))
+    for k in range(len(length)):
+        if not length[k] > 1e-300:
+            raise InputError(f"plane {k}: the normal {tuple(float(v) for v in nrm[k])} is zero")
+    return np.ascontiguousarray(np.hstack([pts, nrm / length[:, None]]))
+
+
+def tank_planes(lx: float, ly: float, lz: float, open_top: bool = False,
+                origin: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """The walls of the tank ``origin + [0, lx] x [0, ly] x [0, lz]``, normals inwards.
+
+    Rows in the order x-min, x-max, y-min, y-max, z-min (floor), z-max (lid, left out if ``open_top``).
+    """
+    sizes = (float(lx), float(ly), float(lz))
+    for name, value in zip(("lx", "ly", "lz"), sizes):
+        if not (np.isfinite(value) and value > 0.0):
+            raise InputError(f"tank size {name} must be a positive number, got {value!r}")
+    o = np.asarray(origin, dtype=np.float64).reshape(3)
+    rows = []
+    for axis in range(3):
+        lo = o.copy()
+        hi = o.copy()
+        hi[axis] += sizes[axis]
+        n = np.zeros(3)
+        n[axis] = 1.0
+        rows.append(np.concatenate([lo, n]))
+        if axis < 2 or not open_top:
+            rows.append(np.concatenate([hi, -n]))
+    return np.ascontiguousarray(np.array(rows, dtype=np.float64))
+
+
+def make_boxes(rows) -> np.ndarray:
+    """Box obstacles ``(B, 6)`` ``[xmin, ymin, zmin, xmax, ymax, zmax]``, checked (``min < max``)."""
+    if rows is None:
+        return _EMPTY.copy()
+    b = np.asarray(rows, dtype=np.float64)
+    if b.size == 0:
+        return _EMPTY.copy()
+    b = np.atleast_2d(b)
+    if b.ndim != 2 or b.shape[1] != 6:
+        raise InputError(f"box obstacles need rows [xmin, ymin, zmin, xmax, ymax, zmax]; got shape {b.shape}")
+    if not np.all(np.isfinite(b)):
+        raise InputError("box obstacle bounds must be finite numbers")
+    for j, row in enumerate(b):
+        if not np.all(row[:3] < row[3:]):
+            raise InputError(f"box obstacle {j}: need xmin < xmax, ymin < ymax, zmin < zmax; got {row.tolist()}")
+    return np.ascontiguousarray(b)
+
+
+def as_planes(planes) -> np.ndarray:
+    """Planes ``(P, 6)`` from rows ``[px, py, pz, nx, ny, nz]`` (or ``None``: no planes), normals normalised."""
+    if planes is None:
+        return _EMPTY.copy()
+    p = np.asarray(planes, dtype=np.float64)
+    if p.size == 0:
+        return _EMPTY.copy()
+    p = np.atleast_2d(p)
+    if p.ndim != 2 or p.shape[1] != 6:
+        raise InputError(f"planes need rows [px, py, pz, nx, ny, nz]; got shape {p.shape}")
+    return make_planes(p[:, :3], p[:, 3:])
