@@ -16,22 +16,21 @@ import itertools
 import numpy as np
 from scipy.spatial import cKDTree
 
+from rbcsph.geometry import clearance_mask
+
 _DIRECTIONS = np.array([d for d in itertools.product((-1, 0, 1), repeat=3) if any(d)], dtype=float)
+
+
+_TOL = 1e-9  # metres: a site this much closer than the radius to a wall still counts as inside
 
 
 def _inside_domain(points: np.ndarray, radius: float, planes: np.ndarray, boxes: np.ndarray) -> np.ndarray:
     """True where a point is at least ``radius`` (minus a small tolerance) inside every wall."""
-    ok = np.ones(len(points), dtype=bool)
-    tol = 1e-9
-    for row in planes:
-        d = (points - row[:3]) @ row[3:]
-        ok &= d >= radius - tol
-    for box in boxes:
-        lo = box[:3] - radius + tol
-        hi = box[3:] + radius - tol
-        inside = np.all((points > lo) & (points < hi), axis=1)
-        ok &= ~inside
-    return ok
+    near = np.empty(len(points), dtype=np.bool_)
+    clearance_mask(np.ascontiguousarray(points, dtype=np.float64), float(radius),
+                   np.ascontiguousarray(planes, dtype=np.float64).reshape(-1, 6),
+                   np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 6), _TOL, near)
+    return ~near
 
 
 def mark_free_surface(pos: np.ndarray, spacing: float, radius: float, planes: np.ndarray,

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rbcsph import walls
+from rbcsph import geometry, walls
 from rbcsph.config import Case
 from rbcsph.eos import hydrostatic_density, max_speed_estimate, sound_speed_for, tait_coefficient
 from rbcsph.errors import InputError
@@ -61,9 +61,9 @@ def lattice(block) -> np.ndarray:
 def wall_arrays(case: Case) -> tuple[np.ndarray, np.ndarray]:
     """The planes (tank walls and extra planes) and the obstacle boxes of a case."""
     t = case.tank
-    planes = walls.tank_planes(*t.size, open_top=t.open_top, origin=t.origin)
+    planes = geometry.tank_planes(*t.size, open_top=t.open_top, origin=t.origin)
     if case.planes:
-        extra = walls.make_planes([p.point for p in case.planes], [p.normal for p in case.planes])
+        extra = geometry.make_planes([p.point for p in case.planes], [p.normal for p in case.planes])
         planes = np.vstack([planes, extra])
     boxes = np.array([list(o.lo) + list(o.hi) for o in case.obstacles], dtype=float).reshape(-1, 6)
     return np.ascontiguousarray(planes), np.ascontiguousarray(boxes)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from rbcsph.eos import tait_pressure
+from rbcsph.geometry import nearest_wall_distance
 from rbcsph.jit import pnjit, prange
 
 # fields saved in snapshots and restored on resume (in the solver's internal order)
@@ -92,23 +93,7 @@ def flag_near_walls(pos, h, support, planes, boxes, mode, correct):
         if mode == 0:
             correct[a] = 0
             continue
-        reach = support * h[a]
-        near = False
-        for k in range(planes.shape[0]):
-            d = ((pos[a, 0] - planes[k, 0]) * planes[k, 3] + (pos[a, 1] - planes[k, 1]) * planes[k, 4]
-                 + (pos[a, 2] - planes[k, 2]) * planes[k, 5])
-            if d < reach:
-                near = True
-        for k in range(boxes.shape[0]):
-            # distance from the point to the box (0 inside)
-            s = 0.0
-            for i in range(3):
-                lo = boxes[k, i] - pos[a, i]
-                hi = pos[a, i] - boxes[k, 3 + i]
-                e = max(lo, hi, 0.0)
-                s += e * e
-            if math.sqrt(s) < reach:
-                near = True
+        near = nearest_wall_distance(pos[a, 0], pos[a, 1], pos[a, 2], planes, boxes) < support * h[a]
         correct[a] = 1 if near else 0
 
 
