@@ -13,7 +13,8 @@ Theory checked:
 - no particle within the support: NaN (dry);
 - a gauge over still water reads the depth D exactly (top centre + dx/2); a droplet above a gap of more
   than 2 dx is not water; a gauge over an obstacle starts from the obstacle's top;
-- a probe on a face of a thin obstacle does not read the water behind it;
+- a probe on a face of a thin obstacle does not read the water behind it, a probe behind a plane reads
+  nothing through it, and a particle beside an obstacle, level with the probe, is not hidden by it;
 - run_case writes probes.csv (t + one column per probe, every probes.every) and a resumed run writes the
   same file as an uninterrupted one.
 """
@@ -30,6 +31,7 @@ from rbcsph.probes import ProbeSampler, floor_under, gauge_height, pressure_at
 from rbcsph.runner import run_case
 from rbcsph.setup import free_surface_height
 from rbcsph.simulation import Simulation
+from rbcsph.walls import make_planes
 
 RHO0, G, DX = 1000.0, 9.81, 0.1
 
@@ -138,6 +140,40 @@ def test_segment_parallel_to_a_box_face_outside_it_is_not_hidden():
     value = pressure_at((0.3, 0.2, 0.5), pos, np.array([500.0]), np.array([1e-6]), np.array([0.06]),
                         boxes=plate)
     assert value == pytest.approx(500.0)
+
+
+def test_probe_behind_a_plane_does_not_read_through_it():
+    """An inclined floor z = x (normal (-1, 0, 1)/sqrt 2 into the fluid above it), water at 300 Pa above:
+    a probe on the plane reads the water; a probe 0.02 m under the plane (in the solid) reads it only
+    if the plane is not given, and NaN with the plane (every segment to the water crosses it)."""
+    g = np.arange(-3, 4) * 0.05
+    pos = np.array([[0.5 + dx, 0.5 + dy, 0.5 + dx + 0.03 + 0.05 * k] for dx in g for dy in g for k in range(4)])
+    p = np.full(len(pos), 300.0)
+    vol, h = np.full(len(pos), 0.05 ** 3), np.full(len(pos), 0.06)
+    floor = make_planes([[0.0, 0.0, 0.0]], [[-1.0, 0.0, 1.0]])
+    on = (0.5, 0.5, 0.5)
+    under = (0.5 + 0.01 * math.sqrt(2), 0.5, 0.5 - 0.01 * math.sqrt(2))  # 0.02 m behind the plane
+    assert pressure_at(on, pos, p, vol, h, planes=floor) == pytest.approx(300.0)
+    assert pressure_at(under, pos, p, vol, h) == pytest.approx(300.0)      # the plane unknown: reads through
+    assert math.isnan(pressure_at(under, pos, p, vol, h, planes=floor))
+    assert math.isnan(pressure_at(under, pos, p, vol, h, boxes=np.zeros((0, 6)), planes=floor))
+
+
+def test_sampler_gives_the_pressure_probes_the_planes(monkeypatch):
+    """ProbeSampler passes the run's planes (tank walls and extra planes) to the pressure probes."""
+    import rbcsph.probes as probes
+
+    seen = {}
+
+    def spy(point, pos, pressure, volume, h, kernel="cubic", boxes=None, planes=None):
+        seen["planes"], seen["boxes"] = planes, boxes
+        return 0.0
+
+    case = tiny_obstacle_case(0.001)
+    sim = Simulation.from_case(case)
+    monkeypatch.setattr(probes, "pressure_at", spy)
+    ProbeSampler(case).sample(sim)
+    assert seen["planes"] is sim.planes and seen["boxes"] is sim.boxes
 
 
 def tiny_obstacle_case(t_end: float):

@@ -30,10 +30,11 @@ lies inside the fluid: measured on the still-water lattice with h = 1.2 dx, 0.59
 cubic spline, 0.57 dx with Wendland C2, 0.70 dx with the quintic. A hydrostatic floor reading is therefore
 low by ``rho0 g`` times that distance: 6 % of ``rho0 g H`` with 10 particles over the depth H, 1.5 % with 40
 (the paper's dam break). Inside the fluid, away from walls and the free surface, the lattice reading is
-hydrostatic to 1e-4. Particles hidden from the point by a box
-obstacle (the segment from the point to the particle crosses the inside of the box) are left out, so a
-probe on one face of a thin obstacle does not read the water behind it. **NaN** when no particle is within
-the support (dry). Pressures are the gauge pressure of :meth:`rbcsph.simulation.Simulation.fields`
+hydrostatic to 1e-4. Particles hidden from the point by a wall
+(more than 1e-9 of the segment from the point to the particle runs through the solid: the inside of a box
+obstacle or the far side of a plane, :func:`rbcsph.geometry.segment_blocked`) are left out, so a probe on
+one face of a thin obstacle does not read the water behind it, and a probe put behind a plane (inside the
+solid) reads nothing through it. **NaN** when no particle is within the support (dry). Pressures are the gauge pressure of :meth:`rbcsph.simulation.Simulation.fields`
 (``pressure``, Pa), so 0 at the free surface.
 
 :class:`ProbeSampler` samples every probe of a case into one row: ``t`` then one column per probe, named by
@@ -47,6 +48,7 @@ import math
 import numpy as np
 
 from rbcsph.config import Case
+from rbcsph.geometry import floor_height_at, segment_blocked
 from rbcsph.jit import njit
 from rbcsph.kernels import kernel_info, kernel_w
 
@@ -62,17 +64,9 @@ GAUGE_RADIUS = 1.0
 def floor_under(x: float, y: float, floor_z: float, boxes: np.ndarray | None = None,
                 planes: np.ndarray | None = None) -> float:
     """The highest solid surface at ``(x, y)``: ``floor_z``, the top of a box covering the point, or an
-    upward-facing plane (rows ``[px, py, pz, nx, ny, nz]`` with ``nz > 0``) there [m]."""
-    floor = float(floor_z)
-    if boxes is not None:
-        for xmin, ymin, _, xmax, ymax, zmax in np.asarray(boxes, dtype=float).reshape(-1, 6):
-            if xmin <= x <= xmax and ymin <= y <= ymax:
-                floor = max(floor, float(zmax))
-    if planes is not None:
-        for px, py, pz, nx, ny, nz in np.asarray(planes, dtype=float).reshape(-1, 6):
-            if nz > 1e-12:
-                floor = max(floor, float(pz - (nx * (x - px) + ny * (y - py)) / nz))
-    return floor
+    upward-facing plane (rows ``[px, py, pz, nx, ny, nz]`` with ``nz > 0``) there [m]
+    (:func:`rbcsph.geometry.floor_height_at`)."""
+    return max(float(floor_z), float(floor_height_at(float(x), float(y), _rows(planes), _rows(boxes))))
 
 
 def gauge_height(pos: np.ndarray, x: float, y: float, spacing: float, floor_z: float = 0.0,
@@ -120,36 +114,37 @@ def _shepard_sums(px, py, pz, pos, vol, p, h, idx, kid, support):
     return num, den
 
 
-def _hidden_by_boxes(point: np.ndarray, pos: np.ndarray, boxes: np.ndarray) -> np.ndarray:
-    """Mask of the particles whose segment to ``point`` crosses the inside of a box (slab test)."""
-    hidden = np.zeros(len(pos), dtype=bool)
-    d = pos - point
-    for box in boxes:
-        lo, hi = box[:3], box[3:]
-        t0 = np.zeros(len(pos))
-        t1 = np.ones(len(pos))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            for i in range(3):
-                a = (lo[i] - point[i]) / d[:, i]
-                b = (hi[i] - point[i]) / d[:, i]
-                parallel = d[:, i] == 0.0
-                inside = (point[i] > lo[i]) & (point[i] < hi[i])
-                # parallel to the slab: no constraint inside it, empty outside it (t0 = inf)
-                a = np.where(parallel, np.where(inside, -np.inf, np.inf), a)
-                b = np.where(parallel, np.inf, b)
-                t0 = np.maximum(t0, np.minimum(a, b))
-                t1 = np.minimum(t1, np.maximum(a, b))
-        hidden |= t1 - t0 > 1e-9
-    return hidden
+#: A particle is hidden from a probe when more than this fraction of the segment between them is in a solid.
+HIDDEN_FRACTION = 1e-9
+
+
+def _rows(walls) -> np.ndarray:
+    """Planes or boxes as a contiguous ``(K, 6)`` float64 array (``None``: no rows)."""
+    if walls is None:
+        return np.zeros((0, 6))
+    return np.ascontiguousarray(np.asarray(walls, dtype=np.float64).reshape(-1, 6))
+
+
+@njit
+def _visible(px, py, pz, pos, idx, planes, boxes):
+    """The candidates ``idx`` whose segment to the point ``(px, py, pz)`` no wall blocks."""
+    keep = np.zeros(idx.shape[0], dtype=np.bool_)
+    for k in range(idx.shape[0]):
+        b = idx[k]
+        keep[k] = not segment_blocked(px, py, pz, pos[b, 0], pos[b, 1], pos[b, 2], planes, boxes,
+                                      HIDDEN_FRACTION)
+    return idx[keep]
 
 
 def pressure_at(point, pos: np.ndarray, pressure: np.ndarray, volume: np.ndarray, h: np.ndarray,
-                kernel: str = "cubic", boxes: np.ndarray | None = None) -> float:
+                kernel: str = "cubic", boxes: np.ndarray | None = None,
+                planes: np.ndarray | None = None) -> float:
     """Shepard-normalised SPH interpolation of ``pressure`` at ``point`` [Pa]; NaN if no particle is in reach.
 
     ``volume`` is m_b / rho_b per particle, ``h`` the smoothing lengths, ``kernel`` a name of
-    :data:`rbcsph.kernels.KERNELS`; particles hidden from the point by one of ``boxes`` (rows
-    ``[xmin, ymin, zmin, xmax, ymax, zmax]``) are left out (module docstring).
+    :data:`rbcsph.kernels.KERNELS`; particles hidden from the point by a wall, one of ``boxes`` (rows
+    ``[xmin, ymin, zmin, xmax, ymax, zmax]``) or ``planes`` (rows ``[px, py, pz, nx, ny, nz]``, unit normal
+    into the fluid), are left out (module docstring).
     """
     info = kernel_info(kernel)
     point = np.asarray(point, dtype=float)
@@ -158,8 +153,10 @@ def pressure_at(point, pos: np.ndarray, pressure: np.ndarray, volume: np.ndarray
         return math.nan
     reach = info.support * float(np.max(h))
     idx = np.flatnonzero(np.einsum("ij,ij->i", pos - point, pos - point) < reach * reach)
-    if boxes is not None and len(boxes) and len(idx):
-        idx = idx[~_hidden_by_boxes(point, pos[idx], np.asarray(boxes, dtype=float).reshape(-1, 6))]
+    boxes, planes = _rows(boxes), _rows(planes)
+    if (len(boxes) or len(planes)) and len(idx):
+        idx = _visible(float(point[0]), float(point[1]), float(point[2]), np.ascontiguousarray(pos),
+                       idx.astype(np.int64), planes, boxes)
     num, den = _shepard_sums(point[0], point[1], point[2], np.ascontiguousarray(pos),
                              np.ascontiguousarray(volume, dtype=float), np.ascontiguousarray(pressure, dtype=float),
                              np.ascontiguousarray(h, dtype=float), idx.astype(np.int64), info.kid, info.support)
@@ -212,5 +209,5 @@ class ProbeSampler:
             volume = mass / fields["density"]
             for p in self.pressure_probes:
                 row[p.name] = pressure_at(p.point, pos, fields["pressure"], volume, fields["smoothing_length"],
-                                          self.case.solver.kernel, sim.boxes)
+                                          self.case.solver.kernel, sim.boxes, sim.planes)
         return row
