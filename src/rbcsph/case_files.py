@@ -514,7 +514,8 @@ def validate_case(case: Case) -> None:
     - the derived constants (c0, the Tait coefficient B, the stability limit) finite and positive;
     - ``solver.dt`` at most the stability limit (:func:`rbcsph.setup.check_stability`).
     """
-    from rbcsph.setup import check_stability, derived_constants  # numerics; keeps this module light
+    from rbcsph import geometry  # numerics (Numba); keeps this module light
+    from rbcsph.setup import check_stability, derived_constants
 
     _check_finite(case.model_dump(), "")
     _check_memory(case)
@@ -522,6 +523,10 @@ def validate_case(case: Case) -> None:
     lo_t = tuple(t.origin)
     hi_t = tuple(o + s for o, s in zip(t.origin, t.size))
     tol = 1e-9 * max(max(t.size), 1.0)
+    tank_walls = geometry.tank_planes(*t.size, open_top=t.open_top, origin=t.origin)
+    boxes = geometry.make_boxes([list(o.lo) + list(o.hi) for o in case.obstacles])
+    planes = geometry.make_planes([p.point for p in case.planes], [p.normal for p in case.planes]) \
+        if case.planes else np.zeros((0, 6))
 
     def inside(path: str, lo, hi) -> None:
         for corner, values in (("lo", lo), ("hi", hi)):
@@ -545,8 +550,10 @@ def validate_case(case: Case) -> None:
             if _overlap(block.lo, block.hi, obstacle.lo, obstacle.hi, tol):
                 raise InputError(f"{name} (lo = {_fmt(block.lo)}, hi = {_fmt(block.hi)}) overlaps "
                                  f"obstacles[{k}] (lo = {_fmt(obstacle.lo)}, hi = {_fmt(obstacle.hi)})")
-            if all(np.any((o_lo - radius + tol < axis) & (axis < o_hi + radius - tol))
-                   for axis, o_lo, o_hi in zip(axes, obstacle.lo, obstacle.hi)):
+            # the particle deepest in the expanded obstacle: on each axis the centre nearest its middle
+            deepest = [float(axis[np.argmin(np.abs(axis - 0.5 * (o_lo + o_hi)))])
+                       for axis, o_lo, o_hi in zip(axes, obstacle.lo, obstacle.hi)]
+            if geometry.inside_expanded_box(*deepest, boxes, k, radius, tol):
                 raise InputError(f"{name}: particles would start closer than the particle radius "
                                  f"{radius:g} m ({radius_note}) to obstacles[{k}] "
                                  f"(lo = {_fmt(obstacle.lo)}, hi = {_fmt(obstacle.hi)})")
@@ -554,20 +561,25 @@ def validate_case(case: Case) -> None:
             if _overlap(block.lo, block.hi, other.lo, other.hi, tol):
                 raise InputError(f"{name} (lo = {_fmt(block.lo)}, hi = {_fmt(block.hi)}) overlaps "
                                  f"fluid[{m}] (lo = {_fmt(other.lo)}, hi = {_fmt(other.hi)})")
-        walls_of_tank = [(i, lo_t[i], +1.0) for i in range(3)] + \
-            [(i, hi_t[i], -1.0) for i in range(3) if not (i == 2 and t.open_top)]
-        for i, wall, sign in walls_of_tank:
-            gap = float(min(sign * (axes[i][0] - wall), sign * (axes[i][-1] - wall)))
+        corners = [(x, y, z) for x in (axes[0][0], axes[0][-1]) for y in (axes[1][0], axes[1][-1])
+                   for z in (axes[2][0], axes[2][-1])]
+
+        def gap_to(walls: np.ndarray, k: int) -> float:
+            """The smallest distance of the block's particles to plane k (at a corner of the lattice)."""
+            return min(float(geometry.plane_distance(x, y, z, walls, k)) for x, y, z in corners)
+
+        # tank walls (rows x-min, x-max, y-min, ...) in the order x-min, y-min, z-min, x-max, y-max, z-max
+        for k in sorted(range(len(tank_walls)), key=lambda k: (k % 2, k // 2)):
+            i = k // 2
+            wall = tank_walls[k, i]
+            gap = gap_to(tank_walls, k)
             if gap < radius - tol:
                 raise InputError(f"{name}: its particles next to the tank wall {_AXES[i]} = {_num(wall)} "
                                  f"would start {gap:.4g} m from it, less than the particle radius "
                                  f"{radius:g} m ({radius_note}); check {name}.lo, {name}.hi and "
                                  f"{name}.spacing = {_num(block.spacing)}")
-        corners = [(x, y, z) for x in (axes[0][0], axes[0][-1]) for y in (axes[1][0], axes[1][-1])
-                   for z in (axes[2][0], axes[2][-1])]
         for k, plane in enumerate(case.planes):
-            norm = math.hypot(*plane.normal)
-            gap = min(sum((c[i] - plane.point[i]) * plane.normal[i] for i in range(3)) / norm for c in corners)
+            gap = gap_to(planes, k)
             if gap < radius - tol:
                 where = (f"{-gap:.4g} m behind it" if gap < 0 else
                          f"{gap:.4g} m from it, less than the particle radius {radius:g} m ({radius_note})")
@@ -588,7 +600,7 @@ def validate_case(case: Case) -> None:
                 raise InputError(f"{path}[{i}] = {_num(v)} is outside the tank "
                                  f"({_AXES[i]} from {_num(lo_t[i])} to {_num(hi_t[i])})")
         for m, obstacle in enumerate(case.obstacles):
-            if all(a + tol < v < b - tol for v, a, b in zip(probe.point, obstacle.lo, obstacle.hi)):
+            if geometry.inside_expanded_box(*probe.point, boxes, m, 0.0, tol):
                 raise InputError(f"{path} = {_fmt(probe.point)} is inside obstacles[{m}] "
                                  f"(lo = {_fmt(obstacle.lo)}, hi = {_fmt(obstacle.hi)}); put it on a face")
     for k, probe in [(f"gauges[{k}]", p) for k, p in enumerate(case.probes.gauges)] + \
