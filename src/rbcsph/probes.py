@@ -30,12 +30,12 @@ lies inside the fluid: measured on the still-water lattice with h = 1.2 dx, 0.59
 cubic spline, 0.57 dx with Wendland C2, 0.70 dx with the quintic. A hydrostatic floor reading is therefore
 low by ``rho0 g`` times that distance: 6 % of ``rho0 g H`` with 10 particles over the depth H, 1.5 % with 40
 (the paper's dam break). Inside the fluid, away from walls and the free surface, the lattice reading is
-hydrostatic to 1e-4. Particles hidden from the point by a wall
-(more than 1e-9 of the segment from the point to the particle runs through the solid: the inside of a box
-obstacle or the far side of a plane, :func:`rbcsph.geometry.segment_blocked`) are left out, so a probe on
-one face of a thin obstacle does not read the water behind it, and a probe put behind a plane (inside the
-solid) reads nothing through it. **NaN** when no particle is within the support (dry). Pressures are the gauge pressure of :meth:`rbcsph.simulation.Simulation.fields`
-(``pressure``, Pa), so 0 at the free surface.
+hydrostatic to 1e-4. Particles hidden from the point by a wall (more than 1e-9 of the segment from the
+point to the particle runs through a solid: the inside of a box obstacle or the far side of a plane, tank
+walls included; :func:`rbcsph.geometry.segment_blocked`) are left out, so a probe on one face of a thin
+obstacle does not read the water behind it, and a probe put behind a plane (inside the solid) reads nothing
+through it. **NaN** when no particle is within the support (dry). Pressures are the gauge pressure of
+:meth:`rbcsph.simulation.Simulation.fields` (``pressure``, Pa), so 0 at the free surface.
 
 :class:`ProbeSampler` samples every probe of a case into one row: ``t`` then one column per probe, named by
 the probe's ``name``, in the order gauges then pressure probes of the case file.
