@@ -122,6 +122,12 @@ class Solver(_Frozen):
     c0: Optional[float] = Field(None, gt=0, description="speed of sound [m/s]; default c0_factor x sqrt(2 g H)")
     c0_factor: float = Field(10.0, ge=1, description="c0 = c0_factor x the largest expected speed")
     gamma: float = Field(7.0, gt=1, description="Tait exponent")
+    tension_limit: Optional[float] = Field(
+        None, ge=0, description="largest tension (negative gauge pressure) the fluid carries, in units of "
+        "rho0 U^2 (U = sqrt(2 g H), H the fluid height): P >= -tension_limit rho0 U^2, and a particle at that "
+        "limit is not stretched further (the fluid separates: its density stops falling). Unset: no limit "
+        "(the paper). Beyond about rho0 U^2 a tension is not made by the flow but by particles that lost "
+        "their neighbours, and droplets then collapse and blow up; 1 is argued in docs/formulation.md")
     cr: float = Field(1.0, ge=0, le=1, description="coefficient of restitution CR at the walls")
     cf: float = Field(0.0, ge=0, le=1, description="coefficient of friction CF at the walls")
     radius: Optional[float] = Field(None, gt=0, description="particle radius for the walls [m]; default spacing/2")

@@ -19,7 +19,8 @@ import numpy as np
 
 from rbcsph import walls
 from rbcsph.config import Case
-from rbcsph.eos import hydrostatic_density, max_speed_estimate, sound_speed_for, tait_coefficient
+from rbcsph.eos import (hydrostatic_density, max_speed_estimate, sound_speed_for, tait_coefficient,
+                        tait_density)
 from rbcsph.errors import InputError
 from rbcsph.free_surface import mark_free_surface
 from rbcsph.kernels import kernel_info
@@ -46,6 +47,8 @@ class Constants:
     kid: int              # kernel id
     fluid_height: float   # largest fluid height above the tank floor [m]
     dt_limit: float       # the largest stable dt by the rules above [s]
+    p_min: float = -math.inf  # pressure floor, -solver.tension_limit rho0 U^2 (-inf: none) [Pa]
+    rho_min: float = 0.0      # density of that floor, below which the fluid is not stretched (0: none) [kg/m^3]
 
 
 def lattice(block) -> np.ndarray:
@@ -85,9 +88,13 @@ def derived_constants(case: Case) -> Constants:
         limits.append(VISCOUS_MAX * h0 * h0 / case.physics.nu)
     if g > 0:
         limits.append(FORCE_MAX * math.sqrt(h0 / g))
+    b = tait_coefficient(case.physics.rho0, c0, s.gamma)
+    p_min = -math.inf if s.tension_limit is None else -s.tension_limit * case.physics.rho0 * speed * speed
+    rho_min = tait_density(p_min, case.physics.rho0, b, s.gamma) if p_min > -b else 0.0
     return Constants(spacing=spacing, h0=h0, radius=s.radius if s.radius is not None else 0.5 * spacing,
-                     c0=c0, b=tait_coefficient(case.physics.rho0, c0, s.gamma), g=g,
-                     support=info.support, kid=info.kid, fluid_height=height, dt_limit=min(limits))
+                     c0=c0, b=b, g=g,
+                     support=info.support, kid=info.kid, fluid_height=height, dt_limit=min(limits),
+                     p_min=p_min, rho_min=rho_min)
 
 
 def check_stability(case: Case, const: Constants) -> None:

@@ -40,7 +40,7 @@ from rbcsph.neighbours import VerletList, cell_order, speed_skin
 from rbcsph.setup import (Constants, check_stability, derived_constants, free_surface_height,
                           initial_particles, wall_arrays)
 from rbcsph.state import (ParticleState, fastest, first_invalid, flag_near_walls, freeze_marked_density,
-                          update_pressure)
+                          hold_at_tension_limit, update_pressure)
 
 #: Particles are re-sorted by cell (memory locality) every this many steps.
 REORDER_EVERY = 100
@@ -182,7 +182,8 @@ class Simulation:
 
     def _pressure(self, rho: np.ndarray) -> None:
         st = self.state
-        update_pressure(rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma, st.p)
+        update_pressure(rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma,
+                        self.const.p_min, st.p)
 
     def _flags(self, h: np.ndarray) -> None:
         """Which particles get the kernel-gradient correction (nothing to do when it is off)."""
@@ -219,6 +220,8 @@ class Simulation:
                       self.params, st.drho, st.acc, st.dh, st.corrected, mode, terms, pair_f, pair_ap, cache)
         if mode != MOMENTUM and self.case.solver.free_surface_zero_pressure:
             freeze_marked_density(st.drho, st.dh, rho, rho, st.p_fixed)
+        if mode != MOMENTUM and self.const.rho_min > 0.0:  # solver.tension_limit: no stretching past it
+            hold_at_tension_limit(st.drho, st.dh, rho, self.const.rho_min)
 
     def _shepard(self) -> None:
         st = self.state
@@ -354,7 +357,8 @@ class Simulation:
         order = np.argsort(st.ids, kind="stable")
         speed = np.sqrt(np.einsum("ij,ij->i", st.vel, st.vel))
         p = np.empty_like(st.rho)
-        update_pressure(st.rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma, p)
+        update_pressure(st.rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma,
+                        self.const.p_min, p)
         out = {
             "velocity": st.vel[order], "speed": speed[order], "density": st.rho[order],
             "smoothing_length": st.h[order], "free_surface": st.p_fixed[order].astype(np.int32),

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from rbcsph.eos import tait_pressure
+from rbcsph.eos import limit_tension, tait_pressure
 from rbcsph.jit import pnjit, prange
 
 # fields saved in snapshots and restored on resume (in the solver's internal order)
@@ -76,10 +76,11 @@ class ParticleState:
 
 
 @pnjit
-def update_pressure(rho, p_fixed, rho0, b, gamma, p):
-    """p = Tait(rho), and 0 for the marked free-surface particles (paper 3.2)."""
+def update_pressure(rho, p_fixed, rho0, b, gamma, p_min, p):
+    """p = Tait(rho), not below ``p_min`` (-inf: no floor; :func:`rbcsph.eos.limit_tension`), and 0 for the
+    marked free-surface particles (paper 3.2)."""
     for a in prange(rho.shape[0]):
-        p[a] = 0.0 if p_fixed[a] else tait_pressure(rho[a], rho0, b, gamma)
+        p[a] = 0.0 if p_fixed[a] else limit_tension(tait_pressure(rho[a], rho0, b, gamma), p_min)
 
 
 @pnjit
@@ -148,3 +149,21 @@ def freeze_marked_density(drho, dh, rho, rho_new, p_fixed):
             drho[a] = 0.0
             dh[a] = 0.0
             rho_new[a] = rho[a]
+
+
+@pnjit
+def hold_at_tension_limit(drho, dh, rho, rho_min):
+    """No further stretching at the tension limit: where ``rho <= rho_min`` (the density of the pressure
+    floor, ``solver.tension_limit``) and the density is still falling, drho = dh = 0.
+
+    Past its tension limit the fluid separates instead of stretching: the space that opens between the
+    particles is void (air), not fluid at a lower density, so the continuity equation's expansion is not
+    applied to the particle's density (nor its h). Compression (drho > 0) is untouched. Without this a
+    particle that loses its neighbours keeps a density that follows its lost kernel sum down (to 0.4 rho0
+    in the dam break); the droplet's equilibrium density rho0 then needs its particles much closer than
+    their spacing, and it collapses on itself (docs/formulation.md, "Pressure").
+    """
+    for a in prange(drho.shape[0]):
+        if rho[a] <= rho_min and drho[a] < 0.0:
+            drho[a] = 0.0
+            dh[a] = 0.0
