@@ -37,8 +37,9 @@ def limit_tension(p, p_min):
 
     A fluid particle that loses neighbours (a droplet torn off a jet) keeps, by the continuity equation, a
     density that follows the lost kernel sum down, so its Tait pressure tends to -B however small the
-    droplet: far more tension than the flow can make (about rho0 U^2, Bernoulli). The floor bounds it
-    (docs/formulation.md, "Pressure").
+    droplet: far more tension than the flow can make (about rho0 U^2, Bernoulli). The floor bounds it, and
+    :func:`rbcsph.state.hold_at_tension_limit` keeps the density from falling past the floor's
+    (docs/formulation.md, "Tension limit").
     """
     return p_min if p < p_min else p
 

@@ -159,9 +159,9 @@ def hold_at_tension_limit(drho, dh, rho, rho_min):
     Past its tension limit the fluid separates instead of stretching: the space that opens between the
     particles is void (air), not fluid at a lower density, so the continuity equation's expansion is not
     applied to the particle's density (nor its h). Compression (drho > 0) is untouched. Without this a
-    particle that loses its neighbours keeps a density that follows its lost kernel sum down (to 0.4 rho0
+    particle that loses its neighbours keeps a density that follows its lost kernel sum down (to 0.46 rho0
     in the dam break); the droplet's equilibrium density rho0 then needs its particles much closer than
-    their spacing, and it collapses on itself (docs/formulation.md, "Pressure").
+    their spacing, and it collapses on itself (docs/formulation.md, "Tension limit").
     """
     for a in prange(drho.shape[0]):
         if rho[a] <= rho_min and drho[a] < 0.0:
