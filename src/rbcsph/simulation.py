@@ -42,7 +42,7 @@ from rbcsph.setup import (Constants, check_stability, derived_constants, free_su
                           initial_particles, wall_arrays)
 from rbcsph.wall_integrals import WallGeometry, wall_tables
 from rbcsph.state import (ParticleState, fastest, first_invalid, flag_near_walls, freeze_marked_density,
-                          update_pressure)
+                          hold_at_tension_limit, update_pressure)
 
 #: Particles are re-sorted by cell (memory locality) every this many steps.
 REORDER_EVERY = 100
@@ -220,7 +220,8 @@ class Simulation:
 
     def _pressure(self, rho: np.ndarray) -> None:
         st = self.state
-        update_pressure(rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma, st.p)
+        update_pressure(rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma,
+                        self.const.p_min, st.p)
 
     def _flags(self, h: np.ndarray) -> None:
         """Which particles get the kernel-gradient correction (nothing to do when it is off)."""
@@ -259,6 +260,8 @@ class Simulation:
                       walls_now)
         if mode != MOMENTUM and self.case.solver.free_surface_zero_pressure:
             freeze_marked_density(st.drho, st.dh, rho, rho, st.p_fixed)
+        if mode != MOMENTUM and self.const.rho_min > 0.0:  # solver.tension_limit: no stretching past it
+            hold_at_tension_limit(st.drho, st.dh, rho, self.const.rho_min)
         if mode != CONTINUITY:
             for observe in self.force_observers:
                 observe(self, vel, rho, h)
@@ -451,7 +454,8 @@ class Simulation:
         order = np.argsort(st.ids, kind="stable")
         speed = np.sqrt(np.einsum("ij,ij->i", st.vel, st.vel))
         p = np.empty_like(st.rho)
-        update_pressure(st.rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma, p)
+        update_pressure(st.rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma,
+                        self.const.p_min, p)
         out = {
             "velocity": st.vel[order], "speed": speed[order], "density": st.rho[order],
             "smoothing_length": st.h[order], "free_surface": st.p_fixed[order].astype(np.int32),
