@@ -161,7 +161,7 @@ def _plane_crossing(ax, ay, az, bx, by, bz, planes, k, radius, tol):
 def _nearest_face_exit(ax, ay, az, bx, by, bz, lox, loy, loz, hix, hiy, hiz, depth0):
     """A start ``depth0`` inside an expanded box (rule 2): ``(0, tx, ty, tz)`` selecting the nearest face
     if the segment goes deeper behind it (a crossing at ``s = 0``, as for a plane), else no crossing."""
-    inf = _INF
+    inf = np.inf
     if ax - lox == depth0:
         if bx > ax:
             return 0.0, 0.0, -inf, -inf
