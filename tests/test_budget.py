@@ -43,7 +43,7 @@ def rates_acceleration(sim):
     nb = sim.neighbours
     acc = np.zeros_like(st.vel)
     compute_rates(st.pos, st.vel, st.rho, st.mass, st.h, st.p, st.correct, nb.offsets, nb.indices, sim.params,
-                  st.drho.copy(), acc, st.dh.copy(), st.corrected.copy(), MOMENTUM)
+                  st.drho.copy(), acc, st.dh.copy(), st.corrected.copy(), MOMENTUM, walls=sim.wall_terms(st.h))
     return acc
 
 
@@ -52,6 +52,8 @@ def rates_acceleration(sim):
     dict(formulation="standard", pressure_gradient="difference", kernel_correction="walls"),
     dict(formulation="modified"),
     dict(formulation="modified", pressure_gradient="difference"),
+    dict(formulation="standard", wall_model="boundary-integral"),
+    dict(formulation="modified", wall_model="boundary-integral"),
 ])
 def test_terms_sum_to_the_rate_loop(options):
     """Sum of the SPH columns = compute_rates' acceleration for every particle, to round-off (1e-10 of
@@ -72,6 +74,7 @@ def test_terms_sum_to_the_rate_loop(options):
     assert err <= 1e-10 * scale
     used = np.abs(per).max(axis=(0, 2))
     names = dict(zip(TERMS, used))
+    assert (names["wall_pressure"] > 0) == (options.get("wall_model") == "boundary-integral")
     assert names["pressure_own"] > 0 and names["pressure_neighbours"] > 0 and names["artificial_viscosity"] > 0
     if options["formulation"] == "standard":
         assert names["gravity"] == pytest.approx(9.81) and names["artificial_pressure"] > 0
@@ -153,7 +156,7 @@ def test_cli_writes_the_budget(tmp_path):
     times = sorted({float(r["t"]) for r in rows})  # window means: steps 0-49 and 50-99
     assert times == pytest.approx([24.5e-4, 74.5e-4])
     assert {r["selection"] for r in rows} == {"back-wall-layer", "box"}
-    assert [r["term"] for r in rows[:10]] == [*TERMS, "sph_sum", "solver_acceleration", "total"]
+    assert [r["term"] for r in rows[:len(TERMS) + 3]] == [*TERMS, "sph_sum", "solver_acceleration", "total"]
     t0, t1 = sorted({r["t"] for r in rows}, key=float)
     by = {(r["t"], r["selection"], r["term"]): np.array([float(r[k]) for k in ("ax", "ay", "az")]) for r in rows}
     for sel in ("back-wall-layer", "box"):

@@ -36,8 +36,8 @@ CASES = 32
 STEPS = 200
 MAX_PARTICLES = 300
 
-# The wall models a case may draw. "boundary-integral" is added here when solver.wall_model lands.
-WALL_MODELS = ("collisions",)
+# The wall models a case may draw.
+WALL_MODELS = ("collisions", "boundary-integral")
 
 TOL_FACTOR = 4.0
 """Round-off tolerance of the clearance check, in units of the engine's distance tolerance
@@ -127,6 +127,13 @@ def random_case(rng, name: str) -> Case:
     )
     if wall_model != "collisions":
         opts["wall_model"] = wall_model
+        opts["kernel_correction"] = "off"  # the wall integrals already complete the support (refused with it)
+    # combinations the case validation refuses (each has its own message, tests/test_case_fuzz.py)
+    if opts["formulation"] == "modified":
+        opts["artificial_pressure"] = ArtificialPressure(enabled=False)
+        gravity = (0.0, 0.0, -9.81)
+    elif opts["kernel_correction"] == "off":
+        opts["pressure_gradient"] = "symmetric"
     tank = Tank(size=size, origin=tuple(float(v) for v in origin), open_top=bool(rng.uniform() < 0.3))
     case = Case(name=name, tank=tank, fluid=fluid, obstacles=obstacles, planes=planes,
                 physics=Physics(gravity=gravity), solver=Solver(dt=1.0, t_end=1.0, **opts))

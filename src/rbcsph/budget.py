@@ -22,6 +22,9 @@ named columns of an ``(N_SPH_TERMS, 3)`` array (``TERMS`` gives the names, in or
 - ``laminar_viscosity``: :math:`\sum_b m_b \frac{2\nu\,\mathbf{x}_{ab}\cdot\nabla W_{ab}}
   {\rho_b(|\mathbf{x}_{ab}|^2 + 0.01h_{ab}^2)}\mathbf{v}_{ab}`.
 - ``gravity``: :math:`\mathbf{g}` (standard form).
+- ``wall_pressure`` (``solver.wall_model = "boundary-integral"`` only, else 0): the wall pressure term
+  :math:`\sum_w (P_a \pm P_w)/\rho_a\,\nabla\gamma_{a,w}/\gamma_a` of :mod:`rbcsph.equations`; with that
+  model the columns before ``gravity`` are the pair sums divided by :math:`\gamma_a`, as in the rate loop.
 - ``collisions`` (column ``N_SPH_TERMS``, added by :func:`force_budget`): the velocity change the
   collision engine (:func:`rbcsph.walls.collide_particles`) makes in a drift of ``dt`` with the kicked
   velocity :math:`\mathbf{v} + \Delta t\,\mathbf{a}`, divided by ``dt``: the momentum per unit mass and
@@ -66,11 +69,12 @@ ARTIFICIAL_PRESSURE = 2
 ARTIFICIAL_VISCOSITY = 3
 LAMINAR_VISCOSITY = 4
 GRAVITY = 5
-N_SPH_TERMS = 6
+WALL_PRESSURE = 6
+N_SPH_TERMS = 7
 COLLISIONS = N_SPH_TERMS
 
 SPH_TERMS = ("pressure_own", "pressure_neighbours", "artificial_pressure", "artificial_viscosity",
-             "laminar_viscosity", "gravity")
+             "laminar_viscosity", "gravity", "wall_pressure")
 TERMS = SPH_TERMS + ("collisions",)
 
 _CORRECTION_MODE = {"off": 0, "walls": 1, "all": 2}
@@ -263,7 +267,7 @@ def force_budget(sim, select=None, *, per_particle: bool = False, vel=None, rho=
     h = st.h if h is None else h
     sel = selected_indices(sim, select)
     p = np.empty_like(rho)
-    update_pressure(rho, st.p_fixed, case.physics.rho0, sim.const.b, s.gamma, p)
+    update_pressure(rho, st.p_fixed, case.physics.rho0, sim.const.b, s.gamma, sim.const.p_min, p)
     correct = np.zeros(st.n, dtype=np.uint8)
     flag_near_walls(st.pos, h, sim.const.support, sim.planes, sim.boxes, _CORRECTION_MODE[s.kernel_correction],
                     correct)
@@ -273,12 +277,29 @@ def force_budget(sim, select=None, *, per_particle: bool = False, vel=None, rho=
     out = np.zeros((len(sel), len(TERMS), 3))
     sph = np.zeros((len(sel), N_SPH_TERMS, 3))
     budget_sums(sel, st.pos, vel, rho, st.mass, h, p, terms, correct, offsets, indices, sim.params, sph)
+    if sim.wall_geometry is not None:
+        _wall_columns(sim, sel, rho, h, terms, correct, sph)
     out[:, :N_SPH_TERMS] = sph
     kick = sph.sum(axis=1) if acc is None else np.asarray(acc)[sel]
     out[:, COLLISIONS] = collision_acceleration(sim, sel, st.vel[sel] + sim.dt * kick)
     return ForceBudget(names=TERMS, mean=out.mean(axis=0), per_particle=out if per_particle else None,
                        ids=st.ids[sel].copy(), acceleration=kick.mean(axis=0), pressure=p[sel],
                        density=rho[sel].copy(), time=sim.time)
+
+
+def _wall_columns(sim, sel, rho, h, terms, correct, sph) -> None:
+    """Boundary-integral model: the pair columns divided by gamma_a and the wall pressure column, as the
+    rate loop (:func:`rbcsph.equations.rate_sums`) computes them."""
+    gamma, grad, hydro = sim.wall_terms(h)
+    prm = sim.params
+    g = gamma[sel][:, None]
+    sph[:, :GRAVITY] /= g[:, :, None]
+    symmetric = np.full(len(sel), prm.form in (STANDARD_SYMMETRIC, MODIFIED_SYMMETRIC))
+    if prm.form == STANDARD_DIFFERENCE:
+        symmetric = correct[sel] == 0
+    wcoef = np.where(symmetric, 2.0 * terms[sel, P_OVER_RHO2] * rho[sel], 0.0)[:, None]
+    hyd = 1.0 if prm.form < MODIFIED else 0.0
+    sph[:, WALL_PRESSURE] = (wcoef * grad[sel] + hyd * hydro[sel]) / g
 
 
 def collision_acceleration(sim, sel, v_drift) -> np.ndarray:

@@ -35,10 +35,9 @@ Momentum, modified-pressure form, eq. (3) with :math:`P_{mod} = (P-P_0) - \rho g
 Walls, ``solver.wall_model = "boundary-integral"`` (Kulasegaram et al. 2004; Ferrand et al. 2013), with
 :math:`\gamma_a` the fraction of the kernel inside the fluid and :math:`\nabla\gamma_a` its gradient, both
 from the analytic walls (:mod:`rbcsph.wall_integrals`):
-    :math:`\frac{d(\gamma_a\rho_a)}{dt} = \sum_b m_b\,\mathbf{v}_{ab}\cdot\nabla W_{ab}` (walls at rest):
-    here :math:`\dot\rho_a = \frac{1}{\gamma_a}\sum_b m_b\,\mathbf{v}_{ab}\cdot\nabla W_{ab}`, and the wall
-    part :math:`-\rho_a\mathbf{v}_a\cdot\nabla\gamma_a/\gamma_a` over each drift in its exact form
-    :math:`\rho \leftarrow \rho\,\gamma(\mathbf{x}_{old})/\gamma(\mathbf{x}_{new})` (by the Simulation); the momentum sums divided by
+    :math:`\dot\rho_a = \frac{1}{\gamma_a}\left(\sum_b m_b\,\mathbf{v}_{ab}\cdot\nabla W_{ab}
+    - \rho_a\,\mathbf{v}_a\cdot\nabla\gamma_a\right)` (from :math:`d(\gamma_a\rho_a)/dt = \sum_b m_b
+    \mathbf{v}_{ab}\cdot\nabla W_{ab}`, walls at rest), and the momentum sums divided by
     :math:`\gamma_a` after the wall pressure term
     :math:`+\sum_w \frac{P_a + P_w}{\rho_a}\nabla\gamma_{a,w}` (symmetric forms;
     :math:`\frac{P_w - P_a}{\rho_a}` in the difference forms) is added, with the wall pressure
@@ -331,10 +330,10 @@ def rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, 
         if prm.wall_bi:
             inv_gamma = 1.0 / gamma[a]
             if mode != MOMENTUM:
-                # d(gamma rho)/dt = sum_b m_b v_ab . gradW_ab: the fluid sum here, divided by gamma; the wall
-                # part (-rho v . grad gamma) is applied over the drift by the Simulation, as
-                # rho *= gamma(x_old)/gamma(x_new) (rbcsph.wall_integrals.rescale_density_for_motion)
-                sdrho = sdrho * inv_gamma
+                # wall term of the continuity equation: d(gamma rho)/dt = sum_b m_b v_ab . gradW_ab with
+                # d gamma/dt = v_a . grad gamma_a (walls at rest)
+                sdrho = (sdrho - rhoa * (vxa * grad_gamma[a, 0] + vya * grad_gamma[a, 1]
+                                         + vza * grad_gamma[a, 2])) * inv_gamma
         if mode != MOMENTUM:
             drho[a] = sdrho
             dh[a] = -ha / (3.0 * rhoa) * sdrho if prm.variable_h else 0.0

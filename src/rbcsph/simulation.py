@@ -297,9 +297,6 @@ class Simulation:
     def _drift(self) -> None:
         st = self.state
         s = self.case.solver
-        if self.wall_geometry is not None:
-            pos_old = st.scratch("pos_before_drift", st.pos)
-            pos_old[:] = st.pos
         bad = walls.collide_particles(st.pos, st.vel, self.dt, self.const.radius, self.planes, self.boxes,
                                       s.cr, s.cf, s.max_collision_passes, st.ncoll)
         if bad >= 0:
@@ -307,9 +304,6 @@ class Simulation:
                 f"particle {st.ids[bad]} needed more than {s.max_collision_passes} collision passes in step "
                 f"{self.step_count + 1} (t = {self.time + self.dt:.6g} s) at {st.pos[bad].tolist()}: "
                 "the step is too long for the domain (reduce solver.dt)")
-        if self.wall_geometry is not None:
-            self.wall_geometry.rescale_density(pos_old, st.pos, st.h, wall_tables(self.const.kid, self.const.support),
-                                               st.p_fixed, st.rho)
 
     def _check(self) -> None:
         st = self.state

@@ -539,58 +539,6 @@ def wall_fields(pos, h, tank, boxes, planes, tab, gvec, gamma, grad, hydro):
             hydro[a, k] = out[3 + k]
 
 
-@njit(inline="always")
-def _gamma_at(x, h, tank, boxes, planes, tab):
-    """gamma alone (no gradient) of a particle at x with smoothing length h."""
-    kappa = tab.kappa
-    inv_h = 1.0 / h
-    reach = kappa * h
-    g = 1.0
-    near = False
-    for k in range(3):
-        if x[k] - tank[k] < reach or tank[3 + k] - x[k] < reach:
-            near = True
-    if near:
-        g = box_integral(tab, (tank[0] - x[0]) * inv_h, (tank[1] - x[1]) * inv_h, (tank[2] - x[2]) * inv_h,
-                         (tank[3] - x[0]) * inv_h, (tank[4] - x[1]) * inv_h, (tank[5] - x[2]) * inv_h)
-    for j in range(boxes.shape[0]):
-        s = 0.0
-        for k in range(3):
-            e = max(boxes[j, k] - x[k], x[k] - boxes[j, 3 + k], 0.0)
-            s += e * e
-        if s < reach * reach:
-            g -= box_integral(tab, (boxes[j, 0] - x[0]) * inv_h, (boxes[j, 1] - x[1]) * inv_h,
-                              (boxes[j, 2] - x[2]) * inv_h, (boxes[j, 3] - x[0]) * inv_h,
-                              (boxes[j, 4] - x[1]) * inv_h, (boxes[j, 5] - x[2]) * inv_h)
-    for j in range(planes.shape[0]):
-        d = ((x[0] - planes[j, 0]) * planes[j, 3] + (x[1] - planes[j, 1]) * planes[j, 4]
-             + (x[2] - planes[j, 2]) * planes[j, 5])
-        if d < reach:
-            g -= _lookup_1d(tab.a1, kappa, max(d, 0.0) * inv_h)
-    return g
-
-
-@pnjit
-def rescale_density_for_motion(pos_old, pos, h, tank, boxes, planes, tab, frozen, rho):
-    """rho *= gamma(x_old) / gamma(x) for every particle not ``frozen``: the wall part of the continuity
-    equation, d(gamma rho)/dt = sum_b m_b v_ab . grad W_ab (Ferrand et al. 2013), applied over a drift in
-    its exact, conservative form: a particle that bounces off a wall and comes back to where it was has
-    its density back, whatever the steps in between (the rate form -rho v . grad gamma / gamma, evaluated
-    at the start of each step, drifts by a little at every bounce)."""
-    for a in prange(pos.shape[0]):
-        if frozen[a]:
-            continue
-        g_old = _gamma_at(pos_old[a], h[a], tank, boxes, planes, tab)
-        if g_old == 1.0:
-            same = True
-            for k in range(3):
-                if pos_old[a, k] != pos[a, k]:
-                    same = False
-            if same:
-                continue
-        rho[a] *= g_old / _gamma_at(pos[a], h[a], tank, boxes, planes, tab)
-
-
 class WallGeometry:
     """The walls as the integrals need them: the tank box, the obstacles clipped to it, extra planes."""
 
@@ -625,6 +573,3 @@ class WallGeometry:
         wall_fields(pos, h, self.tank, self.boxes, self.planes, tab, np.asarray(gravity, dtype=float),
                     gamma, grad, hydro)
 
-    def rescale_density(self, pos_old, pos, h, tab: WallTables, frozen, rho) -> None:
-        """rho *= gamma(pos_old) / gamma(pos) (see :func:`rescale_density_for_motion`)."""
-        rescale_density_for_motion(pos_old, pos, h, self.tank, self.boxes, self.planes, tab, frozen, rho)
