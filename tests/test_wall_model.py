@@ -22,7 +22,7 @@ import pytest
 
 from rbcsph.case_files import load_case
 from rbcsph.config import with_spacing
-from rbcsph.equations import STANDARD_SYMMETRIC, RateParams, compute_rates
+from rbcsph.equations import STANDARD_SYMMETRIC, WALL_CONTINUITY, RateParams, compute_rates
 from rbcsph.kernels import KERNELS
 from rbcsph.neighbours import VerletList
 from rbcsph.simulation import Simulation, _settling_walls
@@ -116,7 +116,8 @@ def test_hydrostatic_pressure_balances_gravity_near_walls(name):
 
 def test_rigid_motion_into_a_wall_compresses():
     """v uniform towards the floor: no relative motion, so only the wall term changes the density:
-    drho/dt = -rho v . grad gamma / gamma > 0 near the floor, 0 far from it."""
+    drho/dt = -2 rho v . grad gamma / gamma > 0 near the floor (the energy-consistent factor 2 of
+    rbcsph.equations.WALL_CONTINUITY), 0 far from it."""
     name = "cubic"
     pos, h, _, (gamma, grad, _) = corner_lattice(name)
     n = len(pos)
@@ -127,7 +128,7 @@ def test_rigid_motion_into_a_wall_compresses():
     _, drho_cut, _ = accelerations(name, np.zeros(n), rho, wall_bi=False, vel=vel)
     sel = probe_sets(pos, name)["plane"]
     np.testing.assert_allclose(drho_cut[sel], 0.0, atol=1e-9)
-    expected = -RHO0 * (vel[sel, 2] * grad[sel, 2]) / gamma[sel]
+    expected = -WALL_CONTINUITY * RHO0 * (vel[sel, 2] * grad[sel, 2]) / gamma[sel]
     np.testing.assert_allclose(drho_bi[sel], expected, rtol=1e-2)
     assert np.all(drho_bi[sel] > 0.0)
 

@@ -36,8 +36,9 @@ Walls, ``solver.wall_model = "boundary-integral"`` (Kulasegaram et al. 2004; Fer
 :math:`\gamma_a` the fraction of the kernel inside the fluid and :math:`\nabla\gamma_a` its gradient, both
 from the analytic walls (:mod:`rbcsph.wall_integrals`):
     :math:`\dot\rho_a = \frac{1}{\gamma_a}\left(\sum_b m_b\,\mathbf{v}_{ab}\cdot\nabla W_{ab}
-    - \rho_a\,\mathbf{v}_a\cdot\nabla\gamma_a\right)` (from :math:`d(\gamma_a\rho_a)/dt = \sum_b m_b
-    \mathbf{v}_{ab}\cdot\nabla W_{ab}`, walls at rest), and the momentum sums divided by
+    - 2\rho_a\,\mathbf{v}_a\cdot\nabla\gamma_a\right)` (walls at rest; the factor 2, WALL_CONTINUITY,
+    makes the wall term the work-conjugate of the wall pressure force below, where the kinematic
+    :math:`d(\gamma_a\rho_a)/dt = \sum_b m_b \mathbf{v}_{ab}\cdot\nabla W_{ab}` gives 1), and the momentum sums divided by
     :math:`\gamma_a` after the wall pressure term
     :math:`+\sum_w \frac{P_a + P_w}{\rho_a}\nabla\gamma_{a,w}` (symmetric forms;
     :math:`\frac{P_w - P_a}{\rho_a}` in the difference forms) is added, with the wall pressure
@@ -81,6 +82,13 @@ MOMENTUM = 2
 NO_CACHE = 0
 STORE = 1
 REUSE = 2
+
+#: factor of the continuity wall term -rho_a v_a . grad gamma_a / gamma_a of the boundary-integral model:
+#: 2 makes it the work-conjugate of the wall pressure force 2 P_a/rho_a grad gamma_a/gamma_a, so that a
+#: particle moving along grad gamma exchanges with the wall no energy (the kinematic form d(gamma rho)/dt,
+#: factor 1, gains (P/rho) v.grad gamma/gamma per unit mass and time and was seen to drive a growing
+#: oscillation at the tank's edges and corners at 5.7 mm; docs/formulation.md)
+WALL_CONTINUITY = 2.0
 
 # columns of the per-particle terms (see particle_terms)
 P_OVER_RHO2 = 0   # P / rho^2 [m^2/s^2]
@@ -330,9 +338,9 @@ def rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, 
         if prm.wall_bi:
             inv_gamma = 1.0 / gamma[a]
             if mode != MOMENTUM:
-                # wall term of the continuity equation: d(gamma rho)/dt = sum_b m_b v_ab . gradW_ab with
-                # d gamma/dt = v_a . grad gamma_a (walls at rest)
-                sdrho = (sdrho - rhoa * (vxa * grad_gamma[a, 0] + vya * grad_gamma[a, 1]
+                # wall term of the continuity equation, in the energy-consistent form
+                # -WALL_CONTINUITY rho_a v_a . grad gamma_a (see the module docstring)
+                sdrho = (sdrho - WALL_CONTINUITY * rhoa * (vxa * grad_gamma[a, 0] + vya * grad_gamma[a, 1]
                                          + vza * grad_gamma[a, 2])) * inv_gamma
         if mode != MOMENTUM:
             drho[a] = sdrho
