@@ -51,6 +51,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from rbcsph.geometry import box_distance, make_planes, plane_distance
 from rbcsph.jit import njit, pnjit, prange
 from rbcsph.kernels import CUBIC, QUINTIC, WENDLAND_C2, kernel_shape, kernel_sigma
 
@@ -341,59 +342,53 @@ def tail_face(tab, t, count, e1, e2):
 # Intervals as sums of tails; boxes as sums of orthants
 # --------------------------------------------------------------------------------------------------
 @njit(inline="always")
-def _interval_terms(lo, hi, kappa, coef, dist):
-    """1_{lo < u < hi} restricted to |u| < kappa, as sum_i coef[i] x (1 if dist[i] < 0 else 1_{u > dist[i]})
-    with at most three terms ("whole line" has dist = -1); returns the count."""
-    n = 0
+def _interval_terms(lo, hi, kappa):
+    """1_{lo < u < hi} restricted to |u| < kappa as sum_i coef[i] x (1 if dist[i] < 0 else 1_{u > dist[i]}):
+    the tuples ``(coef, dist)`` of the three terms (from lo, from hi, the whole line; coef 0: no term).
+    Scalars only, so that the per-particle loops allocate nothing."""
     whole = 0.0
-    # + 1_{u > lo}
-    if lo <= -kappa:
+    c_lo = 0.0
+    d_lo = -1.0
+    if lo <= -kappa:        # + 1_{u > lo}
         whole += 1.0
     elif lo < 0.0:
         whole += 1.0
-        coef[n] = -1.0
-        dist[n] = -lo
-        n += 1
+        c_lo = -1.0
+        d_lo = -lo
     elif lo < kappa:
-        coef[n] = 1.0
-        dist[n] = lo
-        n += 1
-    # - 1_{u > hi}
-    if hi <= -kappa:
+        c_lo = 1.0
+        d_lo = lo
+    c_hi = 0.0
+    d_hi = -1.0
+    if hi <= -kappa:        # - 1_{u > hi}
         whole -= 1.0
     elif hi < 0.0:
         whole -= 1.0
-        coef[n] = 1.0
-        dist[n] = -hi
-        n += 1
+        c_hi = 1.0
+        d_hi = -hi
     elif hi < kappa:
-        coef[n] = -1.0
-        dist[n] = hi
-        n += 1
-    if whole != 0.0:
-        coef[n] = whole
-        dist[n] = -1.0
-        n += 1
-    return n
+        c_hi = -1.0
+        d_hi = hi
+    return (c_lo, c_hi, whole), (d_lo, d_hi, -1.0)
 
 
 @njit
 def box_integral(tab, lo0, lo1, lo2, hi0, hi1, hi2):
     """Integral of W over the box [lo, hi] given relative to the particle, in units of h (lo < hi)."""
     kappa = tab.kappa
-    c0 = np.empty(3)
-    d0 = np.empty(3)
-    c1 = np.empty(3)
-    d1 = np.empty(3)
-    c2 = np.empty(3)
-    d2 = np.empty(3)
-    n0 = _interval_terms(lo0, hi0, kappa, c0, d0)
-    n1 = _interval_terms(lo1, hi1, kappa, c1, d1)
-    n2 = _interval_terms(lo2, hi2, kappa, c2, d2)
+    c0, d0 = _interval_terms(lo0, hi0, kappa)
+    c1, d1 = _interval_terms(lo1, hi1, kappa)
+    c2, d2 = _interval_terms(lo2, hi2, kappa)
     total = 0.0
-    for i in range(n0):
-        for j in range(n1):
-            for k in range(n2):
+    for i in range(3):
+        if c0[i] == 0.0:
+            continue
+        for j in range(3):
+            if c1[j] == 0.0:
+                continue
+            for k in range(3):
+                if c2[k] == 0.0:
+                    continue
                 coef = c0[i] * c1[j] * c2[k]
                 count = 0
                 t0 = t1 = t2 = 0.0
@@ -417,15 +412,15 @@ def rectangle_integral(tab, t, lo1, lo2, hi1, hi2):
     at = abs(t)
     if at >= kappa:
         return 0.0
-    c1 = np.empty(3)
-    d1 = np.empty(3)
-    c2 = np.empty(3)
-    d2 = np.empty(3)
-    n1 = _interval_terms(lo1, hi1, kappa, c1, d1)
-    n2 = _interval_terms(lo2, hi2, kappa, c2, d2)
+    c1, d1 = _interval_terms(lo1, hi1, kappa)
+    c2, d2 = _interval_terms(lo2, hi2, kappa)
     total = 0.0
-    for j in range(n1):
-        for k in range(n2):
+    for j in range(3):
+        if c1[j] == 0.0:
+            continue
+        for k in range(3):
+            if c2[k] == 0.0:
+                continue
             coef = c1[j] * c2[k]
             count = 0
             e1 = e2 = 0.0
@@ -449,10 +444,10 @@ def _clamp(x, lo, hi):
 
 
 @njit
-def _box_faces(tab, x, inv_h, lo, hi, sign, gvec, out):
-    """Add sign x (grad of the integral of W over the box [lo, hi]) [1/m] to out[0:3] and the hydrostatic
-    moment sum_faces g.(x_f - x) grad_f [m/s^2 . 1/m ... see wall_fields] to out[3:6]; x_f is the point of
-    the face nearest to x (the wall point where the wall pressure is taken)."""
+def _box_faces(tab, x, inv_h, lo, hi, sign, gvec, grad, hydro):
+    """Add sign x (grad of the integral of W over the box [lo, hi]) [1/m] to ``grad`` (3,) and the
+    hydrostatic moment sum_faces g.(x_f - x) grad_f [1/s^2] to ``hydro`` (3,); x_f is the point of the face
+    nearest to x (the wall point where the wall pressure is taken)."""
     rl0 = (lo[0] - x[0]) * inv_h
     rl1 = (lo[1] - x[1]) * inv_h
     rl2 = (lo[2] - x[2]) * inv_h
@@ -478,8 +473,8 @@ def _box_faces(tab, x, inv_h, lo, hi, sign, gvec, out):
                 side += gvec[j] * (_clamp(x[j], lo[j], hi[j]) - x[j])
         g_lo = sign * f_lo * inv_h
         g_hi = -sign * f_hi * inv_h
-        out[k] += g_lo + g_hi
-        out[3 + k] += g_lo * (gvec[k] * (lo[k] - x[k]) + side) + g_hi * (gvec[k] * (hi[k] - x[k]) + side)
+        grad[k] += g_lo + g_hi
+        hydro[k] += g_lo * (gvec[k] * (lo[k] - x[k]) + side) + g_hi * (gvec[k] * (hi[k] - x[k]) + side)
 
 
 @pnjit
@@ -499,7 +494,11 @@ def wall_fields(pos, h, tank, boxes, planes, tab, gvec, gamma, grad, hydro):
         x = pos[a]
         inv_h = 1.0 / h[a]
         reach = kappa * h[a]
-        out = np.zeros(6)
+        ga = grad[a]    # row views: no allocation in the loop
+        ha = hydro[a]
+        for k in range(3):
+            ga[k] = 0.0
+            ha[k] = 0.0
         g = 1.0
         near = False
         for k in range(3):
@@ -508,22 +507,17 @@ def wall_fields(pos, h, tank, boxes, planes, tab, gvec, gamma, grad, hydro):
         if near:
             g = box_integral(tab, (lo_t[0] - x[0]) * inv_h, (lo_t[1] - x[1]) * inv_h, (lo_t[2] - x[2]) * inv_h,
                              (hi_t[0] - x[0]) * inv_h, (hi_t[1] - x[1]) * inv_h, (hi_t[2] - x[2]) * inv_h)
-            _box_faces(tab, x, inv_h, lo_t, hi_t, 1.0, gvec, out)
+            _box_faces(tab, x, inv_h, lo_t, hi_t, 1.0, gvec, ga, ha)
         for j in range(boxes.shape[0]):
             lo = boxes[j, 0:3]
             hi = boxes[j, 3:6]
-            s = 0.0
-            for k in range(3):
-                e = max(lo[k] - x[k], x[k] - hi[k], 0.0)
-                s += e * e
-            if s >= reach * reach:
+            if box_distance(x[0], x[1], x[2], boxes, j) >= reach:
                 continue
             g -= box_integral(tab, (lo[0] - x[0]) * inv_h, (lo[1] - x[1]) * inv_h, (lo[2] - x[2]) * inv_h,
                               (hi[0] - x[0]) * inv_h, (hi[1] - x[1]) * inv_h, (hi[2] - x[2]) * inv_h)
-            _box_faces(tab, x, inv_h, lo, hi, -1.0, gvec, out)
+            _box_faces(tab, x, inv_h, lo, hi, -1.0, gvec, ga, ha)
         for j in range(planes.shape[0]):
-            d = ((x[0] - planes[j, 0]) * planes[j, 3] + (x[1] - planes[j, 1]) * planes[j, 4]
-                 + (x[2] - planes[j, 2]) * planes[j, 5])
+            d = plane_distance(x[0], x[1], x[2], planes, j)
             if d >= reach:
                 continue
             q = max(d, 0.0) * inv_h
@@ -531,12 +525,9 @@ def wall_fields(pos, h, tank, boxes, planes, tab, gvec, gamma, grad, hydro):
             gn = _lookup_1d(tab.g1, kappa, q) * inv_h
             lever = -d * (gvec[0] * planes[j, 3] + gvec[1] * planes[j, 4] + gvec[2] * planes[j, 5])
             for k in range(3):
-                out[k] += gn * planes[j, 3 + k]
-                out[3 + k] += gn * planes[j, 3 + k] * lever
+                ga[k] += gn * planes[j, 3 + k]
+                ha[k] += gn * planes[j, 3 + k] * lever
         gamma[a] = g
-        for k in range(3):
-            grad[a, k] = out[k]
-            hydro[a, k] = out[3 + k]
 
 
 class WallGeometry:
@@ -563,9 +554,7 @@ class WallGeometry:
         _, boxes = wall_arrays(case)
         extra = np.zeros((0, 6))
         if case.planes:
-            from rbcsph import walls
-
-            extra = walls.make_planes([p.point for p in case.planes], [p.normal for p in case.planes])
+            extra = make_planes([p.point for p in case.planes], [p.normal for p in case.planes])
         return cls(lo, lo + np.asarray(t.size, dtype=float), t.open_top, boxes, extra)
 
     def fields(self, pos, h, tab: WallTables, gravity, gamma, grad, hydro) -> None:
