@@ -234,3 +234,42 @@ def test_pressure_figures_write_pngs_also_for_a_zero_modified_field(tmp_path):
     assert_png(plot_pressure_fields(pos, p_h, 0.01 * p_h - 20.0, tmp_path / "fields1.png"))
     assert_png(plot_pressure_vs_depth(pos[:, 2], p_h + 3.0, H, RHO0, G, tmp_path / "depth.png",
                                       label="synthetic"))
+
+
+# --------------------------------------------------------------------------------------------------
+# Probe statistics (rbcsph.analysis.probes)
+# --------------------------------------------------------------------------------------------------
+def test_moving_average_of_a_line_is_the_line_away_from_the_ends():
+    from rbcsph.analysis.probes import moving_average
+
+    t = np.arange(0, 0.1, 1e-4)
+    line = 3.0 + 20.0 * t
+    smooth = moving_average(t, line, 0.005)
+    inner = (t > 0.003) & (t < 0.097)
+    assert np.allclose(smooth[inner], line[inner], atol=1e-12)
+
+
+def test_probe_noise_is_the_rms_of_a_fast_oscillation_and_ignores_a_slow_one():
+    """A 2 kHz sine of amplitude A has RMS A/sqrt(2) about a 5 ms average (10 periods); a 2 Hz one passes."""
+    from rbcsph.analysis.probes import probe_statistics
+
+    t = np.arange(0, 0.6, 1e-4)
+    slow = 500.0 * np.sin(2 * np.pi * 2.0 * t)
+    fast = 40.0 * np.sin(2 * np.pi * 2000.0 * t)
+    values = np.where(t < 0.1, np.nan, slow + fast)                   # dry for the first 0.1 s
+    stats = probe_statistics(t, values, scale=1000.0)
+    assert stats["wet_from_s"] == pytest.approx(0.1, abs=1.5e-4)
+    assert stats["noise_rms"] == pytest.approx(40.0 / np.sqrt(2), rel=0.03)
+    assert stats["noise_rms_over_scale"] == pytest.approx(stats["noise_rms"] / 1000.0)
+    assert stats["lowest"] == pytest.approx(np.nanmin(values)) and stats["lowest_over_scale"] < -0.5
+    assert probe_statistics(t, slow)["noise_rms"] < 0.01 * 40.0
+
+
+def test_probe_statistics_of_a_dry_probe_and_of_a_coarse_series():
+    from rbcsph.analysis.probes import probe_statistics
+
+    t = np.arange(0, 0.1, 1e-4)
+    dry = probe_statistics(t, np.full_like(t, np.nan))
+    assert dry["wet_from_s"] is None and np.isnan(dry["noise_rms"]) and dry["samples_wet"] == 0
+    with pytest.raises(ValueError, match="too coarse"):
+        probe_statistics(np.arange(0, 0.6, 0.005), np.zeros(120))

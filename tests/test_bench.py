@@ -24,3 +24,22 @@ def test_bench_reports_every_field(tmp_path):
     assert 0.0 < sum(r["phase_share"].values()) <= 1.0 + 1e-9
     assert r["neighbour_build_median_s"] > 0.0 and r["peak_memory_MB"] > 0.0
     assert data["cold_start_s"] is None
+
+
+def test_bench_holds_both_wall_models_and_their_ratio(tmp_path):
+    out = tmp_path / "bench.json"
+    result = CliRunner().invoke(app, ["bench", "--sizes", "600", "--steps", "2", "--warmup", "1", "--threads", "1",
+                                      "--no-cold", "--wall-model", "collisions", "--wall-model",
+                                      "boundary-integral", "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    data = json.loads(out.read_text())
+    assert [r["wall_model"] for r in data["results"]] == ["collisions", "boundary-integral"]
+    (q,) = data["wall_model_ratios"]
+    coll, bi = data["results"]
+    assert q["ratio"] == bi["step_median_s"] / coll["step_median_s"]
+    assert "boundary-integral / collisions" in result.output
+
+
+def test_bench_refuses_an_unknown_wall_model():
+    result = CliRunner().invoke(app, ["bench", "--sizes", "600", "--wall-model", "ghosts"])
+    assert result.exit_code == 2 and "choose from collisions, boundary-integral" in result.output

@@ -10,6 +10,9 @@ Theory checked:
 - on the floor the support is half empty: Shepard's rule reads the linear field at the kernel-weighted mean
   height z_bar of the particles in reach, P = rho0 g (H - z_bar) (to round-off), i.e. 0.59 dx above the
   floor with the cubic spline: 6 % below rho0 g H at 10 particles over the depth;
+- the hydrostatic rule (each particle's pressure carried to the point by its weight, the default of
+  probes.pressure_rule) reads still water exactly everywhere, the floor, an edge and a corner included;
+  the sampler passes the case's gravity and densities only with that rule;
 - no particle within the support: NaN (dry);
 - a gauge over still water reads the depth D exactly (top centre + dx/2); a droplet above a gap of more
   than 2 dx is not water; a gauge over an obstacle starts from the obstacle's top;
@@ -26,6 +29,7 @@ import pytest
 
 from rbcsph.case_files import load_case
 from rbcsph.config import Case, FluidBlock, Solver, Tank, with_spacing
+from rbcsph.config import PressureProbe as PressurePoint
 from rbcsph.io import read_timeseries
 from rbcsph.probes import ProbeSampler, floor_under, gauge_height, pressure_at
 from rbcsph.runner import run_case
@@ -77,6 +81,44 @@ def test_pressure_on_the_floor_is_read_at_the_weighted_mean_height(still):
     assert p_floor == pytest.approx(RHO0 * G * (H - z_bar), rel=1e-9)
     assert 0.55 * DX < z_bar < 0.65 * DX
     assert p_floor == pytest.approx(RHO0 * G * H, rel=0.07)
+
+
+def hydrostatic_probe(still, point, gravity=(0.0, 0.0, -G)):
+    _, f, volume, _ = still
+    return pressure_at(point, f["position"], f["pressure"], volume, f["smoothing_length"], "cubic",
+                       density=f["density"], gravity=np.array(gravity))
+
+
+@pytest.mark.parametrize("point", [(0.5, 0.5, 0.0), (0.0, 0.5, 0.0), (0.0, 0.0, 0.0), (0.5, 0.5, 0.5),
+                                   (1.0, 0.3, 0.25), (0.31, 0.77, 0.03)])
+def test_hydrostatic_rule_reads_still_water_exactly_on_the_floor_edges_and_corners(still, point):
+    """The lattice holds P = rho0 g (H - z) while a particle is carried by its own weight rho_b g, and rho_b
+    exceeds rho0 by P/(gamma B) (Tait), below 3e-4 here: the reading is exact to that."""
+    expected = RHO0 * G * (still[3] - point[2])
+    assert hydrostatic_probe(still, point) == pytest.approx(expected, rel=4e-4)
+
+
+def test_hydrostatic_rule_uses_the_gravity_it_is_given(still):
+    """Gravity zero: the plain Shepard reading; gravity doubled: the carried part doubles."""
+    floor = (0.5, 0.5, 0.0)
+    plain = probe(still, floor)
+    assert hydrostatic_probe(still, floor, (0.0, 0.0, 0.0)) == pytest.approx(plain, rel=1e-12)
+    carried = hydrostatic_probe(still, floor) - plain
+    assert carried > 0.05 * RHO0 * G * still[3]                      # the 0.59 dx the plain rule misses
+    assert hydrostatic_probe(still, floor, (0.0, 0.0, -2 * G)) - plain == pytest.approx(2 * carried, rel=1e-9)
+    with pytest.raises(ValueError, match="both density and gravity"):
+        _, f, volume, _ = still
+        pressure_at(floor, f["position"], f["pressure"], volume, f["smoothing_length"], density=f["density"])
+
+
+@pytest.mark.parametrize("rule", ["hydrostatic", "shepard"])
+def test_sampler_applies_the_case_rule(still, rule):
+    sim = still[0]
+    case = sim.case.model_copy(update={"probes": sim.case.probes.model_copy(update={
+        "pressure_rule": rule, "pressure": (PressurePoint(name="floor", point=(0.5, 0.5, 0.0)),)})})
+    reading = ProbeSampler(case).sample(sim)["floor"]
+    expected = hydrostatic_probe(still, (0.5, 0.5, 0.0)) if rule == "hydrostatic" else probe(still, (0.5, 0.5, 0.0))
+    assert reading == pytest.approx(expected, rel=1e-12)
 
 
 def test_constant_field_is_exact_on_a_wall(still):
@@ -165,7 +207,7 @@ def test_sampler_gives_the_pressure_probes_the_planes(monkeypatch):
 
     seen = {}
 
-    def spy(point, pos, pressure, volume, h, kernel="cubic", boxes=None, planes=None):
+    def spy(point, pos, pressure, volume, h, kernel="cubic", boxes=None, planes=None, density=None, gravity=None):
         seen["planes"], seen["boxes"] = planes, boxes
         return 0.0
 

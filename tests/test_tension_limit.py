@@ -80,6 +80,19 @@ def test_derived_floor():
     assert derived_constants(droplet_case(3, 100.0)).rho_min == 0.0
 
 
+def test_off_unsets_the_limit_from_a_case_that_sets_it():
+    """``--set solver.tension_limit=off`` gives a case without a limit (TOML has no null); any other string is
+    refused with a message that names the key and the choice."""
+    from rbcsph.case_files import load_case
+    from rbcsph.errors import InputError
+
+    assert load_case("dam-break-modern").solver.tension_limit == 1.0
+    assert load_case("dam-break-modern", ["solver.tension_limit=off"]).solver.tension_limit is None
+    assert Solver(tension_limit="off") == Solver()
+    with pytest.raises(InputError, match=r'solver.tension_limit: must be a number or "off"'):
+        load_case("dam-break-modern", ["solver.tension_limit=none"])
+
+
 def test_hold_at_tension_limit():
     rho = np.array([980.0, 980.0, 995.0, 995.0])
     drho = np.array([-5.0, 5.0, -5.0, 5.0])

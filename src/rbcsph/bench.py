@@ -3,8 +3,9 @@
 Each measurement runs in a fresh subprocess, so that its peak memory (``ru_maxrss``) and its start-up are
 its own:
 
-- the built-in dam break (the paper's settings as shipped: kernel correction off, see
-  docs/formulation.md) at a spacing chosen to give about N particles
+- the built-in dam break (its settings as shipped: kernel correction off, see docs/formulation.md; the
+  wall model as shipped unless ``wall_model`` names one, "collisions" or "boundary-integral", and then
+  with the tension limit the built-in case sets for that model) at a spacing chosen to give about N particles
   (N = 32,000 at the paper's 5.7 mm), dt = min(1e-4 s, 0.8 x the stability limit);
 - ``warmup`` steps, then ``steps`` timed steps: median, min and max time per step, particle-steps per
   second, and the share of the phases (neighbour search, neighbour loops, walls, other); then the time
@@ -37,7 +38,13 @@ def spacing_for(n: int) -> float:
     return 0.114 / per_unit
 
 
-def _worker(n: int, steps: int, warmup: int, threads: int | None) -> dict:
+#: The overrides that select a wall model on the built-in dam break (the boundary-integral model is run
+#: with the tension limit, as the built-in case sets it; the collisions as the paper, without).
+WALL_MODEL_OVERRIDES = {"collisions": ["solver.wall_model=collisions", "solver.tension_limit=off"],
+                        "boundary-integral": ["solver.wall_model=boundary-integral", "solver.tension_limit=1.0"]}
+
+
+def _worker(n: int, steps: int, warmup: int, threads: int | None, wall_model: str | None = None) -> dict:
     t_proc = time.perf_counter()
     import resource
 
@@ -55,7 +62,7 @@ def _worker(n: int, steps: int, warmup: int, threads: int | None) -> dict:
     del tiny
     baseline_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     dx = spacing_for(n)
-    case = with_spacing(load_case("dam-break"), dx)
+    case = with_spacing(load_case("dam-break", WALL_MODEL_OVERRIDES.get(wall_model, [])), dx)
     limit = derived_constants(case).dt_limit
     dt = min(1e-4, 0.8 * limit)
     case = case.model_copy(update={"solver": case.solver.model_copy(update={"dt": dt})})
@@ -83,7 +90,7 @@ def _worker(n: int, steps: int, warmup: int, threads: int | None) -> dict:
     total = sum(times)
     share = {k: (after[k] - before[k]) / total for k in after}
     med = statistics.median(times)
-    return {"particles": sim.state.n, "spacing_m": dx, "dt_s": dt, "threads": used, "steps": steps,
+    return {"particles": sim.state.n, "wall_model": case.solver.wall_model, "spacing_m": dx, "dt_s": dt, "threads": used, "steps": steps,
             "step_median_s": med, "step_min_s": min(times), "step_max_s": max(times),
             "particle_steps_per_s": sim.state.n / med, "phase_share": share,
             "neighbour_builds": sim.neighbours.n_builds - builds0 - len(builds),
@@ -94,16 +101,31 @@ def _worker(n: int, steps: int, warmup: int, threads: int | None) -> dict:
             "startup_to_first_step_s": startup}
 
 
-def run_worker(n: int, steps: int, warmup: int, threads: int | None, cache_dir: str | None = None) -> dict:
+def run_worker(n: int, steps: int, warmup: int, threads: int | None, cache_dir: str | None = None,
+               wall_model: str | None = None) -> dict:
     """Run :func:`_worker` in a subprocess and return its result."""
+    if wall_model is not None and wall_model not in WALL_MODEL_OVERRIDES:
+        raise ValueError(f"wall model {wall_model!r}: choose from {', '.join(WALL_MODEL_OVERRIDES)}")
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir
-    args = json.dumps({"n": n, "steps": steps, "warmup": warmup, "threads": threads})
+    args = json.dumps({"n": n, "steps": steps, "warmup": warmup, "threads": threads, "wall_model": wall_model})
     out = subprocess.run([sys.executable, "-m", "rbcsph.bench", args], env=env, capture_output=True, text=True)
     if out.returncode != 0:
         raise RuntimeError(f"benchmark worker failed for n = {n}:\n{out.stderr[-2000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def wall_model_ratios(results: list[dict]) -> list[dict]:
+    """For each (particles, threads) measured with both wall models: the ratio of the median step times,
+    boundary-integral over collisions."""
+    by = {(r["particles"], r["threads"], r["wall_model"]): r for r in results}
+    out = []
+    for (n, t, model), r in by.items():
+        other = by.get((n, t, "collisions"))
+        if model == "boundary-integral" and other is not None:
+            out.append({"particles": n, "threads": t, "ratio": r["step_median_s"] / other["step_median_s"]})
+    return out
 
 
 def cold_start(threads: int | None) -> float:
@@ -114,4 +136,4 @@ def cold_start(threads: int | None) -> float:
 
 if __name__ == "__main__":
     a = json.loads(sys.argv[1])
-    print(json.dumps(_worker(a["n"], a["steps"], a["warmup"], a["threads"])))
+    print(json.dumps(_worker(a["n"], a["steps"], a["warmup"], a["threads"], a.get("wall_model"))))

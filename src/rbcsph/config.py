@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal, Optional, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, Strict, model_validator
+from pydantic import BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
 
 _T = TypeVar("_T")
 #: An array: a TOML array (a list) or a tuple, of strictly typed items (``Strict(False)`` applies to the
@@ -147,8 +147,8 @@ class Solver(_Frozen):
     tension_limit: Optional[float] = Field(
         None, ge=0, description="largest tension (negative gauge pressure) the fluid carries, in units of "
         "rho0 U^2 (U = sqrt(2 g H), H the fluid height): P >= -tension_limit rho0 U^2, and a particle at that "
-        "limit is not stretched further (the fluid separates: its density stops falling). Unset: no limit "
-        "(the paper). Beyond about rho0 U^2 a tension is not made by the flow but by particles that lost "
+        "limit is not stretched further (the fluid separates: its density stops falling). Unset or \"off\": "
+        "no limit (the paper). Beyond about rho0 U^2 a tension is not made by the flow but by particles that lost "
         "their neighbours, and droplets then collapse and blow up; 1 is argued in docs/formulation.md")
     cr: float = Field(1.0, ge=0, le=1, description="coefficient of restitution CR at the walls")
     cf: float = Field(0.0, ge=0, le=1, description="coefficient of friction CF at the walls")
@@ -199,6 +199,17 @@ class Solver(_Frozen):
                              "wall_model = 'boundary-integral' (the wall integrals already complete the cut "
                              "support); set kernel_correction = 'off'")
         return self
+
+    @field_validator("tension_limit", mode="before")
+    @classmethod
+    def _tension_limit_off(cls, value):
+        """``"off"`` is the unset value: a case that sets a limit can be run without one by
+        ``--set solver.tension_limit=off`` (TOML has no null)."""
+        if isinstance(value, str):
+            if value != "off":
+                raise ValueError(f'must be a number or "off" (no limit), not the string {value!r}')
+            return None
+        return value
 
     @model_validator(mode="before")
     @classmethod
@@ -260,6 +271,12 @@ class Probes(_Frozen):
     every: float = Field(0.005, gt=0, description="sampling interval [s]")
     gauges: Array[GaugeProbe] = Field((), description="water-height gauges")
     pressure: Array[PressureProbe] = Field((), description="pressure probes")
+    pressure_rule: Literal["hydrostatic", "shepard"] = Field(
+        "hydrostatic", description="how a pressure probe reads the particles: 'hydrostatic' (each particle's "
+        "pressure carried to the probe point by its own weight, P_b + rho_b g.(x - x_b), then Shepard-averaged: "
+        "exact for a fluid at rest at any point, on a wall too, where the particles in reach lie on one side; "
+        "the wall pressure of wall_model = 'boundary-integral') or 'shepard' (the plain Shepard average of P_b, "
+        "which on a wall reads the field about 0.6 spacings inside the fluid); rbcsph.probes")
 
 
 class Case(_Frozen):

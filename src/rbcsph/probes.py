@@ -18,24 +18,30 @@ step), so it uses plain NumPy over all particles (one pass per probe) and a smal
    (dry gauge). For the lattice of a still block of depth D this gives D exactly.
 
 **Pressure probe** at a point (inside the fluid, or on a tank wall or an obstacle face)
-(:func:`pressure_at`): the SPH interpolation of the particles' gauge pressure with Shepard normalisation,
+(:func:`pressure_at`): a Shepard-normalised SPH interpolation of the particles' gauge pressure, each
+particle's pressure first carried to the probe point by its own weight (``probes.pressure_rule =
+"hydrostatic"``, the default),
 
-.. math:: P(\mathbf{x}) = \frac{\sum_b (m_b/\rho_b)\, P_b\, W(\mathbf{x} - \mathbf{x}_b, h_b)}
-                              {\sum_b (m_b/\rho_b)\, W(\mathbf{x} - \mathbf{x}_b, h_b)}
+.. math:: P(\mathbf{x}) = \frac{\sum_b (m_b/\rho_b)\, \left[P_b + \rho_b\, \mathbf{g}\cdot(\mathbf{x} - \mathbf{x}_b)\right]
+                              W(\mathbf{x} - \mathbf{x}_b, h_b)}{\sum_b (m_b/\rho_b)\, W(\mathbf{x} - \mathbf{x}_b, h_b)}
 
-with the run's kernel and each particle's own smoothing length. On a wall half the support is empty (there
-are no wall particles in this method); the normalisation makes a constant field exact there, and a linear
-field is read exactly, but at the kernel-weighted mean position of the particles in reach, which on a wall
-lies inside the fluid: measured on the still-water lattice with h = 1.2 dx, 0.59 dx from the floor with the
-cubic spline, 0.57 dx with Wendland C2, 0.70 dx with the quintic. A hydrostatic floor reading is therefore
-low by ``rho0 g`` times that distance: 6 % of ``rho0 g H`` with 10 particles over the depth H, 1.5 % with 40
-(the paper's dam break). Inside the fluid, away from walls and the free surface, the lattice reading is
-hydrostatic to 1e-4. Particles hidden from the point by a wall (more than 1e-9 of the segment from the
-point to the particle runs through a solid: the inside of a box obstacle or the far side of a plane, tank
-walls included; :func:`rbcsph.geometry.segment_blocked`) are left out, so a probe on one face of a thin
-obstacle does not read the water behind it, and a probe put behind a plane (inside the solid) reads nothing
-through it. **NaN** when no particle is within the support (dry). Pressures are the gauge pressure of
-:meth:`rbcsph.simulation.Simulation.fields` (``pressure``, Pa), so 0 at the free surface.
+with the run's kernel and each particle's own smoothing length. The carried value is the wall pressure of
+the boundary-integral wall model (``solver.wall_model``, :mod:`rbcsph.equations`): on a wall the support is
+half empty (there are no wall particles in this method) and the particles in reach all lie on the fluid
+side, so the plain average (``pressure_rule = "shepard"``, the bracket without the gravity term) reads a
+linear field exactly but at the kernel-weighted mean position of the particles in reach, inside the fluid:
+measured on the still-water lattice with h = 1.2 dx, 0.59 dx from the floor with the cubic spline, 0.57 dx
+with Wendland C2, 0.70 dx with the quintic, so a hydrostatic floor reading is low by ``rho0 g`` times that
+distance (6 % of ``rho0 g H`` with 10 particles over the depth H, 1.5 % with 40). Carried by its weight each
+particle brings the hydrostatic part of the field with it, and a fluid at rest is read exactly at any point;
+what the carrying does not know is the dynamic part of the gradient (an impact), which both rules read at the
+particles' mean position. Both rules make a constant field exact. Particles hidden from the point by a wall
+(more than 1e-9 of the segment from the point to the particle runs through a solid: the inside of a box
+obstacle or the far side of a plane, tank walls included; :func:`rbcsph.geometry.segment_blocked`) are left
+out, so a probe on one face of a thin obstacle does not read the water behind it, and a probe put behind a
+plane (inside the solid) reads nothing through it. **NaN** when no particle is within the support (dry).
+Pressures are the gauge pressure of :meth:`rbcsph.simulation.Simulation.fields` (``pressure``, Pa), so 0 at
+the free surface.
 
 :class:`ProbeSampler` samples every probe of a case into one row: ``t`` then one column per probe, named by
 the probe's ``name``, in the order gauges then pressure probes of the case file.
@@ -138,27 +144,35 @@ def _visible(px, py, pz, pos, idx, planes, boxes):
 
 def pressure_at(point, pos: np.ndarray, pressure: np.ndarray, volume: np.ndarray, h: np.ndarray,
                 kernel: str = "cubic", boxes: np.ndarray | None = None,
-                planes: np.ndarray | None = None) -> float:
+                planes: np.ndarray | None = None, density: np.ndarray | None = None,
+                gravity=None) -> float:
     """Shepard-normalised SPH interpolation of ``pressure`` at ``point`` [Pa]; NaN if no particle is in reach.
 
     ``volume`` is m_b / rho_b per particle, ``h`` the smoothing lengths, ``kernel`` a name of
     :data:`rbcsph.kernels.KERNELS`; particles hidden from the point by a wall, one of ``boxes`` (rows
     ``[xmin, ymin, zmin, xmax, ymax, zmax]``) or ``planes`` (rows ``[px, py, pz, nx, ny, nz]``, unit normal
-    into the fluid), are left out (module docstring).
+    into the fluid), are left out. With ``density`` and ``gravity`` (m/s^2) given, each pressure is first
+    carried to the point by the particle's weight, P_b + rho_b g.(x - x_b) (the "hydrostatic" rule; without
+    them the plain "shepard" rule; module docstring).
     """
     info = kernel_info(kernel)
     point = np.asarray(point, dtype=float)
     pos = np.asarray(pos, dtype=float)
     if len(pos) == 0:
         return math.nan
+    if (density is None) != (gravity is None):
+        raise ValueError("pressure_at: give both density and gravity (the hydrostatic rule) or neither")
     reach = info.support * float(np.max(h))
     idx = np.flatnonzero(np.einsum("ij,ij->i", pos - point, pos - point) < reach * reach)
     boxes, planes = _rows(boxes), _rows(planes)
     if (len(boxes) or len(planes)) and len(idx):
         idx = _visible(float(point[0]), float(point[1]), float(point[2]), np.ascontiguousarray(pos),
                        idx.astype(np.int64), planes, boxes)
+    values = np.array(pressure, dtype=float)
+    if gravity is not None:
+        values[idx] += np.asarray(density, dtype=float)[idx] * ((point - pos[idx]) @ np.asarray(gravity, float))
     num, den = _shepard_sums(point[0], point[1], point[2], np.ascontiguousarray(pos),
-                             np.ascontiguousarray(volume, dtype=float), np.ascontiguousarray(pressure, dtype=float),
+                             np.ascontiguousarray(volume, dtype=float), values,
                              np.ascontiguousarray(h, dtype=float), idx.astype(np.int64), info.kid, info.support)
     return float(num / den) if den > 0.0 else math.nan
 
@@ -189,7 +203,8 @@ class ProbeSampler:
     def column_comments(self) -> list[str]:
         """Units and rules, for the comment lines of ``probes.csv``."""
         lines = ["t [s]; gauges: free-surface height above the tank floor [m], NaN if dry; pressure probes: "
-                 "gauge pressure [Pa], Shepard-interpolated, NaN if dry (rules in rbcsph.probes)"]
+                 f"gauge pressure [Pa], Shepard-interpolated ({self.case.probes.pressure_rule} rule), NaN if dry "
+                 "(rules in rbcsph.probes)"]
         lines += [f"{g.name}: gauge at x = {g.x:g}, y = {g.y:g} m" for g in self.gauges]
         lines += [f"{p.name}: pressure at ({', '.join(f'{v:g}' for v in p.point)}) m" for p in self.pressure_probes]
         return lines
@@ -207,7 +222,10 @@ class ProbeSampler:
             st = sim.state
             mass = st.mass[np.argsort(st.ids, kind="stable")]
             volume = mass / fields["density"]
+            hydrostatic = self.case.probes.pressure_rule == "hydrostatic"
+            density = fields["density"] if hydrostatic else None
+            gravity = np.asarray(self.case.physics.gravity, dtype=float) if hydrostatic else None
             for p in self.pressure_probes:
                 row[p.name] = pressure_at(p.point, pos, fields["pressure"], volume, fields["smoothing_length"],
-                                          self.case.solver.kernel, sim.boxes, sim.planes)
+                                          self.case.solver.kernel, sim.boxes, sim.planes, density, gravity)
         return row

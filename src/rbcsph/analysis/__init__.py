@@ -4,6 +4,8 @@
   Martin & Moyce (1952) reference tables, the comparison metrics and the dam-break figures.
 - :mod:`rbcsph.analysis.hydrostatic`: pressure errors of the still-water reservoir and the
   Fig. 10-like pressure figures.
+- :mod:`rbcsph.analysis.probes`: when a probe is wet, its lowest reading and its noise about a moving
+  average (the wall-pressure targets).
 - :mod:`rbcsph.analysis.budget`: the figure of a recorded force budget (:mod:`rbcsph.budget_recorder`).
 
 Pure NumPy/SciPy/matplotlib (object API, Agg): nothing here needs the solver.
@@ -25,8 +27,11 @@ from rbcsph.analysis.hydrostatic import (
     plot_pressure_vs_depth,
     pressure_errors,
 )
+from rbcsph.analysis.probes import moving_average, probe_statistics
 
 __all__ = [
+    "moving_average",
+    "probe_statistics",
     "column_height",
     "compare_with_experiment",
     "front_position",
