@@ -287,7 +287,8 @@ def test_artificial_pressure_follows_the_formulation():
     hydro = load_case("hydrostatic")
     assert hydro.solver.formulation == "modified" and not hydro.solver.artificial_pressure.enabled
     assert load_case("hydrostatic", ['solver.formulation="standard"']).solver.artificial_pressure.enabled
-    load_case("dam-break", ['solver.pressure_gradient="difference"', 'solver.kernel_correction="walls"'])
+    load_case("dam-break", ['solver.pressure_gradient="difference"', 'solver.kernel_correction="walls"',
+                            'solver.wall_model="collisions"'])
     load_case("dam-break", ['solver.formulation="modified"', "solver.artificial_pressure.enabled=false"])
     load_case("dam-break", ["solver.artificial_pressure.delta_p=0.005"])
 

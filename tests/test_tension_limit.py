@@ -89,7 +89,7 @@ def test_off_unsets_the_limit_from_a_case_that_sets_it():
     assert load_case("dam-break-modern").solver.tension_limit == 1.0
     assert load_case("dam-break-modern", ["solver.tension_limit=off"]).solver.tension_limit is None
     assert Solver(tension_limit="off") == Solver()
-    with pytest.raises(InputError, match=r'solver.tension_limit: must be a number or "off"'):
+    with pytest.raises(InputError, match=r'solver.tension_limit = "none": must be a number or "off"'):
         load_case("dam-break-modern", ["solver.tension_limit=none"])
 
 

@@ -252,12 +252,18 @@ def _spurious(err) -> bool:
     return False
 
 
-def _type_rule(kind: str, given) -> str:
+def _type_rule(kind: str, given, field=None) -> str:
     """The rule of a strict type error, saying what was given when it is a near miss (a string or a flag
-    where a number is expected)."""
+    where a number is expected). A number key that also takes one word (``json_schema_extra`` "or_string",
+    e.g. ``solver.tension_limit = "off"``) says so."""
     rule = _TYPE_RULES.get(kind)
     if rule is None:
         return ""
+    word = (field.json_schema_extra or {}).get("or_string") if field is not None else None
+    if word and kind in ("float_type", "float_parsing"):
+        if isinstance(given, str):
+            return f'{rule} or "{word}", not the string {given!r}'
+        rule = f'{rule} or "{word}"'
     if kind in ("float_type", "int_type", "float_parsing", "int_parsing"):
         if isinstance(given, bool):
             return f"{rule}, not true/false"
@@ -301,7 +307,7 @@ def _explain(err, set_by: Mapping[str, str]) -> str:
                 "too_short": lambda: f"needs at least {ctx.get('min_length')} item(s)",
                 "too_long": lambda: f"has {ctx.get('actual_length')} items, at most {ctx.get('max_length')} allowed",
                 "literal_error": lambda: _literal_rule(given, ctx.get("expected", "")),
-                }.get(kind, lambda: _type_rule(kind, given) or err["msg"])()
+                }.get(kind, lambda: _type_rule(kind, given, _field_at(loc)) or err["msg"])()
         message = f"{path} = {_fmt(given)}: {rule}"
     origin = next((o for p, o in set_by.items() if _within(path, p) or _within(p, path)), None)
     return f"{message} (from --set {origin})" if origin else message

@@ -145,7 +145,7 @@ class Solver(_Frozen):
                              "when c0 is set")
     gamma: float = Field(7.0, gt=1, description="Tait exponent")
     tension_limit: Optional[float] = Field(
-        None, ge=0, description="largest tension (negative gauge pressure) the fluid carries, in units of "
+        None, ge=0, json_schema_extra={"or_string": "off"}, description="largest tension (negative gauge pressure) the fluid carries, in units of "
         "rho0 U^2 (U = sqrt(2 g H), H the fluid height): P >= -tension_limit rho0 U^2, and a particle at that "
         "limit is not stretched further (the fluid separates: its density stops falling). Unset or \"off\": "
         "no limit (the paper). Beyond about rho0 U^2 a tension is not made by the flow but by particles that lost "
@@ -205,11 +205,7 @@ class Solver(_Frozen):
     def _tension_limit_off(cls, value):
         """``"off"`` is the unset value: a case that sets a limit can be run without one by
         ``--set solver.tension_limit=off`` (TOML has no null)."""
-        if isinstance(value, str):
-            if value != "off":
-                raise ValueError(f'must be a number or "off" (no limit), not the string {value!r}')
-            return None
-        return value
+        return None if value == "off" else value
 
     @model_validator(mode="before")
     @classmethod
