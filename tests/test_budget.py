@@ -54,6 +54,8 @@ def rates_acceleration(sim):
     dict(formulation="modified", pressure_gradient="difference"),
     dict(formulation="standard", wall_model="boundary-integral"),
     dict(formulation="modified", wall_model="boundary-integral"),
+    dict(formulation="standard", wall_model="boundary-integral", kernel_correction="free-surface"),
+    dict(formulation="standard", kernel_correction="free-surface"),
 ])
 def test_terms_sum_to_the_rate_loop(options):
     """Sum of the SPH columns = compute_rates' acceleration for every particle, to round-off (1e-10 of

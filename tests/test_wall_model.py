@@ -13,6 +13,10 @@
   (tests/data, made by tools/make_collisions_reference.py at commit d05fc13).
 - Still water in the standard form (gravity, Tait): the coarse reservoir stays closer to hydrostatic.
 - Settling: the clock and velocities start at 0, the temporary walls are gone afterwards.
+- The free surface (solver.kernel_correction = "free-surface"): on the still-water lattice at t = 0 the
+  layer held at P = 0 feels only half its neighbours' pressure gradient in the symmetric form (it falls at
+  about g/2: measured -4.98 m/s^2 at 20^3); with its kernel gradient corrected it is in equilibrium (0.03),
+  the bulk is untouched, and the wall terms are not applied to it.
 """
 
 from pathlib import Path
@@ -164,6 +168,33 @@ def test_standard_form_still_water_is_closer_to_hydrostatic():
     bi = _hydro_rms("boundary-integral", 0.15)
     assert bi <= 0.10, bi
     assert _hydro_rms("collisions", 0.15) > 0.15
+
+
+def _surface_start(correction, n=20):
+    """Still water, standard form, boundary-integral model, n^3 particles: (layer index, az) at t = 0."""
+    from rbcsph.equations import BOTH
+
+    case = with_spacing(load_case("hydrostatic", ["solver.formulation=standard", "solver.wall_model=boundary-integral",
+                                                  f"solver.kernel_correction={correction}"]), 1.0 / n)
+    sim = Simulation.from_case(case)
+    st = sim.state
+    sim._refresh_neighbours()
+    sim._pressure_and_flags(st.rho, st.h)
+    sim._rates(st.vel, st.rho, st.h, BOTH)
+    layer = np.round(st.pos[:, 2] * n - 0.5).astype(int)
+    return layer, st.acc[:, 2].copy(), st.correct.copy(), st.p_fixed.copy()
+
+
+def test_free_surface_correction_puts_the_surface_layer_in_equilibrium():
+    n = 20
+    layer, az_off, _, _ = _surface_start("off", n)
+    _, az_fs, correct, p_fixed = _surface_start("free-surface", n)
+    top = layer == n - 1
+    assert np.array_equal(correct, p_fixed) and np.array_equal(top, p_fixed == 1)
+    assert az_off[top].mean() < -0.4 * G                       # half the gradient: falls at about g/2
+    assert abs(az_fs[top].mean()) < 0.02 * G
+    below = layer < n - 3                                     # beyond the surface layer's support
+    np.testing.assert_array_equal(az_fs[below], az_off[below])
 
 
 def test_settling_restarts_the_clock_and_removes_the_gates():

@@ -60,7 +60,7 @@ from rbcsph.equations import (INV_RHO, MODIFIED, MODIFIED_SYMMETRIC, N_TERMS, P_
 from rbcsph.errors import CollisionError, InputError
 from rbcsph.jit import pnjit, prange
 from rbcsph.neighbours import VerletList
-from rbcsph.state import flag_near_walls, update_pressure
+from rbcsph.state import CORRECTION_MODE, correction_flags, update_pressure
 
 # columns of the SPH terms (the rate loop's); the collisions follow as column N_SPH_TERMS
 PRESSURE_OWN = 0
@@ -77,12 +77,12 @@ SPH_TERMS = ("pressure_own", "pressure_neighbours", "artificial_pressure", "arti
              "laminar_viscosity", "gravity", "wall_pressure")
 TERMS = SPH_TERMS + ("collisions",)
 
-_CORRECTION_MODE = {"off": 0, "walls": 1, "all": 2}
 
 
 @pnjit
-def budget_sums(sel, pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, out):
-    """``out[i, k, :]``: term ``k`` (column constants above) of the acceleration of particle ``sel[i]``.
+def budget_sums(sel, pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, out, corrected):
+    """``out[i, k, :]``: term ``k`` (column constants above) of the acceleration of particle ``sel[i]``;
+    ``corrected[i]`` = 1 where its kernel gradient was corrected (asked, and L not singular).
 
     The pair terms of :func:`rbcsph.equations.rate_sums` (``terms`` filled by
     :func:`~rbcsph.equations.particle_terms`), each summed into its own column. Gather loop over the
@@ -108,6 +108,7 @@ def budget_sums(sel, pos, vel, rho, mass, h, p, terms, correct, offsets, indices
         if correct[a]:
             m00, m01, m02, m10, m11, m12, m20, m21, m22, flag = correction_matrix(
                 a, pos, rho, mass, h, offsets, indices, kid, support)
+        corrected[i] = 1 if flag > 0.0 else 0
         symmetric = symmetric_all or (prm.form == STANDARD_DIFFERENCE and flag == 0.0)
         pa = p[a]
         pa_rho2 = terms[a, P_OVER_RHO2]
@@ -269,16 +270,17 @@ def force_budget(sim, select=None, *, per_particle: bool = False, vel=None, rho=
     p = np.empty_like(rho)
     update_pressure(rho, st.p_fixed, case.physics.rho0, sim.const.b, s.gamma, sim.const.p_min, p)
     correct = np.zeros(st.n, dtype=np.uint8)
-    flag_near_walls(st.pos, h, sim.const.support, sim.planes, sim.boxes, _CORRECTION_MODE[s.kernel_correction],
-                    correct)
+    correction_flags(CORRECTION_MODE[s.kernel_correction], st.pos, h, sim.const.support, sim.planes, sim.boxes,
+                     st.p_fixed, correct)
     terms = np.empty((st.n, N_TERMS))
     particle_terms(rho, p, sim.params, terms)
     offsets, indices = _neighbours(sim, st.pos, h)
     out = np.zeros((len(sel), len(TERMS), 3))
     sph = np.zeros((len(sel), N_SPH_TERMS, 3))
-    budget_sums(sel, st.pos, vel, rho, st.mass, h, p, terms, correct, offsets, indices, sim.params, sph)
+    corrected = np.zeros(len(sel), dtype=np.uint8)
+    budget_sums(sel, st.pos, vel, rho, st.mass, h, p, terms, correct, offsets, indices, sim.params, sph, corrected)
     if sim.wall_geometry is not None:
-        _wall_columns(sim, sel, rho, h, terms, correct, sph)
+        _wall_columns(sim, sel, rho, h, terms, corrected, sph)
     out[:, :N_SPH_TERMS] = sph
     kick = sph.sum(axis=1) if acc is None else np.asarray(acc)[sel]
     out[:, COLLISIONS] = collision_acceleration(sim, sel, st.vel[sel] + sim.dt * kick)
@@ -287,19 +289,21 @@ def force_budget(sim, select=None, *, per_particle: bool = False, vel=None, rho=
                        density=rho[sel].copy(), time=sim.time)
 
 
-def _wall_columns(sim, sel, rho, h, terms, correct, sph) -> None:
+def _wall_columns(sim, sel, rho, h, terms, corrected, sph) -> None:
     """Boundary-integral model: the pair columns divided by gamma_a and the wall pressure column, as the
-    rate loop (:func:`rbcsph.equations.rate_sums`) computes them."""
+    rate loop (:func:`rbcsph.equations.rate_sums`) computes them (``corrected``: per selected particle, its
+    kernel gradient corrected, which in that model replaces the wall terms)."""
     gamma, grad, hydro = sim.wall_terms(h)
     prm = sim.params
-    g = gamma[sel][:, None]
+    walls = corrected == 0
+    g = np.where(walls, gamma[sel], 1.0)[:, None]
     sph[:, :GRAVITY] /= g[:, :, None]
     symmetric = np.full(len(sel), prm.form in (STANDARD_SYMMETRIC, MODIFIED_SYMMETRIC))
     if prm.form == STANDARD_DIFFERENCE:
-        symmetric = correct[sel] == 0
+        symmetric = walls
     wcoef = np.where(symmetric, 2.0 * terms[sel, P_OVER_RHO2] * rho[sel], 0.0)[:, None]
     hyd = 1.0 if prm.form < MODIFIED else 0.0
-    sph[:, WALL_PRESSURE] = (wcoef * grad[sel] + hyd * hydro[sel]) / g
+    sph[:, WALL_PRESSURE] = np.where(walls[:, None], (wcoef * grad[sel] + hyd * hydro[sel]) / g, 0.0)
 
 
 def collision_acceleration(sim, sel, v_drift) -> np.ndarray:

@@ -157,10 +157,13 @@ class Solver(_Frozen):
     free_surface_zero_pressure: bool = Field(
         True, description="mark the free-surface particles at t = 0 and keep their pressure at 0 (paper 3.2)")
     shepard_every: int = Field(30, ge=0, description="Shepard density renormalisation every N steps (0: never)")
-    kernel_correction: Literal["walls", "all", "off"] = Field(
+    kernel_correction: Literal["walls", "all", "free-surface", "off"] = Field(
         "off", description="kernel-gradient correction L^-1 grad W: for particles whose support reaches a "
-        "wall ('walls', as the paper), for all particles ('all'), or never ('off', the default: with the "
-        "symmetric pressure term the correction was seen to make the dam break unstable)")
+        "wall ('walls', as the paper), for all particles ('all'), for the free-surface particles held at P = 0 "
+        "('free-surface': their pressure gradient is then exact for a linear field where the free surface "
+        "cuts the support; with wall_model = 'boundary-integral' it replaces their wall terms; needs "
+        "free_surface_zero_pressure), or never ('off', the default: with the symmetric pressure term the "
+        "correction near the walls was seen to make the dam break unstable)")
     wall_model: Literal["collisions", "boundary-integral"] = Field(
         "collisions", description="what the SPH sums know of the walls: 'collisions' (the paper: the walls "
         "act only through the reflective collisions, the kernel support is cut at them), or "
@@ -194,10 +197,10 @@ class Solver(_Frozen):
     def _times(self):
         if self.dt > self.t_end:
             raise ValueError(f"dt = {self.dt} must not exceed t_end = {self.t_end}")
-        if self.wall_model == "boundary-integral" and self.kernel_correction != "off":
+        if self.wall_model == "boundary-integral" and self.kernel_correction in ("walls", "all"):
             raise ValueError(f"kernel_correction = {self.kernel_correction!r} cannot be combined with "
-                             "wall_model = 'boundary-integral' (the wall integrals already complete the cut "
-                             "support); set kernel_correction = 'off'")
+                             "wall_model = 'boundary-integral' (the wall integrals already complete the support "
+                             "cut by the walls); set kernel_correction = 'off' or 'free-surface'")
         return self
 
     @field_validator("tension_limit", mode="before")
@@ -230,6 +233,11 @@ class Solver(_Frozen):
                 'solver.artificial_pressure.enabled = true with solver.formulation = "modified": the modified '
                 "form has no artificial pressure (P_mod is not the pressure whose sign the term needs); set "
                 'solver.artificial_pressure.enabled = false, or use solver.formulation = "standard"')
+        if self.kernel_correction == "free-surface" and not self.free_surface_zero_pressure:
+            raise ValueError(
+                'solver.kernel_correction = "free-surface" with solver.free_surface_zero_pressure = false: the '
+                "correction is for the particles held at P = 0, and there are none; set "
+                'solver.free_surface_zero_pressure = true, or solver.kernel_correction = "off"')
         if (self.formulation == "standard" and self.pressure_gradient == "difference"
                 and self.kernel_correction == "off"):
             raise ValueError(

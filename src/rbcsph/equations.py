@@ -45,6 +45,10 @@ from the analytic walls (:mod:`rbcsph.wall_integrals`):
     :math:`P_w = P_a + \rho_a\,\mathbf{g}\cdot(\mathbf{x}_w - \mathbf{x}_a)` at the wall point
     :math:`\mathbf{x}_w` nearest to the particle (:math:`P_{mod,w} = P_{mod,a}` in the modified form).
     Gravity is not divided. Free slip: no viscous wall term (the collisions' CF is the wall friction).
+    A particle whose kernel gradient is corrected (``solver.kernel_correction = "free-surface"``: the
+    free-surface particles held at P = 0) gets neither the wall terms nor the division: its corrected
+    gradient :math:`\mathbf{L}_a^{-1}\nabla W` is already exact for a linear field over the support cut by the
+    walls and the free surface together, which the wall integrals alone do not see.
 
 Smoothing length, variable (Liu & Liu 2003, sect. 4.5): :math:`\dot h_a = -\frac{h_a}{3\rho_a}\dot\rho_a`.
 
@@ -335,7 +339,9 @@ def rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, 
             sy += coef * gy + visc * vby
             sz += coef * gz + visc * vbz
         inv_gamma = 1.0
-        if prm.wall_bi:
+        # a corrected particle (the free surface at P = 0) has its gradient completed by L^-1 instead
+        wall_terms = prm.wall_bi and flag == 0.0
+        if wall_terms:
             inv_gamma = 1.0 / gamma[a]
             if mode != MOMENTUM:
                 # wall term of the continuity equation, in the energy-consistent form
@@ -347,7 +353,7 @@ def rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, 
             dh[a] = -ha / (3.0 * rhoa) * sdrho if prm.variable_h else 0.0
         if mode == CONTINUITY:
             continue
-        if prm.wall_bi:
+        if wall_terms:
             # wall pressure term: + sum_w (P_a +- P_w)/rho_a grad gamma_w, P_w = P_a + rho_a g.(x_w - x_a)
             # (standard form; in the modified form P_mod,w = P_mod,a): symmetric 2 P_a/rho_a grad gamma + H,
             # difference H; then every sum of the particle is divided by gamma_a

@@ -41,8 +41,8 @@ from rbcsph.neighbours import VerletList, cell_order, speed_skin
 from rbcsph.setup import (Constants, check_stability, derived_constants, free_surface_height,
                           initial_particles, wall_arrays)
 from rbcsph.wall_integrals import WallGeometry, wall_tables
-from rbcsph.state import (ParticleState, fastest, first_invalid, flag_near_walls, freeze_marked_density,
-                          hold_at_tension_limit, update_pressure)
+from rbcsph.state import (CORRECTION_MODE, ParticleState, correction_flags, fastest, first_invalid,
+                          freeze_marked_density, hold_at_tension_limit, update_pressure)
 
 #: Particles are re-sorted by cell (memory locality) every this many steps.
 REORDER_EVERY = 100
@@ -56,7 +56,6 @@ SKIN_MAX = 1.0
 #: A particle faster than this many times c0 means the run has blown up.
 BLOWUP_SPEED = 2.0
 
-_CORRECTION_MODE = {"off": 0, "walls": 1, "all": 2}
 
 
 def rate_params(case: Case, const: Constants) -> RateParams:
@@ -225,14 +224,14 @@ class Simulation:
 
     def _flags(self, h: np.ndarray) -> None:
         """Which particles get the kernel-gradient correction (nothing to do when it is off)."""
-        mode = _CORRECTION_MODE[self.case.solver.kernel_correction]
+        mode = CORRECTION_MODE[self.case.solver.kernel_correction]
         if mode == 0:
             if self._flags_cleared != self.state.n:
                 self.state.correct[:] = 0
                 self._flags_cleared = self.state.n
             return
         st = self.state
-        flag_near_walls(st.pos, h, self.const.support, self.planes, self.boxes, mode, st.correct)
+        correction_flags(mode, st.pos, h, self.const.support, self.planes, self.boxes, st.p_fixed, st.correct)
 
     def _pressure_and_flags(self, rho: np.ndarray, h: np.ndarray) -> None:
         self._pressure(rho)

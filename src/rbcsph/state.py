@@ -98,6 +98,20 @@ def flag_near_walls(pos, h, support, planes, boxes, mode, correct):
         correct[a] = 1 if near else 0
 
 
+#: ``solver.kernel_correction`` -> the mode of :func:`correction_flags`.
+CORRECTION_MODE = {"off": 0, "walls": 1, "all": 2, "free-surface": 3}
+
+
+def correction_flags(mode, pos, h, support, planes, boxes, p_fixed, correct) -> None:
+    """``correct[a] = 1`` for the particles that get the kernel-gradient correction: none (mode 0), those
+    whose support reaches a wall (1), all (2), or the free-surface particles held at P = 0 (3,
+    ``p_fixed``: the zero-pressure surface of paper 3.2, marked at t = 0)."""
+    if mode == 3:
+        np.copyto(correct, p_fixed)
+    else:
+        flag_near_walls(pos, h, support, planes, boxes, mode, correct)
+
+
 @pnjit
 def first_invalid(pos, vel, rho, h):
     """Index of the first particle with a non-finite value or a non-positive density or h; -1 if none."""
