@@ -20,7 +20,7 @@ def _particles(case: Case) -> int:
 
 def test_builtin_cases_are_shipped():
     cases = builtin_cases()
-    assert set(cases) >= {"hydrostatic", "dam-break", "dam-break-modern", "dam-break-obstacle"}
+    assert set(cases) >= {"hydrostatic", "dam-break", "dam-break-paper", "dam-break-modern", "dam-break-obstacle"}
     for name, path in cases.items():
         assert path.is_file() and path.suffix == ".toml"
         assert tomllib.loads(path.read_text())["name"] == name  # the file is named after its case
@@ -41,6 +41,19 @@ def test_paper_particle_counts():
     assert hydro.tank.open_top and not dam.tank.open_top
     assert hydro.solver.formulation == "modified" and dam.solver.formulation == "standard"
     assert dam.solver.dt == 1e-4 and dam.solver.t_end == 0.6 and dam.solver.shepard_every == 30
+
+
+def test_paper_case_is_the_dam_break_with_the_papers_walls():
+    """dam-break-paper differs from dam-break only in the three departures from the paper (wall model,
+    free-surface correction, tension limit), which it leaves at the paper's recipe."""
+    paper, ours = load_case("dam-break-paper"), load_case("dam-break")
+    assert paper.solver.wall_model == "collisions" and paper.solver.kernel_correction == "off"
+    assert paper.solver.tension_limit is None
+    assert ours.solver.wall_model == "boundary-integral" and ours.solver.kernel_correction == "free-surface"
+    assert ours.solver.tension_limit == 1.0
+    back = ours.solver.model_copy(update=dict(wall_model="collisions", kernel_correction="off", tension_limit=None))
+    assert paper.model_copy(update={"name": ours.name, "description": ours.description,
+                                    "solver": back}) == ours.model_copy(update={"solver": back})
 
 
 def test_obstacle_case_geometry():
@@ -271,7 +284,11 @@ def test_python_api_is_strict(tmp_path):
      ["solver.artificial_pressure.enabled = true", '"modified"', "enabled = false"]),
     (['solver.formulation="modified"', "solver.artificial_pressure.enabled=false", "physics.gravity=[1, 0, -9.81]"],
      ["physics.gravity = [1.0, 0.0, -9.81]", "along -z"]),
-    (['solver.pressure_gradient="difference"'], ['solver.pressure_gradient = "difference"', "kernel_correction"]),
+    (['solver.pressure_gradient="difference"', 'solver.kernel_correction="off"'],
+     ['solver.pressure_gradient = "difference"', "kernel_correction"]),
+    (['solver.kernel_correction="free-surface"', "solver.free_surface_zero_pressure=false"],
+     ['solver.kernel_correction = "free-surface"', "free_surface_zero_pressure = false"]),
+    (['solver.kernel_correction="walls"'], ["kernel_correction = 'walls'", "'free-surface'"]),
     (["solver.artificial_pressure.enabled=false", "solver.artificial_pressure.delta_p=0.01"],
      ["solver.artificial_pressure.delta_p = 0.01", "enabled = false"]),
 ])

@@ -1,7 +1,8 @@
 """Pressure on the box of ``dam-break-obstacle``: lowest reading and noise, for both wall models.
 
-Runs the built-in case once per wall model (``collisions``, the paper; ``boundary-integral`` with the
-tension limit 1, as the built-in dam-break cases set it), samples the probe ``p_front`` (the centre of the
+Runs the built-in case once per wall model (``collisions``, the paper's recipe: no tension limit, no kernel
+correction; ``boundary-integral`` with the free-surface correction and the tension limit 1, as the case is
+shipped), samples the probe ``p_front`` (the centre of the
 box's front face) at every step with both probe rules of :mod:`rbcsph.probes` ("hydrostatic", the default,
 and the plain "shepard"), and reports per model and rule, from the first wet sample on
 (:func:`rbcsph.analysis.probes.probe_statistics`): the lowest reading over rho0 g a, and the noise, the RMS of
@@ -23,8 +24,9 @@ import numpy as np
 import rbcsph
 from rbcsph.analysis.probes import probe_statistics
 
-MODELS = {"collisions": ["solver.wall_model=collisions", "solver.tension_limit=off"],
-          "boundary-integral": ["solver.wall_model=boundary-integral", "solver.tension_limit=1.0"]}
+MODELS = {"collisions": ["solver.wall_model=collisions", "solver.tension_limit=off", "solver.kernel_correction=off"],
+          "boundary-integral": ["solver.wall_model=boundary-integral", "solver.tension_limit=1.0",
+                                "solver.kernel_correction=free-surface"]}
 RULES = ("hydrostatic", "shepard")
 A = 0.114  # the column's length [m]: the pressure scale rho0 g a
 

@@ -4,8 +4,8 @@ Each measurement runs in a fresh subprocess, so that its peak memory (``ru_maxrs
 its own:
 
 - the built-in dam break (its settings as shipped: kernel correction off, see docs/formulation.md; the
-  wall model as shipped unless ``wall_model`` names one, "collisions" or "boundary-integral", and then
-  with the tension limit the built-in case sets for that model) at a spacing chosen to give about N particles
+  wall model as shipped unless ``wall_model`` names one: "collisions" with the paper's recipe of
+  ``dam-break-paper``, or "boundary-integral" as ``dam-break`` is shipped) at a spacing chosen to give about N particles
   (N = 32,000 at the paper's 5.7 mm), dt = min(1e-4 s, 0.8 x the stability limit);
 - ``warmup`` steps, then ``steps`` timed steps: median, min and max time per step, particle-steps per
   second, and the share of the phases (neighbour search, neighbour loops, walls, other); then the time
@@ -38,10 +38,12 @@ def spacing_for(n: int) -> float:
     return 0.114 / per_unit
 
 
-#: The overrides that select a wall model on the built-in dam break (the boundary-integral model is run
-#: with the tension limit, as the built-in case sets it; the collisions as the paper, without).
-WALL_MODEL_OVERRIDES = {"collisions": ["solver.wall_model=collisions", "solver.tension_limit=off"],
-                        "boundary-integral": ["solver.wall_model=boundary-integral", "solver.tension_limit=1.0"]}
+#: The overrides that select a wall model on the built-in dam break: the boundary-integral model as the case
+#: is shipped (free-surface correction, tension limit), the collisions as the paper (dam-break-paper).
+WALL_MODEL_OVERRIDES = {"collisions": ["solver.wall_model=collisions", "solver.tension_limit=off",
+                                       "solver.kernel_correction=off"],
+                        "boundary-integral": ["solver.wall_model=boundary-integral", "solver.tension_limit=1.0",
+                                              "solver.kernel_correction=free-surface"]}
 
 
 def _worker(n: int, steps: int, warmup: int, threads: int | None, wall_model: str | None = None) -> dict:

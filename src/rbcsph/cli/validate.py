@@ -86,7 +86,7 @@ def register(app: typer.Typer) -> None:
 @user_errors
 def dam_break(
     cases: Annotated[list[str], typer.Option("--cases", help="Option sets (built-in case names), repeatable.")] = [
-        "dam-break", "dam-break-modern"],
+        "dam-break", "dam-break-paper", "dam-break-modern"],
     spacings: Annotated[list[float], typer.Option("--spacings", help="Particle spacings in m, repeatable.")] = [
         0.0114, 0.0076, 0.0057],
     out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("runs/validation/dam-break"),

@@ -1,6 +1,7 @@
 """Resolution study of the 3-D dam break against Martin & Moyce (1952) (``rbcsph validate dam-break``).
 
-Runs each option set (a built-in case, e.g. ``dam-break`` = the paper's settings and ``dam-break-modern``)
+Runs each option set (a built-in case: ``dam-break``, the paper's case with the walls in the SPH sums;
+``dam-break-paper``, the paper's recipe exactly; ``dam-break-modern``)
 at each spacing, into ``OUT/<case>/dx<spacing in 0.1 mm>/``, then writes into ``OUT``:
 
 - ``study.json``: for every run, the spacing, particle count, wall time, whether it finished, and the
