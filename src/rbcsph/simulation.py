@@ -57,7 +57,6 @@ SKIN_MAX = 1.0
 BLOWUP_SPEED = 2.0
 
 
-
 def rate_params(case: Case, const: Constants) -> RateParams:
     """The constants of the rate loop, from the case."""
     s = case.solver
