@@ -36,7 +36,7 @@ def test_bench_holds_both_wall_models_and_their_ratio(tmp_path):
     assert [r["wall_model"] for r in data["results"]] == ["collisions", "boundary-integral"]
     (q,) = data["wall_model_ratios"]
     coll, bi = data["results"]
-    assert q["ratio"] == bi["step_median_s"] / coll["step_median_s"]
+    assert q["ratio"] == bi["step_median_s"] / coll["step_median_s"] == q["repeat_ratios"][0]
     assert "boundary-integral / collisions" in result.output
 
 

@@ -119,14 +119,19 @@ def run_worker(n: int, steps: int, warmup: int, threads: int | None, cache_dir: 
 
 
 def wall_model_ratios(results: list[dict]) -> list[dict]:
-    """For each (particles, threads) measured with both wall models: the ratio of the median step times,
-    boundary-integral over collisions."""
-    by = {(r["particles"], r["threads"], r["wall_model"]): r for r in results}
+    """For each (particles, threads) measured with both wall models: boundary-integral over collisions, as
+    the ratio of the medians of their runs' median step times (``--sizes N --sizes N`` repeats a size, and
+    the models alternate within each repeat), with the ratio of every repeat."""
+    runs: dict = {}
+    for r in results:
+        runs.setdefault((r["particles"], r["threads"]), {}).setdefault(r["wall_model"], []).append(r["step_median_s"])
     out = []
-    for (n, t, model), r in by.items():
-        other = by.get((n, t, "collisions"))
-        if model == "boundary-integral" and other is not None:
-            out.append({"particles": n, "threads": t, "ratio": r["step_median_s"] / other["step_median_s"]})
+    for (n, t), by_model in runs.items():
+        coll, bi = by_model.get("collisions"), by_model.get("boundary-integral")
+        if coll and bi:
+            out.append({"particles": n, "threads": t,
+                        "ratio": statistics.median(bi) / statistics.median(coll),
+                        "repeat_ratios": [b / c for b, c in zip(bi, coll)]})
     return out
 
 

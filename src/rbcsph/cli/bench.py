@@ -71,8 +71,9 @@ def register(app: typer.Typer) -> None:
         console.print(table)
         ratios = wall_model_ratios(results)
         for q in ratios:
+            each = ", ".join(f"{x:.3f}" for x in q["repeat_ratios"])
             console.print(f"{q['particles']:,} particles, {q['threads']} thread(s): boundary-integral / collisions "
-                          f"= {q['ratio']:.3f} (median step times of this run)")
+                          f"= {q['ratio']:.3f} (medians of this run's step times; each repeat: {each})")
         if compile_s is not None:
             console.print(f"first-ever start (empty Numba cache, compilation included): {compile_s:.1f} s")
         if json_out:
