@@ -1,18 +1,29 @@
-"""Cost of a step of the 5.7 mm paper dam break, wall_model collisions against boundary-integral: 100 steps
-from t = 0, the two interleaved in one process, three repeats; prints ms per step and the ratio of medians.
-Usage: python tools/wall_model_cost.py
+"""Cost of a step of the 5.7 mm dam break with the paper's walls, the wall integrals alone, and the wall
+integrals with the free-surface correction (the built-in dam-break): 100 steps from t = 2 ms, the three
+interleaved in one process, three repeats; prints ms per step and the ratios of the medians to the
+paper's walls. Usage: python tools/wall_model_cost.py
 """
-import time, numpy as np
+import time
+
+import numpy as np
+
 from rbcsph.case_files import load_case
 from rbcsph.simulation import Simulation
-sims = {m: Simulation.from_case(load_case("dam-break", [f"solver.wall_model={m}"])) for m in ("collisions", "boundary-integral")}
+
+CONFIGS = {"collisions": ["solver.wall_model=collisions", "solver.kernel_correction=off", "solver.tension_limit=off"],
+           "integrals": ["solver.kernel_correction=off"],
+           "integrals+free-surface": []}
+sims = {k: Simulation.from_case(load_case("dam-break", v)) for k, v in CONFIGS.items()}
 for s in sims.values():
-    for _ in range(20): s.step()  # compile, warm
-times = {m: [] for m in sims}
+    for _ in range(20):
+        s.step()  # compile, warm
+times = {k: [] for k in sims}
 for rep in range(3):
-    for m, s in sims.items():
+    for k, s in sims.items():
         t = time.perf_counter()
-        for _ in range(100): s.step()
-        times[m].append((time.perf_counter() - t) / 100)
-med = {m: float(np.median(v)) for m, v in times.items()}
-print({m: [round(x * 1e3, 1) for x in v] for m, v in times.items()}, "ratio", med["boundary-integral"] / med["collisions"])
+        for _ in range(100):
+            s.step()
+        times[k].append((time.perf_counter() - t) / 100)
+med = {k: float(np.median(v)) for k, v in times.items()}
+print({k: [round(x * 1e3, 2) for x in v] for k, v in times.items()})
+print("ratio to collisions:", {k: round(med[k] / med["collisions"], 3) for k in med})
