@@ -253,7 +253,13 @@ class Simulation:
         terms = st.scratch("rate_terms", st.acc, shape=(st.n, N_TERMS))
         pair_f, pair_ap = self._pair_cache() if cache != NO_CACHE else (None, None)
         walls_now = self.wall_terms(h, refresh=mode != MOMENTUM)
-        compute_rates(st.pos, vel, rho, st.mass, h, st.p, st.correct, nb.offsets, nb.indices,
+        correct = st.correct
+        if mode == CONTINUITY and self.case.solver.kernel_correction == "free-surface":
+            # the corrected particles are those held at P = 0, whose density rate is frozen below: in the
+            # density sweep their correction would only cost a neighbour pass (same results)
+            correct = st.scratch("no_correction", st.correct)
+            correct[:] = 0
+        compute_rates(st.pos, vel, rho, st.mass, h, st.p, correct, nb.offsets, nb.indices,
                       self.params, st.drho, st.acc, st.dh, st.corrected, mode, terms, pair_f, pair_ap, cache,
                       walls_now)
         if mode != MOMENTUM and self.case.solver.free_surface_zero_pressure:
