@@ -45,15 +45,21 @@ def test_paper_particle_counts():
 
 def test_paper_case_is_the_dam_break_with_the_papers_walls():
     """dam-break-paper differs from dam-break only in the three departures from the paper (wall model,
-    free-surface correction, tension limit), which it leaves at the paper's recipe."""
+    free-surface correction, tension limit), and the wall recipes of rbcsph.bench and the tools turn each
+    into the other."""
+    from rbcsph.case_files import WALL_RECIPES, wall_recipe
+
     paper, ours = load_case("dam-break-paper"), load_case("dam-break")
     assert paper.solver.wall_model == "collisions" and paper.solver.kernel_correction == "off"
     assert paper.solver.tension_limit is None
     assert ours.solver.wall_model == "boundary-integral" and ours.solver.kernel_correction == "free-surface"
     assert ours.solver.tension_limit == 1.0
-    back = ours.solver.model_copy(update=dict(wall_model="collisions", kernel_correction="off", tension_limit=None))
+    assert load_case("dam-break", WALL_RECIPES["collisions"]).solver == paper.solver
+    assert load_case("dam-break-paper", WALL_RECIPES["boundary-integral"]).solver == ours.solver
     assert paper.model_copy(update={"name": ours.name, "description": ours.description,
-                                    "solver": back}) == ours.model_copy(update={"solver": back})
+                                    "solver": ours.solver}) == ours
+    with pytest.raises(InputError, match="choose from collisions, boundary-integral"):
+        wall_recipe("ghosts")
 
 
 def test_obstacle_case_geometry():

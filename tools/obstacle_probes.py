@@ -23,17 +23,16 @@ import numpy as np
 
 import rbcsph
 from rbcsph.analysis.probes import probe_statistics
+from rbcsph.case_files import WALL_RECIPES
 
-MODELS = {"collisions": ["solver.wall_model=collisions", "solver.tension_limit=off", "solver.kernel_correction=off"],
-          "boundary-integral": ["solver.wall_model=boundary-integral", "solver.tension_limit=1.0",
-                                "solver.kernel_correction=free-surface"]}
+MODELS = WALL_RECIPES
 RULES = ("hydrostatic", "shepard")
 A = 0.114  # the column's length [m]: the pressure scale rho0 g a
 
 
 def run_model(model: str, spacing: float, t_end: float, out: Path, threads: int | None = None) -> dict[str, np.ndarray]:
     """One run; the p_front series under both rules, sampled after every step."""
-    overrides = MODELS[model] + [f"solver.t_end={t_end}", "output.vtk=false", "output.snapshot_every=0.05"]
+    overrides = [*MODELS[model], f"solver.t_end={t_end}", "output.vtk=false", "output.snapshot_every=0.05"]
     case = rbcsph.load_case("dam-break-obstacle", overrides, spacing=spacing)
     samplers = {rule: rbcsph.ProbeSampler(case.model_copy(update={"probes": case.probes.model_copy(
         update={"pressure_rule": rule})})) for rule in RULES}

@@ -7,12 +7,12 @@ import time
 
 import numpy as np
 
-from rbcsph.case_files import load_case
+from rbcsph.case_files import WALL_RECIPES, load_case
 from rbcsph.simulation import Simulation
 
-CONFIGS = {"collisions": ["solver.wall_model=collisions", "solver.kernel_correction=off", "solver.tension_limit=off"],
-           "integrals": ["solver.kernel_correction=off"],
-           "integrals+free-surface": []}
+CONFIGS = {"collisions": WALL_RECIPES["collisions"],
+           "integrals": (*WALL_RECIPES["boundary-integral"], "solver.kernel_correction=off"),
+           "integrals+free-surface": WALL_RECIPES["boundary-integral"]}
 sims = {k: Simulation.from_case(load_case("dam-break", v)) for k, v in CONFIGS.items()}
 for s in sims.values():
     for _ in range(20):

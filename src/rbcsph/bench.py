@@ -3,9 +3,9 @@
 Each measurement runs in a fresh subprocess, so that its peak memory (``ru_maxrss``) and its start-up are
 its own:
 
-- the built-in dam break (its settings as shipped: kernel correction off, see docs/formulation.md; the
-  wall model as shipped unless ``wall_model`` names one: "collisions" with the paper's recipe of
-  ``dam-break-paper``, or "boundary-integral" as ``dam-break`` is shipped) at a spacing chosen to give about N particles
+- the built-in dam break, as shipped unless ``wall_model`` names one of
+  :data:`rbcsph.case_files.WALL_RECIPES` ("collisions": the paper's walls of ``dam-break-paper``;
+  "boundary-integral": the wall integrals as ``dam-break`` is shipped), at a spacing giving about N particles
   (N = 32,000 at the paper's 5.7 mm), dt = min(1e-4 s, 0.8 x the stability limit);
 - ``warmup`` steps, then ``steps`` timed steps: median, min and max time per step, particle-steps per
   second, and the share of the phases (neighbour search, neighbour loops, walls, other); then the time
@@ -38,19 +38,11 @@ def spacing_for(n: int) -> float:
     return 0.114 / per_unit
 
 
-#: The overrides that select a wall model on the built-in dam break: the boundary-integral model as the case
-#: is shipped (free-surface correction, tension limit), the collisions as the paper (dam-break-paper).
-WALL_MODEL_OVERRIDES = {"collisions": ["solver.wall_model=collisions", "solver.tension_limit=off",
-                                       "solver.kernel_correction=off"],
-                        "boundary-integral": ["solver.wall_model=boundary-integral", "solver.tension_limit=1.0",
-                                              "solver.kernel_correction=free-surface"]}
-
-
 def _worker(n: int, steps: int, warmup: int, threads: int | None, wall_model: str | None = None) -> dict:
     t_proc = time.perf_counter()
     import resource
 
-    from rbcsph.case_files import load_case
+    from rbcsph.case_files import load_case, wall_recipe
     from rbcsph.config import with_spacing
     from rbcsph.jit import set_threads
     from rbcsph.setup import derived_constants
@@ -64,7 +56,7 @@ def _worker(n: int, steps: int, warmup: int, threads: int | None, wall_model: st
     del tiny
     baseline_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     dx = spacing_for(n)
-    case = with_spacing(load_case("dam-break", WALL_MODEL_OVERRIDES.get(wall_model, [])), dx)
+    case = with_spacing(load_case("dam-break", wall_recipe(wall_model) if wall_model else ()), dx)
     limit = derived_constants(case).dt_limit
     dt = min(1e-4, 0.8 * limit)
     case = case.model_copy(update={"solver": case.solver.model_copy(update={"dt": dt})})
@@ -92,7 +84,8 @@ def _worker(n: int, steps: int, warmup: int, threads: int | None, wall_model: st
     total = sum(times)
     share = {k: (after[k] - before[k]) / total for k in after}
     med = statistics.median(times)
-    return {"particles": sim.state.n, "wall_model": case.solver.wall_model, "spacing_m": dx, "dt_s": dt, "threads": used, "steps": steps,
+    return {"particles": sim.state.n, "wall_model": case.solver.wall_model, "spacing_m": dx, "dt_s": dt,
+            "threads": used, "steps": steps,
             "step_median_s": med, "step_min_s": min(times), "step_max_s": max(times),
             "particle_steps_per_s": sim.state.n / med, "phase_share": share,
             "neighbour_builds": sim.neighbours.n_builds - builds0 - len(builds),
@@ -106,8 +99,10 @@ def _worker(n: int, steps: int, warmup: int, threads: int | None, wall_model: st
 def run_worker(n: int, steps: int, warmup: int, threads: int | None, cache_dir: str | None = None,
                wall_model: str | None = None) -> dict:
     """Run :func:`_worker` in a subprocess and return its result."""
-    if wall_model is not None and wall_model not in WALL_MODEL_OVERRIDES:
-        raise ValueError(f"wall model {wall_model!r}: choose from {', '.join(WALL_MODEL_OVERRIDES)}")
+    if wall_model is not None:
+        from rbcsph.case_files import wall_recipe
+
+        wall_recipe(wall_model)  # a wrong name fails here, not in the subprocess
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir

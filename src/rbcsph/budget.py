@@ -78,7 +78,6 @@ SPH_TERMS = ("pressure_own", "pressure_neighbours", "artificial_pressure", "arti
 TERMS = SPH_TERMS + ("collisions",)
 
 
-
 @pnjit
 def budget_sums(sel, pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, out, corrected):
     """``out[i, k, :]``: term ``k`` (column constants above) of the acceleration of particle ``sel[i]``;

@@ -48,6 +48,22 @@ _AXES = "xyz"
 # --------------------------------------------------------------------------------------------------
 # Built-in cases
 # --------------------------------------------------------------------------------------------------
+#: ``--set`` overrides that give a dam-break case one of the two wall recipes: the paper's walls
+#: (collisions only, as ``dam-break-paper``) or the wall integrals as ``dam-break`` is shipped (with the
+#: free-surface correction and the tension limit). Used by ``rbcsph bench --wall-model`` and the tools.
+WALL_RECIPES = {"collisions": ("solver.wall_model=collisions", "solver.tension_limit=off",
+                               "solver.kernel_correction=off"),
+                "boundary-integral": ("solver.wall_model=boundary-integral", "solver.tension_limit=1.0",
+                                      "solver.kernel_correction=free-surface")}
+
+
+def wall_recipe(name: str) -> tuple[str, ...]:
+    """The overrides of :data:`WALL_RECIPES` for ``name``; a clear error for any other name."""
+    if name not in WALL_RECIPES:
+        raise InputError(f"wall model {name!r}: choose from {', '.join(WALL_RECIPES)}")
+    return WALL_RECIPES[name]
+
+
 def builtin_cases() -> dict[str, Path]:
     """The built-in case files shipped in ``rbcsph/cases/``, by name (the file name without ``.toml``)."""
     root = resources.files("rbcsph.cases")

@@ -33,12 +33,11 @@ def register(app: typer.Typer) -> None:
         from rich.console import Console
         from rich.table import Table
 
-        from rbcsph.bench import WALL_MODEL_OVERRIDES, cold_start, run_worker, wall_model_ratios
-        from rbcsph.errors import InputError
+        from rbcsph.bench import cold_start, run_worker, wall_model_ratios
+        from rbcsph.case_files import wall_recipe
 
         for model in wall_models:
-            if model not in WALL_MODEL_OVERRIDES:
-                raise InputError(f"--wall-model {model}: choose from {', '.join(WALL_MODEL_OVERRIDES)}")
+            wall_recipe(model)  # refuse a wrong name before measuring anything
 
         console = Console()
         if not console.is_terminal and console.width < 190:
@@ -57,8 +56,8 @@ def register(app: typer.Typer) -> None:
                         console.print(f"[red]failed[/]: {str(exc).splitlines()[0]}")
         compile_s = cold_start(thread_list[0]) if cold else None
         table = Table(title="rbcsph bench: dam-break step loop")
-        for col in ("particles", "wall model", "threads", "step (ms) median (min-max)", "particle-steps/s", "neighbours",
-                    "loops", "walls", "other", "one build (ms)", "peak MB", "B/particle", "start-up (s)"):
+        for col in ("particles", "wall model", "threads", "step (ms) median (min-max)", "particle-steps/s",
+                    "neighbours", "loops", "walls", "other", "one build (ms)", "peak MB", "B/particle", "start-up (s)"):
             table.add_column(col, justify="right")
         for r in results:
             s = r["phase_share"]
@@ -77,4 +76,5 @@ def register(app: typer.Typer) -> None:
         if compile_s is not None:
             console.print(f"first-ever start (empty Numba cache, compilation included): {compile_s:.1f} s")
         if json_out:
-            json_out.write_text(json.dumps({"results": results, "wall_model_ratios": ratios, "cold_start_s": compile_s}, indent=2))
+            json_out.write_text(json.dumps({"results": results, "wall_model_ratios": ratios,
+                                            "cold_start_s": compile_s}, indent=2))
