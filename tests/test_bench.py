@@ -20,7 +20,7 @@ def test_bench_reports_every_field(tmp_path):
     assert r["threads"] == 1 and r["steps"] == 2 and 400 <= r["particles"] <= 1000
     assert r["step_min_s"] <= r["step_median_s"] <= r["step_max_s"]
     assert abs(r["particle_steps_per_s"] - r["particles"] / r["step_median_s"]) < 1e-6 * r["particle_steps_per_s"]
-    assert set(r["phase_share"]) == {"neighbours", "rates", "walls", "other"}
+    assert set(r["phase_share"]) == {"neighbours", "rates", "wall_integrals", "collisions", "other"}
     assert 0.0 < sum(r["phase_share"].values()) <= 1.0 + 1e-9
     assert r["neighbour_build_median_s"] > 0.0 and r["peak_memory_MB"] > 0.0
     assert data["cold_start_s"] is None

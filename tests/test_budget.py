@@ -2,8 +2,9 @@
 
 Theory checked:
 
-- the budget's SPH columns are the pair terms of the momentum equation split by kind, so for every
-  particle they sum to the acceleration of rbcsph.equations.compute_rates (to round-off), in the standard
+- the budget's SPH columns are the terms of the momentum equation, each the rate loop with that term alone
+  switched on, so for every particle they sum to the acceleration of the rate loop (Simulation.rates, to
+  round-off), in the standard
   form (symmetric; difference with the kernel-gradient correction at the walls) and in the modified form
   (symmetric and difference), on a small column in a tank whose walls cut the supports;
 - the pressure split: pressure_own = -(P_a/rho_a^2) sum_b m_b gradW_ab, which vanishes for a free-surface
@@ -19,7 +20,6 @@ import pytest
 from rbcsph.budget import (COLLISIONS, N_SPH_TERMS, PRESSURE_OWN, TERMS, back_wall_layer, box_selection,
                            force_budget)
 from rbcsph.config import Case, FluidBlock, Solver, Tank
-from rbcsph.equations import MOMENTUM, compute_rates
 from rbcsph.simulation import Simulation
 
 pytestmark = pytest.mark.usefixtures("one_thread")
@@ -35,16 +35,8 @@ def column(**solver) -> Case:
 
 
 def rates_acceleration(sim):
-    """compute_rates' acceleration at the present state (no pair cache), internal order."""
-    st = sim.state
-    sim._pressure(st.rho)
-    sim._flags(st.h)
-    sim._ensure_neighbours(st.h)
-    nb = sim.neighbours
-    acc = np.zeros_like(st.vel)
-    compute_rates(st.pos, st.vel, st.rho, st.mass, st.h, st.p, st.correct, nb.offsets, nb.indices, sim.params,
-                  st.drho.copy(), acc, st.dh.copy(), st.corrected.copy(), MOMENTUM, walls=sim.wall_terms(st.h))
-    return acc
+    """The rate loop's acceleration at the present state (Simulation.rates: no pair cache), id order."""
+    return sim.rates().acceleration
 
 
 @pytest.mark.parametrize("options", [
@@ -67,11 +59,10 @@ def test_terms_sum_to_the_rate_loop(options):
     sim.state.vel += rng.normal(0.0, 0.05, sim.state.vel.shape)  # approaching pairs everywhere: AV on
     budget = force_budget(sim, per_particle=True)
     acc = rates_acceleration(sim)
-    order = np.argsort(sim.state.ids)
     per = budget.per_particle  # rows in id order (selection None = all ids)
     total = per[:, :N_SPH_TERMS].sum(axis=1)
     scale = np.abs(per).max()
-    err = np.abs(total - acc[order]).max()
+    err = np.abs(total - acc).max()
     print(f"{options}: largest term {scale:.3g} m/s^2, largest |sum - rates| {err:.3g}")
     assert err <= 1e-10 * scale
     used = np.abs(per).max(axis=(0, 2))

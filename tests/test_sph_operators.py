@@ -34,7 +34,8 @@ import numpy as np
 import pytest
 
 from rbcsph.corrections import monaghan_viscosity, shepard_density
-from rbcsph.equations import MODIFIED, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC, RateParams, compute_rates
+from rbcsph.equations import (MODIFIED, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC, Neighbours, PairCache, Particles,
+                              RateArrays, RateParams, compute_rates)
 from rbcsph.kernels import KERNELS, kernel_f
 from rbcsph.neighbours import VerletList, build_neighbour_list
 
@@ -92,9 +93,9 @@ def rates(name, vel, rho, p, correct, prm):
     acc = np.full((n, 3), np.nan)
     dh = np.full(n, np.nan)
     corrected = np.full(n, 7, dtype=np.uint8)
-    compute_rates(pos, np.ascontiguousarray(vel, dtype=float), np.ascontiguousarray(rho, dtype=float), mass,
-                  h, np.ascontiguousarray(p, dtype=float), np.full(n, correct, dtype=np.uint8), offsets,
-                  indices, prm, drho, acc, dh, corrected)
+    part = Particles(pos, np.ascontiguousarray(vel, dtype=float), np.ascontiguousarray(rho, dtype=float), mass,
+                     h, np.ascontiguousarray(p, dtype=float), np.full(n, correct, dtype=np.uint8))
+    compute_rates(part, Neighbours(offsets, indices), prm, RateArrays(drho, acc, dh, corrected))
     assert np.all(dh == 0.0)  # variable_h = 0
     return drho, acc, corrected
 
@@ -452,8 +453,8 @@ def test_pair_cache_gives_the_same_forces(name, form, correct):
 
     def sweep(mode, cache=0, pair_f=None, pair_ap=None):
         drho, acc, dh, flags = np.zeros(n), np.zeros((n, 3)), np.zeros(n), np.zeros(n, dtype=np.uint8)
-        compute_rates(pos, vel, rho, mass, h, p, corr, offsets, indices, prm, drho, acc, dh, flags, mode,
-                      None, pair_f, pair_ap, cache)
+        compute_rates(Particles(pos, vel, rho, mass, h, p, corr), Neighbours(offsets, indices), prm,
+                      RateArrays(drho, acc, dh, flags), mode, cache=PairCache(cache, pair_f, pair_ap))
         return drho, acc
 
     fresh_drho, fresh_acc = sweep(CONTINUITY)[0], sweep(MOMENTUM)[1]
@@ -477,13 +478,14 @@ def test_pair_cache_misuse_is_refused():
     pos, h, mass, offsets, indices, _, _ = lattice("cubic")
     n = len(pos)
     prm = params("cubic", STANDARD_SYMMETRIC)
-    args = (pos, np.zeros((n, 3)), np.full(n, RHO0), mass, h, np.zeros(n), np.zeros(n, dtype=np.uint8),
-            offsets, indices, prm, np.zeros(n), np.zeros((n, 3)), np.zeros(n), np.zeros(n, dtype=np.uint8))
+    args = (Particles(pos, np.zeros((n, 3)), np.full(n, RHO0), mass, h, np.zeros(n), np.zeros(n, dtype=np.uint8)),
+            Neighbours(offsets, indices), prm,
+            RateArrays(np.zeros(n), np.zeros((n, 3)), np.zeros(n), np.zeros(n, dtype=np.uint8)))
     short = np.empty(len(indices) - 1)
     full = np.empty(len(indices))
     with pytest.raises(ValueError, match="at least as long"):
-        compute_rates(*args, CONTINUITY, None, short, full, STORE)
+        compute_rates(*args, CONTINUITY, cache=PairCache(STORE, short, full))
     with pytest.raises(ValueError, match="stored by the CONTINUITY"):
-        compute_rates(*args, MOMENTUM, None, full, full, STORE)
+        compute_rates(*args, MOMENTUM, cache=PairCache(STORE, full, full))
     with pytest.raises(ValueError, match="stored by the CONTINUITY"):
-        compute_rates(*args, BOTH, None, full, full, REUSE)
+        compute_rates(*args, BOTH, cache=PairCache(REUSE, full, full))

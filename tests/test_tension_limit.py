@@ -21,11 +21,11 @@ import pytest
 
 from rbcsph.config import (ArtificialPressure, ArtificialViscosity, Case, DeltaSPH, FluidBlock, Solver,
                            Tank)
-from rbcsph.eos import limit_tension, tait_density, tait_pressure
+from rbcsph.eos import tait_density, tait_pressure
 from rbcsph.errors import SimulationError
 from rbcsph.setup import derived_constants
 from rbcsph.simulation import Simulation
-from rbcsph.state import hold_at_tension_limit
+from rbcsph.tension import hold_at_tension_limit, limit_tension
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 

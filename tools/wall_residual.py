@@ -6,17 +6,14 @@ import sys, numpy as np
 from rbcsph.case_files import load_case
 from rbcsph.config import with_spacing
 from rbcsph.simulation import Simulation
-from rbcsph.equations import BOTH
 dx = float(sys.argv[1])
 case = with_spacing(load_case("dam-break", sys.argv[2:]), dx)
 sim = Simulation.from_case(case)
-sim._refresh_neighbours(); sim._pressure_and_flags(sim.state.rho, sim.state.h)
-sim._rates(sim.state.vel, sim.state.rho, sim.state.h, BOTH)
-st = sim.state
-i = np.round(st.pos / dx - 0.5).astype(int)
+rates = sim.rates()
+i = np.round(rates.position / dx - 0.5).astype(int)
 nx, ny = int(round(0.114/dx)), int(round(0.228/dx))
 edge = (i[:,0]==0) & ((i[:,1]==0)|(i[:,1]==ny-1)) & (i[:,2]>3) & (i[:,2] < ny-4)
 face = (i[:,0]==0) & (i[:,1]>3) & (i[:,1]<ny-4) & (i[:,2]>3) & (i[:,2] < ny-4)
 bulk = (i[:,0]>3)&(i[:,0]<nx-4)&(i[:,1]>3)&(i[:,1]<ny-4)&(i[:,2]>3)&(i[:,2]<ny-4)
 for name, m in (("edge", edge), ("face", face), ("bulk", bulk)):
-    a = st.acc[m]; print(name, m.sum(), "mean acc", np.round(a.mean(axis=0), 2), "max|a|", np.abs(a).max().round(2))
+    a = rates.acceleration[m]; print(name, m.sum(), "mean acc", np.round(a.mean(axis=0), 2), "max|a|", np.abs(a).max().round(2))

@@ -8,7 +8,8 @@ its own:
   "boundary-integral": the wall integrals as ``dam-break`` is shipped), at a spacing giving about N particles
   (N = 32,000 at the paper's 5.7 mm), dt = min(1e-4 s, 0.8 x the stability limit);
 - ``warmup`` steps, then ``steps`` timed steps: median, min and max time per step, particle-steps per
-  second, and the share of the phases (neighbour search, neighbour loops, walls, other); then the time
+  second, and the share of the phases (neighbour search, neighbour loops, wall integrals, collisions,
+  other; :class:`rbcsph.simulation.StepTimers`); then the time
   of one neighbour-list build on its own (median of 3), since few builds fall into a short timed window;
 - memory: peak resident memory, and per particle its increase over a baseline taken after a tiny run
   (interpreter, libraries and compiled code);

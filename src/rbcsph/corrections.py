@@ -28,6 +28,8 @@ import math
 
 import numpy as np
 
+from rbcsph.free_surface import surface_correction_flags
+from rbcsph.geometry import nearest_wall_distance
 from rbcsph.jit import njit, pnjit, prange
 from rbcsph.kernels import kernel_w
 
@@ -98,3 +100,35 @@ def shepard_density(pos, rho, mass, h, offsets, indices, kid, support) -> np.nda
     out = np.empty_like(rho)
     shepard_filter(pos, rho, mass, h, offsets, indices, kid, support, out)
     return out
+
+
+# --------------------------------------------------------------------------------------------------
+# Which particles get the kernel-gradient correction
+# --------------------------------------------------------------------------------------------------
+@pnjit
+def flag_near_walls(pos, h, support, planes, boxes, mode, correct):
+    """correct[a] = 1 where the kernel support of a reaches a wall or obstacle (mode 1) or always (mode 2)."""
+    for a in prange(pos.shape[0]):
+        if mode == 2:
+            correct[a] = 1
+            continue
+        if mode == 0:
+            correct[a] = 0
+            continue
+        near = nearest_wall_distance(pos[a, 0], pos[a, 1], pos[a, 2], planes, boxes) < support * h[a]
+        correct[a] = 1 if near else 0
+
+
+#: ``solver.kernel_correction`` -> the mode of :func:`correction_flags`.
+CORRECTION_MODE = {"off": 0, "walls": 1, "all": 2, "free-surface": 3}
+
+
+def correction_flags(mode, pos, h, support, planes, boxes, p_fixed, correct) -> None:
+    """``correct[a] = 1`` for the particles that get the kernel-gradient correction: none (mode 0), those
+    whose support reaches a wall (1), all (2), or the free-surface particles held at P = 0 (3,
+    ``p_fixed``: the zero-pressure surface of paper 3.2, marked at t = 0;
+    :func:`rbcsph.free_surface.surface_correction_flags`)."""
+    if mode == 3:
+        surface_correction_flags(p_fixed, correct)
+    else:
+        flag_near_walls(pos, h, support, planes, boxes, mode, correct)

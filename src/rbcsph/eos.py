@@ -32,19 +32,6 @@ def tait_pressure(rho, rho0, b, gamma):
 
 
 @njit(inline="always")
-def limit_tension(p, p_min):
-    """max(p, p_min): the pressure floor of ``solver.tension_limit`` (p_min = -inf: none; a NaN stays NaN).
-
-    A fluid particle that loses neighbours (a droplet torn off a jet) keeps, by the continuity equation, a
-    density that follows the lost kernel sum down, so its Tait pressure tends to -B however small the
-    droplet: far more tension than the flow can make (about rho0 U^2, Bernoulli). The floor bounds it, and
-    :func:`rbcsph.state.hold_at_tension_limit` keeps the density from falling past the floor's
-    (docs/formulation.md, "Tension limit").
-    """
-    return p_min if p < p_min else p
-
-
-@njit(inline="always")
 def tait_density(p, rho0, b, gamma):
     """Inverse of :func:`tait_pressure`: rho = rho0 (1 + p/B)^(1/gamma)  [kg/m^3]."""
     return rho0 * (1.0 + p / b) ** (1.0 / gamma)

@@ -36,7 +36,8 @@ Walls, ``solver.wall_model = "boundary-integral"`` (Kulasegaram et al. 2004; Fer
 :math:`\gamma_a` the fraction of the kernel inside the fluid and :math:`\nabla\gamma_a` its gradient, both
 from the analytic walls (:mod:`rbcsph.wall_integrals`):
     :math:`\dot\rho_a = \frac{1}{\gamma_a}\left(\sum_b m_b\,\mathbf{v}_{ab}\cdot\nabla W_{ab}
-    - 2\rho_a\,\mathbf{v}_a\cdot\nabla\gamma_a\right)` (walls at rest; the factor 2, WALL_CONTINUITY,
+    - 2\rho_a\,\mathbf{v}_a\cdot\nabla\gamma_a\right)` (walls at rest; the factor 2,
+    :data:`rbcsph.terms.WALL_CONTINUITY`,
     makes the wall term the work-conjugate of the wall pressure force below, where the kinematic
     :math:`d(\gamma_a\rho_a)/dt = \sum_b m_b \mathbf{v}_{ab}\cdot\nabla W_{ab}` gives 1), and the momentum sums divided by
     :math:`\gamma_a` after the wall pressure term
@@ -52,12 +53,21 @@ from the analytic walls (:mod:`rbcsph.wall_integrals`):
 
 Smoothing length, variable (Liu & Liu 2003, sect. 4.5): :math:`\dot h_a = -\frac{h_a}{3\rho_a}\dot\rho_a`.
 
-All in one gather loop over particles (:func:`rate_sums`): for each particle the correction matrix is
-summed first over its neighbours, then the rates in a second sweep of the same neighbours (still in cache).
-What depends on one particle only (:math:`P_b/\rho_b^2`, :math:`c_b`, :math:`R_b`, :math:`1/\rho_b`) is
-computed once per particle beforehand (:func:`particle_terms`), and each pair takes two divisions for
-:math:`1/r` and :math:`1/h_{ab}` and multiplies by them afterwards (docs/performance.md: divisions set the
-cost of this loop).
+Each term is one function of :mod:`rbcsph.terms`; this module is the loop that calls them. All in one
+gather loop over particles (:func:`rate_sums`, one :func:`particle_rates` per particle): for each particle
+the correction matrix is summed first over its neighbours (:func:`correction_matrix`), then the pair terms
+in a second sweep of the same neighbours, still in cache (:func:`neighbour_sums`), then the per-particle
+terms (walls, gravity, smoothing length). What depends on one particle only (:math:`P_b/\rho_b^2`,
+:math:`c_b`, :math:`R_b`, :math:`1/\rho_b`) is computed once per particle beforehand
+(:func:`particle_terms`), and each pair takes two divisions for :math:`1/r` and :math:`1/h_{ab}` and
+multiplies by them afterwards (docs/performance.md: divisions set the cost of this loop).
+
+Which momentum terms are summed is ``RateParams.enabled``, a bit set over :data:`TERM_NAMES`: all of them
+in a step (:data:`ALL_TERMS`); the force budget (:mod:`rbcsph.budget`) runs the same loop once per term
+with only that term's bit set, so its columns are the step's own terms, not a copy of them.
+
+The arrays travel in bundles (:class:`Particles`, :class:`Neighbours`, :class:`RateArrays`,
+:class:`PairCache`, :class:`WallFields`): Numba passes named tuples of arrays to the loops at no cost.
 """
 
 from __future__ import annotations
@@ -67,10 +77,16 @@ from collections import namedtuple
 
 import numpy as np
 
-from rbcsph.corrections import artificial_pressure_coefficient, invert_correction, monaghan_viscosity
+from rbcsph.corrections import artificial_pressure_coefficient, invert_correction
 from rbcsph.eos import local_sound_speed
 from rbcsph.jit import njit, pnjit, prange
 from rbcsph.kernels import kernel_f_fast, kernel_shape
+from rbcsph.terms import (WALL_CONTINUITY, add_wall_pressure, artificial_pressure, artificial_viscosity,
+                          continuity_pair, difference_pressure, laminar_viscosity, molteni_diffusion,
+                          smoothing_length_rate, symmetric_pressure, wall_continuity)
+
+__all__ = ["WALL_CONTINUITY", "compute_rates", "rate_sums", "particle_terms", "RateParams", "Particles",
+           "Neighbours", "RateArrays", "PairCache", "WallFields", "TERM_NAMES", "ALL_TERMS"]
 
 STANDARD_SYMMETRIC = 0
 STANDARD_DIFFERENCE = 1
@@ -87,12 +103,20 @@ NO_CACHE = 0
 STORE = 1
 REUSE = 2
 
-#: factor of the continuity wall term -rho_a v_a . grad gamma_a / gamma_a of the boundary-integral model:
-#: 2 makes it the work-conjugate of the wall pressure force 2 P_a/rho_a grad gamma_a/gamma_a, so that a
-#: particle moving along grad gamma exchanges with the wall no energy (the kinematic form d(gamma rho)/dt,
-#: factor 1, gains (P/rho) v.grad gamma/gamma per unit mass and time and was seen to drive a growing
-#: oscillation at the tank's edges and corners at 5.7 mm; docs/formulation.md)
-WALL_CONTINUITY = 2.0
+#: The terms of the momentum equation, in the order of their bits (bit k = 1 << k) and of the force
+#: budget's columns: the pressure term split by whose pressure it carries (the particle's own, its
+#: neighbours'), the artificial pressure, artificial viscosity, laminar viscosity, gravity, and the wall
+#: pressure of the boundary-integral model.
+TERM_NAMES = ("pressure_own", "pressure_neighbours", "artificial_pressure", "artificial_viscosity",
+              "laminar_viscosity", "gravity", "wall_pressure")
+PRESSURE_OWN_BIT = 1 << 0
+PRESSURE_NEIGHBOURS_BIT = 1 << 1
+ARTIFICIAL_PRESSURE_BIT = 1 << 2
+ARTIFICIAL_VISCOSITY_BIT = 1 << 3
+LAMINAR_VISCOSITY_BIT = 1 << 4
+GRAVITY_BIT = 1 << 5
+WALL_PRESSURE_BIT = 1 << 6
+ALL_TERMS = (1 << len(TERM_NAMES)) - 1
 
 # columns of the per-particle terms (see particle_terms)
 P_OVER_RHO2 = 0   # P / rho^2 [m^2/s^2]
@@ -117,48 +141,71 @@ RateParams = namedtuple("RateParams", [
     "delta",        # delta-SPH coefficient (0: off)
     "variable_h",   # 1: evolve h
     "wall_bi",      # 1: boundary-integral wall terms (solver.wall_model = "boundary-integral"), 0: collisions only
-])
+    "enabled",      # bit set of the momentum terms summed (TERM_NAMES; ALL_TERMS in a step)
+], defaults=(ALL_TERMS,))
 
-
-def compute_rates(pos, vel, rho, mass, h, p, correct, offsets, indices, prm, drho, acc, dh, corrected,
-                  mode=BOTH, terms=None, pair_f=None, pair_ap=None, cache=NO_CACHE, walls=None):
-    """Rates of every particle; see the module docstring for the equations. Gather-style.
-
-    ``mode``: BOTH (default), CONTINUITY (only ``drho`` and ``dh``; ``acc`` untouched) or MOMENTUM (only
-    ``acc``; ``drho`` and ``dh`` untouched) — the Euler step updates the density first, then computes the
-    forces from the new density (see :mod:`rbcsph.integrators`). ``terms``: an ``(N, N_TERMS)`` work array
-    for the per-particle terms (allocated here if not given; the solver passes one kept between steps, so
-    that a step allocates nothing).
-
-    Pair cache: with ``cache=STORE`` (``mode`` CONTINUITY) the kernel-gradient factor F and the
-    artificial-pressure factor of every listed pair go to ``pair_f[k]``, ``pair_ap[k]`` (arrays at least
-    as long as ``indices``; F = 0 for a pair outside the support); a following call with ``cache=REUSE``
-    (``mode`` MOMENTUM) at the *same* positions and smoothing lengths reads them instead of evaluating the
-    kernel again (the same numbers if the arrays are float64).
-
-    ``walls``: with ``prm.wall_bi``, the tuple ``(gamma, grad_gamma, hydro)`` of
-    :func:`rbcsph.wall_integrals.wall_fields` at these positions (see "Walls" in the module docstring).
-    """
-    if walls is None:
-        if prm.wall_bi:
-            raise ValueError("the boundary-integral wall model needs walls = (gamma, grad_gamma, hydro)")
-        walls = _NO_WALLS
-    if terms is None:
-        terms = np.empty((rho.shape[0], N_TERMS))
-    if mode != CONTINUITY:
-        particle_terms(rho, p, prm, terms)
-    if cache == NO_CACHE:
-        pair_f = pair_ap = _NO_PAIRS
-    elif pair_f is None or pair_ap is None or min(len(pair_f), len(pair_ap)) < offsets[-1]:
-        raise ValueError("the pair cache needs pair_f and pair_ap at least as long as the neighbour list")
-    elif (cache == STORE) != (mode == CONTINUITY) or mode == BOTH:
-        raise ValueError("the pair cache is stored by the CONTINUITY sweep and reused by the MOMENTUM sweep")
-    rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, drho, acc, dh, corrected, mode,
-              pair_f, pair_ap, cache, walls[0], walls[1], walls[2])
-
+#: The particle arrays the rates read (internal order): positions (N, 3) [m], velocities (N, 3) [m/s],
+#: densities (N,) [kg/m^3], masses (N,) [kg], smoothing lengths (N,) [m], pressures (N,) [Pa] (P_mod in the
+#: modified form), and ``correct`` (N,) uint8: 1 where the kernel gradient is to be corrected.
+Particles = namedtuple("Particles", ["pos", "vel", "rho", "mass", "h", "p", "correct"])
+#: A neighbour list in CSR form: the neighbours of a are ``indices[offsets[a]:offsets[a + 1]]``.
+Neighbours = namedtuple("Neighbours", ["offsets", "indices"])
+#: Where the rates go: drho (N,) [kg/m^3/s], acc (N, 3) [m/s^2], dh (N,) [m/s], and ``corrected`` (N,)
+#: uint8: 1 where the kernel gradient was corrected (asked, and L not singular).
+RateArrays = namedtuple("RateArrays", ["drho", "acc", "dh", "corrected"])
+#: The Euler step's pair cache: ``mode`` (NO_CACHE, STORE or REUSE) and the kept F and artificial-pressure
+#: factor of every neighbour-list entry.
+PairCache = namedtuple("PairCache", ["mode", "f", "ap"])
+#: The boundary-integral fields of every particle: gamma (N,), grad gamma (N, 3) [1/m], and the
+#: hydrostatic wall moment (N, 3) [1/s^2] (:func:`rbcsph.wall_integrals.wall_fields`).
+WallFields = namedtuple("WallFields", ["gamma", "grad", "hydro"])
 
 _NO_PAIRS = np.empty(0)
-_NO_WALLS = (np.ones(0), np.zeros((0, 3)), np.zeros((0, 3)))
+_NO_CACHE = PairCache(NO_CACHE, _NO_PAIRS, _NO_PAIRS)
+_NO_WALLS = WallFields(np.ones(0), np.zeros((0, 3)), np.zeros((0, 3)))
+
+
+def compute_rates(part: Particles, nbr, prm: RateParams, out: RateArrays, mode: int = BOTH, *, terms=None,
+                  cache: PairCache | None = None, walls: WallFields | None = None, rows=None) -> None:
+    """Rates of the particles (see the module docstring for the equations) into ``out``. Gather-style.
+
+    ``nbr``: a :class:`Neighbours` or anything with ``offsets`` and ``indices`` (a
+    :class:`~rbcsph.neighbours.VerletList`). ``mode``: BOTH (default), CONTINUITY (only ``drho`` and ``dh``;
+    ``acc`` untouched) or MOMENTUM (only ``acc``; ``drho`` and ``dh`` untouched) — the Euler step updates
+    the density first, then computes the forces from the new density (see :mod:`rbcsph.integrators`).
+    ``terms``: an ``(N, N_TERMS)`` work array for the per-particle terms (allocated here if not given; the
+    solver passes one kept between steps, so that a step allocates nothing). ``rows``: the particles
+    whose rates are computed (indices; default all); the others' entries of ``out`` are untouched.
+
+    ``cache``: with ``PairCache(STORE, f, ap)`` (``mode`` CONTINUITY) the kernel-gradient factor F and the
+    artificial-pressure factor of every listed pair go to ``f[k]``, ``ap[k]`` (arrays at least as long as
+    the neighbour list; F = 0 for a pair outside the support); a following call with ``REUSE`` (``mode``
+    MOMENTUM) at the *same* positions and smoothing lengths reads them instead of evaluating the kernel
+    again (the same numbers if the arrays are float64).
+
+    ``walls``: with ``prm.wall_bi``, the :class:`WallFields` at these positions (see "Walls" in the
+    module docstring).
+    """
+    if not isinstance(nbr, Neighbours):
+        nbr = Neighbours(nbr.offsets, nbr.indices)
+    if walls is None:
+        if prm.wall_bi:
+            raise ValueError("the boundary-integral wall model needs walls = WallFields(gamma, grad_gamma, hydro)")
+        walls = _NO_WALLS
+    if terms is None:
+        terms = np.empty((part.rho.shape[0], N_TERMS))
+    if mode != CONTINUITY:
+        particle_terms(part.rho, part.p, prm, terms)
+    if cache is None or cache.mode == NO_CACHE:
+        cache = _NO_CACHE
+    elif min(len(cache.f), len(cache.ap)) < nbr.offsets[-1]:
+        raise ValueError("the pair cache needs f and ap at least as long as the neighbour list")
+    elif (cache.mode == STORE) != (mode == CONTINUITY) or mode == BOTH:
+        raise ValueError("the pair cache is stored by the CONTINUITY sweep and reused by the MOMENTUM sweep")
+    if rows is None:
+        rate_sums(part, terms, nbr, prm, mode, cache, walls, out)
+    else:
+        rate_sums_of(np.ascontiguousarray(rows, dtype=np.int64), part, terms, nbr, prm, mode, cache, walls, out)
 
 
 @pnjit
@@ -197,6 +244,24 @@ def pair_kernel_values(kid, r2, hab, with_ap, ap_dp, ap_n):
     return f, fn
 
 
+@njit(inline="always")
+def cached_kernel_values(k, r2, hab, prm, cache, with_ap):
+    """F and the artificial-pressure factor of neighbour-list entry ``k``: read from the pair cache
+    (REUSE), or evaluated (and kept, with STORE); F = 0 for a pair beyond the support or coincident (its
+    gradient is zero): it contributes nothing."""
+    if cache.mode == REUSE:
+        return cache.f[k], cache.ap[k]
+    if r2 >= (prm.support * hab) ** 2 or r2 == 0.0:
+        if cache.mode == STORE:
+            cache.f[k] = 0.0
+        return 0.0, 0.0
+    f, fn = pair_kernel_values(prm.kid, r2, hab, with_ap, prm.ap_dp, prm.ap_n)
+    if cache.mode == STORE:
+        cache.f[k] = f
+        cache.ap[k] = fn
+    return f, fn
+
+
 @njit
 def correction_matrix(a, pos, rho, mass, h, offsets, indices, kid, support):
     """L_a^-1 (nine entries, row-major) and a flag (1.0 if L_a was inverted, 0.0 if the identity is used),
@@ -226,147 +291,148 @@ def correction_matrix(a, pos, rho, mass, h, offsets, indices, kid, support):
     return invert_correction(l00, l01, l02, l01, l11, l12, l02, l12, l22)
 
 
+@njit(inline="always")
+def apply_correction(m, gx, gy, gz):
+    """L^-1 grad W where the correction applies (``m``: the nine entries of L^-1 and the flag of
+    :func:`correction_matrix`), else grad W unchanged."""
+    if m[9] > 0.0:
+        return (m[0] * gx + m[1] * gy + m[2] * gz,
+                m[3] * gx + m[4] * gy + m[5] * gz,
+                m[6] * gx + m[7] * gy + m[8] * gz)
+    return gx, gy, gz
+
+
 @pnjit
-def rate_sums(pos, vel, rho, mass, h, p, terms, correct, offsets, indices, prm, drho, acc, dh, corrected,
-              mode, pair_f, pair_ap, cache, gamma, grad_gamma, hydro):
-    """The neighbour sums of :func:`compute_rates` (``terms`` filled by :func:`particle_terms` unless
-    ``mode`` is CONTINUITY; ``cache`` NO_CACHE, STORE or REUSE, see there); no allocation."""
-    n = pos.shape[0]
-    kid = prm.kid
-    support = prm.support
-    symmetric_all = prm.form == STANDARD_SYMMETRIC or prm.form == MODIFIED_SYMMETRIC
-    viscous_av = prm.alpha + prm.beta > 0.0
+def rate_sums(part, terms, nbr, prm, mode, cache, walls, out):
+    """The rates of every particle (see :func:`compute_rates`); no allocation."""
+    for a in prange(part.pos.shape[0]):
+        particle_rates(a, part, terms, nbr, prm, mode, cache, walls, out)
+
+
+@pnjit
+def rate_sums_of(rows, part, terms, nbr, prm, mode, cache, walls, out):
+    """The rates of the particles ``rows`` only (the force budget of a selection)."""
+    for i in prange(rows.shape[0]):
+        particle_rates(rows[i], part, terms, nbr, prm, mode, cache, walls, out)
+
+
+@njit
+def particle_rates(a, part, terms, nbr, prm, mode, cache, walls, out):
+    """Rates of particle ``a``: its kernel correction, its neighbour sums, then the per-particle terms
+    (the wall terms and the division by gamma_a, the smoothing-length rate, gravity)."""
+    m = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+    if part.correct[a]:
+        m = correction_matrix(a, part.pos, part.rho, part.mass, part.h, nbr.offsets, nbr.indices, prm.kid,
+                              prm.support)
+    flag = m[9]
+    out.corrected[a] = 1 if flag > 0.0 else 0
+    symmetric = (prm.form == STANDARD_SYMMETRIC or prm.form == MODIFIED_SYMMETRIC
+                 or (prm.form == STANDARD_DIFFERENCE and flag == 0.0))
+    sdrho, sx, sy, sz = neighbour_sums(a, part, terms, nbr, prm, mode, cache, m, symmetric)
+    rhoa = part.rho[a]
+    inv_gamma = 1.0
+    # a corrected particle (the free surface at P = 0) has its gradient completed by L^-1 instead
+    wall_terms = prm.wall_bi and flag == 0.0
+    if wall_terms:
+        inv_gamma = 1.0 / walls.gamma[a]
+        if mode != MOMENTUM:
+            sdrho = (sdrho + wall_continuity(rhoa, part.vel[a, 0], part.vel[a, 1], part.vel[a, 2],
+                                             walls.grad[a])) * inv_gamma
+    if mode != MOMENTUM:
+        out.drho[a] = sdrho
+        out.dh[a] = smoothing_length_rate(part.h[a], rhoa, sdrho) if prm.variable_h else 0.0
+    if mode == CONTINUITY:
+        return
+    if wall_terms:
+        # the wall pressure (its own term), then every sum of the particle divided by gamma_a
+        on = prm.enabled & WALL_PRESSURE_BIT != 0
+        own = 2.0 * terms[a, P_OVER_RHO2] * rhoa if symmetric and on else 0.0
+        hyd = 1.0 if prm.form < MODIFIED and on else 0.0
+        sx = add_wall_pressure(sx, own, walls.grad[a, 0], hyd, walls.hydro[a, 0]) * inv_gamma
+        sy = add_wall_pressure(sy, own, walls.grad[a, 1], hyd, walls.hydro[a, 1]) * inv_gamma
+        sz = add_wall_pressure(sz, own, walls.grad[a, 2], hyd, walls.hydro[a, 2]) * inv_gamma
+    if prm.form < MODIFIED and prm.enabled & GRAVITY_BIT:  # gravity is inside P_mod in the modified form
+        sx += prm.gx
+        sy += prm.gy
+        sz += prm.gz
+    out.acc[a, 0] = sx
+    out.acc[a, 1] = sy
+    out.acc[a, 2] = sz
+
+
+@njit
+def neighbour_sums(a, part, terms, nbr, prm, mode, cache, m, symmetric):
+    """The pair sums of particle ``a``: the density rate (eq. 2 and the density diffusion) unless ``mode``
+    is MOMENTUM, the acceleration's pair terms (those ``prm.enabled`` has) unless it is CONTINUITY.
+    ``m``: the kernel correction of :func:`correction_matrix`; ``symmetric``: the pressure form."""
+    pos = part.pos
+    vel = part.vel
+    xa = pos[a, 0]
+    ya = pos[a, 1]
+    za = pos[a, 2]
+    ha = part.h[a]
+    rhoa = part.rho[a]
+    vxa = vel[a, 0]
+    vya = vel[a, 1]
+    vza = vel[a, 2]
+    momentum = mode != CONTINUITY
     # artificial pressure: standard form only (a case with it enabled in the modified form is refused,
     # rbcsph.config.Solver; P_mod is not the pressure whose sign the term needs)
     ap_on = prm.form < MODIFIED and prm.ap_epsilon > 0.0
-    for a in prange(n):
-        xa = pos[a, 0]
-        ya = pos[a, 1]
-        za = pos[a, 2]
-        ha = h[a]
-        rhoa = rho[a]
-        # --- 1. kernel-gradient correction matrix (identity where not asked)
-        m00, m01, m02, m10, m11, m12, m20, m21, m22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
-        flag = 0.0
-        if correct[a]:
-            m00, m01, m02, m10, m11, m12, m20, m21, m22, flag = correction_matrix(
-                a, pos, rho, mass, h, offsets, indices, kid, support)
-        corrected[a] = 1 if flag > 0.0 else 0
-        symmetric = symmetric_all or (prm.form == STANDARD_DIFFERENCE and flag == 0.0)
-        # --- 2. rates
-        vxa = vel[a, 0]
-        vya = vel[a, 1]
-        vza = vel[a, 2]
-        pa = p[a]
-        if mode != CONTINUITY:
-            pa_rho2 = terms[a, P_OVER_RHO2]
-            ca = terms[a, SOUND]
-            ra = terms[a, AP_COEF]
-            inv_rhoa = terms[a, INV_RHO]
-        else:
-            pa_rho2 = ca = ra = inv_rhoa = 0.0
-        sdrho = 0.0
-        sx = 0.0
-        sy = 0.0
-        sz = 0.0
-        for k in range(offsets[a], offsets[a + 1]):
-            b = indices[k]
-            dx = xa - pos[b, 0]
-            dy = ya - pos[b, 1]
-            dz = za - pos[b, 2]
-            r2 = dx * dx + dy * dy + dz * dz
-            hab = 0.5 * (ha + h[b])
-            if cache == REUSE:
-                f = pair_f[k]
-                if f == 0.0:  # outside the support (or coincident): no contribution
-                    continue
-                fn = pair_ap[k]
-            else:
-                # beyond the support, or a coincident particle (its gradient is zero): no contribution
-                if r2 >= (support * hab) ** 2 or r2 == 0.0:
-                    if cache == STORE:
-                        pair_f[k] = 0.0
-                    continue
-                f, fn = pair_kernel_values(kid, r2, hab, ap_on and (mode != CONTINUITY or cache == STORE),
-                                           prm.ap_dp, prm.ap_n)
-                if cache == STORE:
-                    pair_f[k] = f
-                    pair_ap[k] = fn
-            gx0 = f * dx
-            gy0 = f * dy
-            gz0 = f * dz
-            if flag > 0.0:
-                gx = m00 * gx0 + m01 * gy0 + m02 * gz0
-                gy = m10 * gx0 + m11 * gy0 + m12 * gz0
-                gz = m20 * gx0 + m21 * gy0 + m22 * gz0
-            else:
-                gx = gx0
-                gy = gy0
-                gz = gz0
-            mb = mass[b]
-            vbx = vxa - vel[b, 0]
-            vby = vya - vel[b, 1]
-            vbz = vza - vel[b, 2]
-            xdotg = dx * gx + dy * gy + dz * gz
-            if mode != MOMENTUM:
-                # continuity, eq. (2)
-                sdrho += mb * (vbx * gx + vby * gy + vbz * gz)
-                if prm.delta > 0.0:
-                    rhob = rho[b]
-                    sdrho += (prm.delta * hab * prm.c0 * 2.0 * (rhob - rhoa) * (-xdotg)
-                              / (r2 + 0.01 * hab * hab) * mb / rhob)
-                if mode == CONTINUITY:
-                    continue
-            inv_rhob = terms[b, INV_RHO]
-            # 1 / (r^2 + eta^2), eta = 0.1 h_ab: shared by the artificial and the laminar viscosity
-            inv_den = 1.0 / (r2 + 0.01 * hab * hab)
-            # pressure term (coefficient of gradW, with the minus sign of the momentum equation)
-            if symmetric:
-                coef = -mb * (pa_rho2 + terms[b, P_OVER_RHO2])
-            else:  # consistent difference form (standard) or modified pressure, eq. (3)
-                coef = -mb * inv_rhob * (p[b] - pa) * inv_rhoa
-            if viscous_av:
-                # mu_ab = h v_ab.x_ab / (r^2 + eta^2) for approaching pairs, 0 otherwise (min, not a
-                # branch: whether a pair approaches is random in a disordered flow)
-                mu = hab * min(vbx * dx + vby * dy + vbz * dz, 0.0) * inv_den
-                cbar = 0.5 * (ca + terms[b, SOUND])
-                coef -= mb * monaghan_viscosity(mu, cbar, 0.5 * (rhoa + rho[b]), prm.alpha, prm.beta)
-            if ap_on:
-                coef -= mb * (ra + terms[b, AP_COEF]) * fn
-            # laminar viscosity of eq. (4): 2 nu m_b (x_ab . gradW) / (rho_b (r^2 + eta^2)) v_ab
-            visc = 2.0 * prm.nu * mb * xdotg * inv_rhob * inv_den
-            sx += coef * gx + visc * vbx
-            sy += coef * gy + visc * vby
-            sz += coef * gz + visc * vbz
-        inv_gamma = 1.0
-        # a corrected particle (the free surface at P = 0) has its gradient completed by L^-1 instead
-        wall_terms = prm.wall_bi and flag == 0.0
-        if wall_terms:
-            inv_gamma = 1.0 / gamma[a]
-            if mode != MOMENTUM:
-                # wall term of the continuity equation, in the energy-consistent form
-                # -WALL_CONTINUITY rho_a v_a . grad gamma_a (see the module docstring)
-                sdrho = (sdrho - WALL_CONTINUITY * rhoa * (vxa * grad_gamma[a, 0] + vya * grad_gamma[a, 1]
-                                         + vza * grad_gamma[a, 2])) * inv_gamma
-        if mode != MOMENTUM:
-            drho[a] = sdrho
-            dh[a] = -ha / (3.0 * rhoa) * sdrho if prm.variable_h else 0.0
-        if mode == CONTINUITY:
+    with_ap = ap_on and (momentum or cache.mode == STORE)
+    ap_on = ap_on and prm.enabled & ARTIFICIAL_PRESSURE_BIT != 0
+    av_on = prm.alpha + prm.beta > 0.0 and prm.enabled & ARTIFICIAL_VISCOSITY_BIT != 0
+    lam_on = prm.enabled & LAMINAR_VISCOSITY_BIT != 0
+    own_on = prm.enabled & PRESSURE_OWN_BIT != 0
+    others_on = prm.enabled & PRESSURE_NEIGHBOURS_BIT != 0
+    pa = pa_rho2 = ca = ra = inv_rhoa = 0.0
+    if momentum:
+        pa = part.p[a] if own_on else 0.0
+        pa_rho2 = terms[a, P_OVER_RHO2] if own_on else 0.0
+        ca = terms[a, SOUND]
+        ra = terms[a, AP_COEF]
+        inv_rhoa = terms[a, INV_RHO]
+    sdrho = 0.0
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    for k in range(nbr.offsets[a], nbr.offsets[a + 1]):
+        b = nbr.indices[k]
+        dx = xa - pos[b, 0]
+        dy = ya - pos[b, 1]
+        dz = za - pos[b, 2]
+        r2 = dx * dx + dy * dy + dz * dz
+        hab = 0.5 * (ha + part.h[b])
+        f, fn = cached_kernel_values(k, r2, hab, prm, cache, with_ap)
+        if f == 0.0:  # outside the support (or coincident): no contribution
             continue
-        if wall_terms:
-            # wall pressure term: + sum_w (P_a +- P_w)/rho_a grad gamma_w, P_w = P_a + rho_a g.(x_w - x_a)
-            # (standard form; in the modified form P_mod,w = P_mod,a): symmetric 2 P_a/rho_a grad gamma + H,
-            # difference H; then every sum of the particle is divided by gamma_a
-            wcoef = 2.0 * pa_rho2 * rhoa if symmetric else 0.0
-            hyd = 1.0 if prm.form < MODIFIED else 0.0
-            sx = (sx + wcoef * grad_gamma[a, 0] + hyd * hydro[a, 0]) * inv_gamma
-            sy = (sy + wcoef * grad_gamma[a, 1] + hyd * hydro[a, 1]) * inv_gamma
-            sz = (sz + wcoef * grad_gamma[a, 2] + hyd * hydro[a, 2]) * inv_gamma
-        if prm.form >= MODIFIED:
-            acc[a, 0] = sx
-            acc[a, 1] = sy
-            acc[a, 2] = sz
-        else:
-            acc[a, 0] = sx + prm.gx
-            acc[a, 1] = sy + prm.gy
-            acc[a, 2] = sz + prm.gz
+        gx, gy, gz = apply_correction(m, f * dx, f * dy, f * dz)
+        mb = part.mass[b]
+        vbx = vxa - vel[b, 0]
+        vby = vya - vel[b, 1]
+        vbz = vza - vel[b, 2]
+        xdotg = dx * gx + dy * gy + dz * gz
+        if mode != MOMENTUM:
+            sdrho += continuity_pair(mb, vbx, vby, vbz, gx, gy, gz)
+            if prm.delta > 0.0:
+                sdrho += molteni_diffusion(prm.delta, hab, prm.c0, rhoa, part.rho[b], mb, xdotg, r2)
+            if not momentum:
+                continue
+        inv_rhob = terms[b, INV_RHO]
+        # 1 / (r^2 + eta^2), eta = 0.1 h_ab: shared by the artificial and the laminar viscosity
+        inv_den = 1.0 / (r2 + 0.01 * hab * hab)
+        if symmetric:
+            coef = symmetric_pressure(mb, pa_rho2, terms[b, P_OVER_RHO2] if others_on else 0.0)
+        else:  # consistent difference form (standard) or modified pressure, eq. (3)
+            coef = difference_pressure(mb, inv_rhob, pa, part.p[b] if others_on else 0.0, inv_rhoa)
+        if av_on:
+            coef += artificial_viscosity(mb, hab, vbx * dx + vby * dy + vbz * dz, inv_den,
+                                         0.5 * (ca + terms[b, SOUND]), 0.5 * (rhoa + part.rho[b]),
+                                         prm.alpha, prm.beta)
+        if ap_on:
+            coef += artificial_pressure(mb, ra, terms[b, AP_COEF], fn)
+        visc = laminar_viscosity(prm.nu, mb, xdotg, inv_rhob, inv_den) if lam_on else 0.0
+        sx += coef * gx + visc * vbx
+        sy += coef * gy + visc * vby
+        sz += coef * gz + visc * vbz
+    return sdrho, sx, sy, sz

@@ -1,7 +1,7 @@
 r"""The analytic wall shapes: planes and axis-aligned boxes, and the distances that every module needs.
 
 This is the one place where the shapes of the walls are written down; the collision engine
-(:mod:`rbcsph.walls`), the near-wall flags (:mod:`rbcsph.state`), the free-surface marking
+(:mod:`rbcsph.walls`), the near-wall flags (:mod:`rbcsph.corrections`), the free-surface marking
 (:mod:`rbcsph.free_surface`), the probes (:mod:`rbcsph.probes`) and the checks of a case file
 (:mod:`rbcsph.case_files`) all use these functions, so a new wall shape is added here once.
 

@@ -19,12 +19,12 @@ import numpy as np
 
 from rbcsph import geometry, walls
 from rbcsph.config import Case
-from rbcsph.eos import (hydrostatic_density, max_speed_estimate, sound_speed_for, tait_coefficient,
-                        tait_density)
+from rbcsph.eos import hydrostatic_density, max_speed_estimate, sound_speed_for, tait_coefficient
 from rbcsph.errors import InputError
-from rbcsph.free_surface import mark_free_surface
+from rbcsph.free_surface import free_surface_height, mark_free_surface
 from rbcsph.kernels import kernel_info
 from rbcsph.state import ParticleState
+from rbcsph.tension import tension_floor
 
 # Courant number above which the run is refused: dt <= COURANT_MAX * h / c0 (section "stability" of
 # docs/formulation.md: the Euler scheme was seen to blow up above about 0.5 in the dam break).
@@ -47,7 +47,7 @@ class Constants:
     kid: int              # kernel id
     fluid_height: float   # largest fluid height above the tank floor [m]
     dt_limit: float       # the largest stable dt by the rules above [s]
-    p_min: float = -math.inf  # pressure floor, -solver.tension_limit rho0 U^2 (-inf: none) [Pa]
+    p_min: float = -math.inf  # pressure floor, -solver.tension_limit rho0 U^2 (-inf: none) [Pa] (rbcsph.tension)
     rho_min: float = 0.0      # density of that floor, below which the fluid is not stretched (0: none) [kg/m^3]
 
 
@@ -89,8 +89,7 @@ def derived_constants(case: Case) -> Constants:
     if g > 0:
         limits.append(FORCE_MAX * math.sqrt(h0 / g))
     b = tait_coefficient(case.physics.rho0, c0, s.gamma)
-    p_min = -math.inf if s.tension_limit is None else -s.tension_limit * case.physics.rho0 * speed * speed
-    rho_min = tait_density(p_min, case.physics.rho0, b, s.gamma) if p_min > -b else 0.0
+    p_min, rho_min = tension_floor(s.tension_limit, case.physics.rho0, speed, b, s.gamma)
     return Constants(spacing=spacing, h0=h0, radius=s.radius if s.radius is not None else 0.5 * spacing,
                      c0=c0, b=b, g=g,
                      support=info.support, kid=info.kid, fluid_height=height, dt_limit=min(limits),
@@ -134,12 +133,6 @@ def initial_particles(case: Case, const: Constants, planes: np.ndarray, boxes: n
     return ParticleState(ids=np.arange(n, dtype=np.int64), pos=pos, vel=np.zeros((n, 3)),
                          rho=np.ascontiguousarray(rho, dtype=float), h=np.full(n, const.h0),
                          mass=np.full(n, rho0 * const.spacing ** 3), p_fixed=p_fixed)
-
-
-def free_surface_height(case: Case) -> float:
-    """H of eq. (1): the top of the fluid, or the centres of its top layer when they are kept at P = 0 [m]."""
-    top = max(block.hi[2] for block in case.fluid)
-    return top - 0.5 * case.spacing if case.solver.free_surface_zero_pressure else top
 
 
 def hydrostatic_reference(case: Case, pos: np.ndarray, const: Constants) -> np.ndarray:

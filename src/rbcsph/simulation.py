@@ -3,21 +3,27 @@
 One step of the paper's scheme (:meth:`Simulation.step`, integrator ``euler``):
 
 1. neighbour list (cell-linked list; rebuilt only when a particle has used up its skin);
-2. Shepard density renormalisation, every ``shepard_every`` steps;
-3. which particles need the kernel-gradient correction (support reaching a wall); no pressure yet, the
-   continuity sweep does not use it;
-4. continuity and smoothing-length rates (a gather loop, which keeps each pair's kernel gradient and
-   artificial-pressure factor: ``solver.pair_cache``); rho advanced by dt;
-5. pressure of the new density from the Tait equation (zero for the free-surface particles marked at
-   t = 0); momentum rates (standard or modified form, a second gather loop over the same pairs, reading
-   the kept kernel values);
-6. kick: v advanced by dt; then h (with ``pair_cache = "off"``, h is advanced in 4 and the second loop
+2. Shepard density renormalisation, every ``shepard_every`` steps (the held free surface keeps its
+   density: :mod:`rbcsph.modifiers`);
+3. which particles get the kernel-gradient correction (``solver.kernel_correction``); no pressure yet,
+   the continuity sweep does not use it;
+4. with ``solver.wall_model = "boundary-integral"``: the wall fields gamma, grad gamma and the hydrostatic
+   wall moment of every particle at its present position (:mod:`rbcsph.wall_integrals`), used by both
+   sweeps;
+5. continuity and smoothing-length rates (a gather loop, which keeps each pair's kernel gradient and
+   artificial-pressure factor: ``solver.pair_cache``), then the rate modifiers (free-surface hold, tension
+   hold: :mod:`rbcsph.modifiers`); rho advanced by dt;
+6. pressure of the new density from the Tait equation with its holds (zero for the free-surface particles
+   marked at t = 0, the tension floor); momentum rates (standard or modified form, a second gather loop
+   over the same pairs, reading the kept kernel values; :mod:`rbcsph.equations`);
+7. kick: v advanced by dt; then h (with ``pair_cache = "off"``, h is advanced in 5 and the second loop
    evaluates the kernel again with the new h);
-7. drift with the reflective boundary conditions: the collision engine moves every centre and reflects
+8. drift with the reflective boundary conditions: the collision engine moves every centre and reflects
    it at the walls (paper section 2);
-8. checks: no NaN, no blow-up; the time advances.
+9. checks: no NaN, no blow-up; the time advances.
 
-The ``symplectic`` integrator splits 6 into two half kicks around 7 (see :mod:`rbcsph.integrators`).
+The ``symplectic`` integrator splits 7 into two half kicks around 8 (see :mod:`rbcsph.integrators`) and
+evaluates both rates in one sweep. :meth:`Simulation.rates` gives the rates of a state without stepping.
 """
 
 from __future__ import annotations
@@ -31,18 +37,18 @@ import numpy as np
 
 from rbcsph import walls
 from rbcsph.config import Case
-from rbcsph.equations import (BOTH, CONTINUITY, MODIFIED, MODIFIED_SYMMETRIC, MOMENTUM, NO_CACHE, REUSE,
-                              STANDARD_DIFFERENCE, STORE, N_TERMS, STANDARD_SYMMETRIC, RateParams,
-                              compute_rates)
-from rbcsph.corrections import shepard_filter
+from rbcsph.corrections import CORRECTION_MODE, correction_flags, shepard_filter
+from rbcsph.equations import (BOTH, CONTINUITY, MODIFIED, MODIFIED_SYMMETRIC, MOMENTUM, N_TERMS, NO_CACHE,
+                              REUSE, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC, STORE, Neighbours, PairCache,
+                              Particles, RateArrays, RateParams, WallFields, compute_rates)
 from rbcsph.errors import CollisionError, SimulationError
+from rbcsph.free_surface import density_sweep_needs_correction, free_surface_height
 from rbcsph.integrators import kick, kick_density, kick_scalar, kick_velocity, predict
+from rbcsph.modifiers import modify_filtered_density, modify_rates, update_pressure
 from rbcsph.neighbours import VerletList, cell_order, speed_skin
-from rbcsph.setup import (Constants, check_stability, derived_constants, free_surface_height,
-                          initial_particles, wall_arrays)
+from rbcsph.setup import Constants, check_stability, derived_constants, initial_particles, wall_arrays
+from rbcsph.state import ParticleState, fastest, first_invalid
 from rbcsph.wall_integrals import WallGeometry, wall_tables
-from rbcsph.state import (CORRECTION_MODE, ParticleState, correction_flags, fastest, first_invalid,
-                          freeze_marked_density, hold_at_tension_limit, update_pressure)
 
 #: Particles are re-sorted by cell (memory locality) every this many steps.
 REORDER_EVERY = 100
@@ -108,15 +114,35 @@ def _settling_walls(case: Case) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass
 class StepTimers:
-    """Wall time spent in each phase of the step [s] (for the benchmark)."""
+    """Wall time spent in each phase of the step [s] (for the benchmark): the neighbour search, the
+    neighbour loops of the rates (with the equation of state and the rate modifiers), the wall integrals
+    of the boundary-integral model, the collisions (the drift with the reflective walls), the rest."""
 
     neighbours: float = 0.0
     rates: float = 0.0
-    walls: float = 0.0
+    wall_integrals: float = 0.0
+    collisions: float = 0.0
     other: float = 0.0
 
     def as_dict(self) -> dict:
-        return dict(neighbours=self.neighbours, rates=self.rates, walls=self.walls, other=self.other)
+        return dict(neighbours=self.neighbours, rates=self.rates, wall_integrals=self.wall_integrals,
+                    collisions=self.collisions, other=self.other)
+
+
+@dataclass(frozen=True)
+class Rates:
+    """The rates of change of a state (:meth:`Simulation.rates`), per particle in the order of t = 0 (as
+    :meth:`Simulation.fields`), SI units: ``acceleration`` (N, 3) [m/s^2], ``density_rate`` (N,)
+    [kg/m^3/s], ``smoothing_length_rate`` (N,) [m/s], ``pressure`` (N,) [Pa] the forces used (P_mod in the
+    modified form), ``kernel_corrected`` (N,) bool (the kernel gradient was corrected), ``position`` (N, 3)
+    [m] where they were evaluated."""
+
+    acceleration: np.ndarray
+    density_rate: np.ndarray
+    smoothing_length_rate: np.ndarray
+    pressure: np.ndarray
+    kernel_corrected: np.ndarray
+    position: np.ndarray
 
 
 @dataclass
@@ -140,6 +166,7 @@ class Simulation:
     _flags_cleared: int = -1    # correction off: the flags were zeroed (for this many particles)
     _pair_f: np.ndarray | None = None   # pair cache of the Euler step (kernel-gradient factor F) ...
     _pair_ap: np.ndarray | None = None  # ... and artificial-pressure factor, per neighbour-list entry
+    _wall_seconds: float = 0.0  # time in the wall integrals since the last step's accounting
     wall_geometry: WallGeometry | None = None  # boundary-integral wall model: the walls for the integrals
     #: called as ``observer(sim, vel, rho, h)`` right after every evaluation of the momentum rates (with
     #: the arrays they used; ``state.acc`` holds the result, ``state.pos`` the positions): diagnostics
@@ -216,75 +243,128 @@ class Simulation:
         speed_skin(st.vel, self.dt, SKIN_LOOKAHEAD, smin, max(smin, SKIN_MAX * self.const.spacing), skin)
         return skin
 
-    def _pressure(self, rho: np.ndarray) -> None:
+    def _pressure(self, rho: np.ndarray, p: np.ndarray | None = None) -> None:
+        """Pressure of density ``rho`` by the Tait equation with its holds (:mod:`rbcsph.modifiers`) into
+        ``p`` (default the state's)."""
         st = self.state
         update_pressure(rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma,
-                        self.const.p_min, st.p)
+                        self.const.p_min, st.p if p is None else p)
 
-    def _flags(self, h: np.ndarray) -> None:
-        """Which particles get the kernel-gradient correction (nothing to do when it is off)."""
-        mode = CORRECTION_MODE[self.case.solver.kernel_correction]
-        if mode == 0:
-            if self._flags_cleared != self.state.n:
-                self.state.correct[:] = 0
-                self._flags_cleared = self.state.n
-            return
+    def _flags(self, h: np.ndarray, correct: np.ndarray | None = None) -> None:
+        """Which particles get the kernel-gradient correction, into ``correct`` (default the state's;
+        nothing to do when the correction is off)."""
         st = self.state
-        correction_flags(mode, st.pos, h, self.const.support, self.planes, self.boxes, st.p_fixed, st.correct)
+        mode = CORRECTION_MODE[self.case.solver.kernel_correction]
+        if correct is None:
+            correct = st.correct
+            if mode == 0:
+                if self._flags_cleared != st.n:
+                    correct[:] = 0
+                    self._flags_cleared = st.n
+                return
+        correction_flags(mode, st.pos, h, self.const.support, self.planes, self.boxes, st.p_fixed, correct)
 
     def _pressure_and_flags(self, rho: np.ndarray, h: np.ndarray) -> None:
         self._pressure(rho)
         self._flags(h)
 
-    def _pair_cache(self) -> tuple[np.ndarray, np.ndarray]:
-        """The pair-cache arrays, as long as the neighbour list's storage (reallocated only when it grew)."""
+    def _pair_cache(self, mode: int) -> PairCache | None:
+        """The pair cache in ``mode``, its arrays as long as the neighbour list's storage (reallocated only
+        when it grew); None for NO_CACHE."""
+        if mode == NO_CACHE:
+            return None
         need = len(self.neighbours.indices)
         if self._pair_f is None or len(self._pair_f) < need:
             size = max(need, len(self.neighbours.buffers.indices))
             dtype = np.float32 if self.case.solver.pair_cache == "float32" else np.float64
             self._pair_f = np.empty(size, dtype=dtype)
             self._pair_ap = np.empty(size, dtype=dtype)
-        return self._pair_f, self._pair_ap
+        return PairCache(mode, self._pair_f, self._pair_ap)
 
     def _rates(self, vel: np.ndarray, rho: np.ndarray, h: np.ndarray, mode: int = BOTH,
                cache: int = NO_CACHE) -> None:
+        """The step's rates into the state's drho, acc, dh (pressure and flags already set), then the rate
+        modifiers and the force observers."""
         st = self.state
-        nb = self.neighbours
+        s = self.case.solver
         terms = st.scratch("rate_terms", st.acc, shape=(st.n, N_TERMS))
-        pair_f, pair_ap = self._pair_cache() if cache != NO_CACHE else (None, None)
         walls_now = self.wall_terms(h, refresh=mode != MOMENTUM)
         correct = st.correct
-        if mode == CONTINUITY and self.case.solver.kernel_correction == "free-surface":
-            # the corrected particles are those held at P = 0, whose density rate is frozen below: in the
-            # density sweep their correction would only cost a neighbour pass (same results)
+        if mode == CONTINUITY and not density_sweep_needs_correction(s.kernel_correction):
             correct = st.scratch("no_correction", st.correct)
             correct[:] = 0
-        compute_rates(st.pos, vel, rho, st.mass, h, st.p, correct, nb.offsets, nb.indices,
-                      self.params, st.drho, st.acc, st.dh, st.corrected, mode, terms, pair_f, pair_ap, cache,
-                      walls_now)
-        if mode != MOMENTUM and self.case.solver.free_surface_zero_pressure:
-            freeze_marked_density(st.drho, st.dh, rho, rho, st.p_fixed)
-        if mode != MOMENTUM and self.const.rho_min > 0.0:  # solver.tension_limit: no stretching past it
-            hold_at_tension_limit(st.drho, st.dh, rho, self.const.rho_min)
+        out = RateArrays(st.drho, st.acc, st.dh, st.corrected)
+        compute_rates(Particles(st.pos, vel, rho, st.mass, h, st.p, correct), self.neighbours, self.params,
+                      out, mode, terms=terms, cache=self._pair_cache(cache), walls=walls_now)
+        if mode != MOMENTUM:
+            modify_rates(st.drho, st.dh, rho, st.p_fixed, s.free_surface_zero_pressure, self.const.rho_min)
         if mode != CONTINUITY:
             for observe in self.force_observers:
                 observe(self, vel, rho, h)
 
-    def wall_terms(self, h: np.ndarray | None = None, refresh: bool = True):
-        """(gamma, grad gamma, hydrostatic moment) of every particle at the present positions, for the
-        boundary-integral wall model (None with collisions only). ``refresh=False`` returns those of the
-        last call (the force sweep of the Euler step, at the positions and h of the density sweep)."""
+    def rates(self, vel: np.ndarray | None = None, rho: np.ndarray | None = None,
+              h: np.ndarray | None = None) -> Rates:
+        """The rates of change of the present state as a step computes them, without stepping: the
+        pressure by the equation of state with its holds, the kernel-correction flags, the wall fields,
+        the continuity and momentum sums in one sweep (no pair cache), then the rate modifiers
+        (:mod:`rbcsph.modifiers`). ``vel``, ``rho``, ``h``: arrays in the solver's internal order to
+        evaluate instead of the state's (as the symplectic step's predictor does).
+
+        Nothing of the run changes (its state, rates, neighbour list and work arrays are left as they
+        were), so a run that asks for its rates stays bit-identical. (The Euler step itself evaluates the
+        forces at the density advanced by one step, so its ``acc`` differs from this by O(dt).)
+        """
+        st = self.state
+        vel = st.vel if vel is None else vel
+        rho = st.rho if rho is None else rho
+        h = st.h if h is None else h
+        n = st.n
+        p = np.empty(n)
+        self._pressure(rho, p)
+        correct = np.zeros(n, dtype=np.uint8)
+        self._flags(h, correct)
+        out = RateArrays(np.empty(n), np.empty((n, 3)), np.empty(n), np.zeros(n, dtype=np.uint8))
+        compute_rates(Particles(st.pos, vel, rho, st.mass, h, p, correct), self.neighbours_covering(h),
+                      self.params, out, BOTH, walls=self.wall_terms(h, own=True))
+        modify_rates(out.drho, out.dh, rho, st.p_fixed, self.case.solver.free_surface_zero_pressure,
+                     self.const.rho_min)
+        order = np.argsort(st.ids, kind="stable")
+        return Rates(acceleration=out.acc[order], density_rate=out.drho[order],
+                     smoothing_length_rate=out.dh[order], pressure=p[order],
+                     kernel_corrected=out.corrected[order].astype(bool), position=st.pos[order])
+
+    def neighbours_covering(self, h: np.ndarray) -> Neighbours:
+        """The run's neighbour list if it holds every pair within the support of ``h`` at the present
+        positions (it does inside a step), else a fresh one; the run's list is not touched."""
+        reach = 0.5 * self.const.support * h
+        if not self.neighbours.needs_rebuild(self.state.pos, reach=reach):
+            return Neighbours(self.neighbours.offsets, self.neighbours.indices)
+        own = VerletList(skin=0.0)
+        own.update(self.state.pos, reach=reach)
+        return Neighbours(own.offsets, own.indices)
+
+    def wall_terms(self, h: np.ndarray | None = None, refresh: bool = True, own: bool = False):
+        """The :class:`~rbcsph.equations.WallFields` (gamma, grad gamma, hydrostatic moment) of every
+        particle at the present positions, for the boundary-integral wall model (None with collisions
+        only). ``refresh=False`` returns those of the last call (the force sweep of the Euler step, at the
+        positions and h of the density sweep); ``own=True`` computes them into new arrays (the run's work
+        arrays untouched)."""
         if self.wall_geometry is None:
             return None
         st = self.state
-        gamma = st.scratch("wall_gamma", st.rho)
-        grad = st.scratch("wall_grad", st.acc)
-        hydro = st.scratch("wall_hydro", st.acc)
-        if refresh:
+        if own:
+            fields = WallFields(np.empty(st.n), np.empty((st.n, 3)), np.empty((st.n, 3)))
+        else:
+            fields = WallFields(st.scratch("wall_gamma", st.rho), st.scratch("wall_grad", st.acc),
+                                st.scratch("wall_hydro", st.acc))
+        if refresh or own:
+            t0 = _time.perf_counter()
             self.wall_geometry.fields(st.pos, st.h if h is None else h,
                                       wall_tables(self.const.kid, self.const.support),
-                                      self.case.physics.gravity, gamma, grad, hydro)
-        return gamma, grad, hydro
+                                      self.case.physics.gravity, *fields)
+            if not own:
+                self._wall_seconds += _time.perf_counter() - t0
+        return fields
 
     def _shepard(self) -> None:
         st = self.state
@@ -295,7 +375,7 @@ class Simulation:
             nb = self.neighbours
             shepard_filter(st.pos, st.rho, st.mass, st.h, nb.offsets, nb.indices, self.const.kid,
                            self.const.support, out)
-            freeze_marked_density(st.drho, st.dh, st.rho, out, st.p_fixed)
+            modify_filtered_density(st.drho, st.dh, st.rho, out, st.p_fixed)
             st.rho[:] = out
 
     def _drift(self) -> None:
@@ -393,10 +473,13 @@ class Simulation:
         t6 = _time.perf_counter()
         self._account(t3 - t2, t5 - t4, t2 - t1, (t1 - t0) + (t4 - t3) + (t6 - t5))
 
-    def _account(self, nb: float, rates: float, wall: float, other: float) -> None:
+    def _account(self, nb: float, rates: float, collisions: float, other: float) -> None:
+        """Add a step's phase times; the wall integrals, timed inside the rates, are taken out of them."""
+        wall, self._wall_seconds = self._wall_seconds, 0.0
         self.timers.neighbours += nb
-        self.timers.rates += rates
-        self.timers.walls += wall
+        self.timers.rates += rates - wall
+        self.timers.wall_integrals += wall
+        self.timers.collisions += collisions
         self.timers.other += other
 
     # ----------------------------------------------------------------------------------------------

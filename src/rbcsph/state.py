@@ -1,4 +1,4 @@
-"""Per-particle arrays of a run (state and work arrays), and the loops that refresh derived fields.
+"""Per-particle arrays of a run (state and work arrays), and the checks of a state (NaN, blow-up).
 
 ``ParticleState`` groups the arrays so that functions take one object instead of fifteen arrays; the
 Numba loops below take the arrays themselves.
@@ -11,8 +11,6 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from rbcsph.eos import limit_tension, tait_pressure
-from rbcsph.geometry import nearest_wall_distance
 from rbcsph.jit import pnjit, prange
 
 # fields saved in snapshots and restored on resume (in the solver's internal order)
@@ -77,42 +75,6 @@ class ParticleState:
 
 
 @pnjit
-def update_pressure(rho, p_fixed, rho0, b, gamma, p_min, p):
-    """p = Tait(rho), not below ``p_min`` (-inf: no floor; :func:`rbcsph.eos.limit_tension`), and 0 for the
-    marked free-surface particles (paper 3.2)."""
-    for a in prange(rho.shape[0]):
-        p[a] = 0.0 if p_fixed[a] else limit_tension(tait_pressure(rho[a], rho0, b, gamma), p_min)
-
-
-@pnjit
-def flag_near_walls(pos, h, support, planes, boxes, mode, correct):
-    """correct[a] = 1 where the kernel support of a reaches a wall or obstacle (mode 1) or always (mode 2)."""
-    for a in prange(pos.shape[0]):
-        if mode == 2:
-            correct[a] = 1
-            continue
-        if mode == 0:
-            correct[a] = 0
-            continue
-        near = nearest_wall_distance(pos[a, 0], pos[a, 1], pos[a, 2], planes, boxes) < support * h[a]
-        correct[a] = 1 if near else 0
-
-
-#: ``solver.kernel_correction`` -> the mode of :func:`correction_flags`.
-CORRECTION_MODE = {"off": 0, "walls": 1, "all": 2, "free-surface": 3}
-
-
-def correction_flags(mode, pos, h, support, planes, boxes, p_fixed, correct) -> None:
-    """``correct[a] = 1`` for the particles that get the kernel-gradient correction: none (mode 0), those
-    whose support reaches a wall (1), all (2), or the free-surface particles held at P = 0 (3,
-    ``p_fixed``: the zero-pressure surface of paper 3.2, marked at t = 0)."""
-    if mode == 3:
-        np.copyto(correct, p_fixed)
-    else:
-        flag_near_walls(pos, h, support, planes, boxes, mode, correct)
-
-
-@pnjit
 def first_invalid(pos, vel, rho, h):
     """Index of the first particle with a non-finite value or a non-positive density or h; -1 if none."""
     n = pos.shape[0]
@@ -132,37 +94,3 @@ def fastest(vel):
     for a in prange(vel.shape[0]):
         best = max(best, vel[a, 0] * vel[a, 0] + vel[a, 1] * vel[a, 1] + vel[a, 2] * vel[a, 2])
     return best
-
-
-@pnjit
-def freeze_marked_density(drho, dh, rho, rho_new, p_fixed):
-    """For the marked free-surface particles (pressure held at 0): no density or h rate, and
-    ``rho_new`` (e.g. the Shepard-filtered density) replaced by ``rho``; the others untouched.
-
-    A marked particle's density has no restoring force (its pressure does not depend on it), so left to
-    the continuity equation it drifts without bound: in the paper's dam break one reached a negative
-    density when the jet hit the far wall (t = 0.26 s, measured). It is therefore held at its initial value.
-    """
-    for a in prange(drho.shape[0]):
-        if p_fixed[a]:
-            drho[a] = 0.0
-            dh[a] = 0.0
-            rho_new[a] = rho[a]
-
-
-@pnjit
-def hold_at_tension_limit(drho, dh, rho, rho_min):
-    """No further stretching at the tension limit: where ``rho <= rho_min`` (the density of the pressure
-    floor, ``solver.tension_limit``) and the density is still falling, drho = dh = 0.
-
-    Past its tension limit the fluid separates instead of stretching: the space that opens between the
-    particles is void (air), not fluid at a lower density, so the continuity equation's expansion is not
-    applied to the particle's density (nor its h). Compression (drho > 0) is untouched. Without this a
-    particle that loses its neighbours keeps a density that follows its lost kernel sum down (to 0.46 rho0
-    in the dam break); the droplet's equilibrium density rho0 then needs its particles much closer than
-    their spacing, and it collapses on itself (docs/formulation.md, "Tension limit").
-    """
-    for a in prange(drho.shape[0]):
-        if rho[a] <= rho_min and drho[a] < 0.0:
-            drho[a] = 0.0
-            dh[a] = 0.0

@@ -57,14 +57,14 @@ def register(app: typer.Typer) -> None:
         compile_s = cold_start(thread_list[0]) if cold else None
         table = Table(title="rbcsph bench: dam-break step loop")
         for col in ("particles", "wall model", "threads", "step (ms) median (min-max)", "particle-steps/s",
-                    "neighbours", "loops", "walls", "other", "one build (ms)", "peak MB", "B/particle", "start-up (s)"):
+                    "neighbours", "loops", "wall integrals", "collisions", "other", "one build (ms)", "peak MB", "B/particle", "start-up (s)"):
             table.add_column(col, justify="right")
         for r in results:
             s = r["phase_share"]
             table.add_row(f"{r['particles']:,}", r["wall_model"], str(r["threads"]),
                           f"{r['step_median_s'] * 1e3:.2f} ({r['step_min_s'] * 1e3:.2f}-{r['step_max_s'] * 1e3:.2f})",
                           f"{r['particle_steps_per_s']:,.0f}", f"{s['neighbours']:.0%}", f"{s['rates']:.0%}",
-                          f"{s['walls']:.0%}", f"{s['other']:.0%}", f"{r['neighbour_build_median_s'] * 1e3:.1f}",
+                          f"{s['wall_integrals']:.0%}", f"{s['collisions']:.0%}", f"{s['other']:.0%}", f"{r['neighbour_build_median_s'] * 1e3:.1f}",
                           f"{r['peak_memory_MB']:.0f}",
                           f"{r['bytes_per_particle']:.0f}", f"{r['startup_to_first_step_s']:.1f}")
         console.print(table)
