@@ -2,8 +2,10 @@
 
 The reference integrates W and grad W over the fluid region (tank box less obstacle boxes, relative to the
 particle, clipped to the support cube) with tensor Gauss-Legendre rules split at the particle, so that it
-shares nothing with the tables but the kernel. Tolerance: 1e-4 of the kernel's integral (1) for gamma and
-of G_1(0) (the whole-plane integral, the scale of |grad gamma| h) for the gradient.
+shares nothing with the tables but the kernel. Measured largest error over these cases and the three kernels
+(`python tools/wall_integral_error.py`, which also checks that 64 nodes instead of 48 move it by less than
+3e-7): 8.0e-6 of the kernel's integral (1) for gamma, 7.7e-6 of G_1(0) (the whole-plane integral, the scale
+of |grad gamma| h) for the gradient, both quintic. Bound: 1.5e-5 for each, about twice that.
 """
 
 import numpy as np
@@ -14,6 +16,8 @@ from rbcsph.kernels import KERNELS, kernel_shape, kernel_shape_derivative, kerne
 from rbcsph.wall_integrals import WallGeometry, box_integral, wall_tables
 
 GL_X, GL_W = np.polynomial.legendre.leggauss(48)
+#: bound on |gamma - reference| and on max |grad gamma - reference| / G_1(0) (measured largest 8.0e-6, 7.7e-6)
+BOUND = 1.5e-5
 
 
 def _nodes(lo, hi, kappa):
@@ -104,8 +108,8 @@ def test_gamma_and_gradient_match_quadrature(kernel, name):
     gamma, grad, _ = _computed(info, c["x"], lo, hi, boxes)
     ref_gamma, ref_grad = _reference(info.kid, info.support, c["x"], lo, hi, boxes)
     scale = wall_tables(info.kid, info.support).g1[0]
-    assert abs(gamma - ref_gamma) <= 1e-4, (gamma, ref_gamma)
-    assert np.max(np.abs(grad - ref_grad)) <= 1e-4 * scale, (grad, ref_grad)
+    assert abs(gamma - ref_gamma) <= BOUND, (gamma, ref_gamma)
+    assert np.max(np.abs(grad - ref_grad)) <= BOUND * scale, (grad, ref_grad)
     assert ref_gamma < 0.999 or name == "plane-far"  # the case does test a cut support
 
 
