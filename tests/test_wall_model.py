@@ -8,7 +8,8 @@
   are exact to 1e-5, tests/test_wall_integrals.py); it falls as h/dx grows. Measured, constant pressure,
   cubic, largest |a| relative to the truncated sums': h = 2 dx: plane 2.9 %, edge 8.0 %, corner 11.7 %;
   3 dx: 1.2 %, 4.2 %, 6.4 % (Wendland C2: edge 5.1 %); 4 dx: 0.4 %, 2.5 %, 3.8 %. Tested at 3 dx.
-- The continuity wall term: fluid translating rigidly towards a wall is compressed (rho v.grad gamma).
+- The continuity wall term: fluid translating rigidly towards a wall is compressed at the energy-consistent
+  rate -2 rho (d gamma/dt)/gamma, d gamma/dt from a finite difference of gamma itself.
 - wall_model = "collisions" gives the paper dam break of the previous version bit for bit
   (tests/data, made by tools/make_collisions_reference.py at commit d05fc13).
 - Still water in the standard form (gravity, Tait): the coarse reservoir stays closer to hydrostatic
@@ -27,7 +28,7 @@ import pytest
 
 from rbcsph.case_files import load_case
 from rbcsph.config import with_spacing
-from rbcsph.equations import STANDARD_SYMMETRIC, WALL_CONTINUITY, RateParams, compute_rates
+from rbcsph.equations import STANDARD_SYMMETRIC, RateParams, compute_rates
 from rbcsph.kernels import KERNELS
 from rbcsph.neighbours import VerletList
 from rbcsph.simulation import Simulation, _settling_walls
@@ -119,23 +120,47 @@ def test_hydrostatic_pressure_balances_gravity_near_walls(name):
         assert err <= (TOLERANCE[where] + 0.02) * cut, (where, err, cut)
 
 
+# The wall term of the continuity equation is -ENERGY_FACTOR rho_a (d gamma_a/dt) / gamma_a. The kinematics
+# of a cut support alone, d(gamma rho)/dt = sum_b m_b v_ab . grad W_ab, would give 1; the wall pressure force
+# 2 P_a/rho_a grad gamma_a/gamma_a does the work 2 (P_a/rho_a) v_a . grad gamma_a/gamma_a, which the internal
+# energy (du/dt = P/rho^2 drho/dt) takes back only with 2 (docs/formulation.md, "Continuity").
+ENERGY_FACTOR = 2.0
+
+
 def test_rigid_motion_into_a_wall_compresses():
-    """v uniform towards the floor: no relative motion, so only the wall term changes the density:
-    drho/dt = -2 rho v . grad gamma / gamma > 0 near the floor (the energy-consistent factor 2 of
-    rbcsph.equations.WALL_CONTINUITY), 0 far from it."""
+    """v uniform (0.1 m/s) towards the floor: no relative motion, so only the wall term changes the density,
+    drho_a/dt = -2 rho_a (d gamma_a/dt) / gamma_a with the energy-consistent factor 2, where d gamma_a/dt is
+    taken here independently of the solver's grad gamma: a central difference of gamma itself
+    (rbcsph.wall_integrals) at x_a -+ v_a s, s = 1 ms (0.1 mm = h/300, 7 cells of the 1-D table). Measured
+    agreement: 3.9e-6 relative at the plane, 2.6e-4 at the edges, 3.1e-4 at the corner (the bilinear 2-D
+    tables); bound 1e-3, so the kinematic factor 1 (50 % off) fails. Far from the walls (gamma = 1) it is
+    0 exactly, and without the wall model it is 0 everywhere (round-off)."""
     name = "cubic"
-    pos, h, _, (gamma, grad, _) = corner_lattice(name)
+    pos, h, _, (gamma, _, _) = corner_lattice(name)
     n = len(pos)
     vel = np.zeros((n, 3))
     vel[:, 2] = -0.1
     rho = np.full(n, RHO0)
     _, drho_bi, _ = accelerations(name, np.zeros(n), rho, wall_bi=True, vel=vel)
     _, drho_cut, _ = accelerations(name, np.zeros(n), rho, wall_bi=False, vel=vel)
-    sel = probe_sets(pos, name)["plane"]
-    np.testing.assert_allclose(drho_cut[sel], 0.0, atol=1e-9)
-    expected = -WALL_CONTINUITY * RHO0 * (vel[sel, 2] * grad[sel, 2]) / gamma[sel]
-    np.testing.assert_allclose(drho_bi[sel], expected, rtol=1e-2)
-    assert np.all(drho_bi[sel] > 0.0)
+    info = KERNELS[name]
+    geo = WallGeometry((0, 0, 0), (1.0, 1.0, 1.0), True, np.zeros((0, 6)), np.zeros((0, 6)))
+
+    def gamma_at(x):
+        g, grad, hydro = np.empty(n), np.empty((n, 3)), np.empty((n, 3))
+        geo.fields(np.ascontiguousarray(x), h, wall_tables(info.kid, info.support), (0.0, 0.0, -G), g, grad, hydro)
+        return g
+
+    s = 1e-3
+    dgamma_dt = (gamma_at(pos + vel * s) - gamma_at(pos - vel * s)) / (2.0 * s)
+    expected = -ENERGY_FACTOR * rho * dgamma_dt / gamma
+    np.testing.assert_allclose(drho_cut, 0.0, atol=1e-9)
+    for where, sel in probe_sets(pos, name).items():
+        assert np.all(drho_bi[sel] > 1000.0), where          # compressed: about 7,300 kg/m^3/s
+        np.testing.assert_allclose(drho_bi[sel], expected[sel], rtol=1e-3, err_msg=where)
+    bulk = gamma == 1.0
+    assert bulk.sum() > 0
+    np.testing.assert_array_equal(drho_bi[bulk], 0.0)
 
 
 def test_collisions_model_reproduces_the_previous_version_bit_for_bit():
