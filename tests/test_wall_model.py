@@ -8,6 +8,15 @@
   are exact to 1e-5, tests/test_wall_integrals.py); it falls as h/dx grows. Measured, constant pressure,
   cubic, largest |a| relative to the truncated sums': h = 2 dx: plane 2.9 %, edge 8.0 %, corner 11.7 %;
   3 dx: 1.2 %, 4.2 %, 6.4 % (Wendland C2: edge 5.1 %); 4 dx: 0.4 %, 2.5 %, 3.8 %. Tested at 3 dx.
+  A relative bound alone cannot see an error of the order of g (the truncated sums give 90-240 m/s^2), so
+  each set also has an absolute bound in m/s^2, about 1.15 times the largest |a| measured at 3 dx
+  (P = 5000 Pa; hydrostatic: 0.3 m of water):
+      largest |a|, m/s^2     constant: plane  edge  corner   hydrostatic: plane  edge  corner
+      cubic                            2.66   8.25  9.48                  2.62   3.94  3.54
+      Wendland C2                      3.69  10.92 12.94                  3.28   5.16  4.83
+  A systematic error e added to these is caught whenever |e| > bound + largest |a|: an error of g in any
+  direction at every plane set and at every set of the hydrostatic test with the cubic; along the residual,
+  one of 15 % of it.
 - The continuity wall term: fluid translating rigidly towards a wall is compressed at the energy-consistent
   rate -2 rho (d gamma/dt)/gamma, d gamma/dt from a finite difference of gamma itself.
 - wall_model = "collisions" gives the paper dam break of the previous version bit for bit
@@ -41,6 +50,13 @@ SIDE = 16         # lattice of SIDE^3 particles in the corner x, y, z > 0 of a l
 G = 9.81
 # error of the wall-completed sums / error of the truncated sums (measured at 3 dx: see the docstring)
 TOLERANCE = {"plane": 0.02, "edge": 0.06, "corner": 0.09}
+# largest |a| of the wall-completed sums, m/s^2: about 1.15 times the measured (see the docstring)
+ABS_BOUND = {
+    ("cubic", "constant"): {"plane": 3.1, "edge": 9.5, "corner": 10.9},
+    ("cubic", "hydrostatic"): {"plane": 3.0, "edge": 4.5, "corner": 4.1},
+    ("wendland-c2", "constant"): {"plane": 4.3, "edge": 12.6, "corner": 14.9},
+    ("wendland-c2", "hydrostatic"): {"plane": 3.8, "edge": 5.9, "corner": 5.6},
+}
 
 
 def params(name, wall_bi, gz=0.0):
@@ -101,6 +117,7 @@ def test_constant_pressure_is_in_equilibrium_near_walls(name):
         err = np.linalg.norm(acc_bi[sel], axis=1).max()
         assert cut > 1.0, where             # the truncated sums push the layer into the walls
         assert err <= TOLERANCE[where] * cut, (where, err, cut)
+        assert err <= ABS_BOUND[name, "constant"][where], (where, err)
 
 
 @pytest.mark.parametrize("name", ["cubic", "wendland-c2"])
@@ -118,6 +135,7 @@ def test_hydrostatic_pressure_balances_gravity_near_walls(name):
         err = np.linalg.norm(acc_bi[sel], axis=1).max()
         # plus the lattice error of the linear part, as in the bulk (1.5-1.8 %, tests/test_sph_operators.py)
         assert err <= (TOLERANCE[where] + 0.02) * cut, (where, err, cut)
+        assert err <= ABS_BOUND[name, "hydrostatic"][where], (where, err)
 
 
 # The wall term of the continuity equation is -ENERGY_FACTOR rho_a (d gamma_a/dt) / gamma_a. The kinematics
