@@ -26,8 +26,9 @@
 - Settling: the clock and velocities start at 0, the temporary walls are gone afterwards.
 - The free surface (solver.kernel_correction = "free-surface"): on the still-water lattice at t = 0 the
   layer held at P = 0 feels only half its neighbours' pressure gradient in the symmetric form (it falls at
-  about g/2: measured -4.98 m/s^2 at 20^3); with its kernel gradient corrected it is in equilibrium (0.03),
-  the bulk is untouched, and the wall terms are not applied to it.
+  about g/2: measured a_z -4.94 m/s^2 on average at 20^3, -4.98 to -4.64); with its kernel gradient corrected
+  it is in equilibrium (+0.029 m/s^2 on average, at most 0.049), the bulk is untouched, and the wall terms
+  are not applied to it (`python tools/free_surface_equilibrium.py` prints these figures).
 """
 
 from pathlib import Path
@@ -233,13 +234,16 @@ def _surface_start(correction, n=20):
 
 
 def test_free_surface_correction_puts_the_surface_layer_in_equilibrium():
+    """a_z of the surface layer at t = 0 (20^3): measured mean -4.94 m/s^2 without the correction, +0.029
+    with it (largest |a_z| 0.049); bounds 0.045 and 0.075 (`python tools/free_surface_equilibrium.py`)."""
     n = 20
     layer, az_off, _, _ = _surface_start("off", n)
     _, az_fs, correct, p_fixed = _surface_start("free-surface", n)
     top = layer == n - 1
     assert np.array_equal(correct, p_fixed) and np.array_equal(top, p_fixed == 1)
-    assert az_off[top].mean() < -0.4 * G                       # half the gradient: falls at about g/2
-    assert abs(az_fs[top].mean()) < 0.02 * G
+    assert -0.52 * G < az_off[top].mean() < -0.48 * G          # half the gradient: falls at about g/2
+    assert abs(az_fs[top].mean()) < 0.045, az_fs[top].mean()
+    assert np.abs(az_fs[top]).max() < 0.075, np.abs(az_fs[top]).max()
     below = layer < n - 3                                     # beyond the surface layer's support
     np.testing.assert_array_equal(az_fs[below], az_off[below])
 
