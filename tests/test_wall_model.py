@@ -19,8 +19,8 @@
   one of 15 % of it.
 - The continuity wall term: fluid translating rigidly towards a wall is compressed at the energy-consistent
   rate -2 rho (d gamma/dt)/gamma, d gamma/dt from a finite difference of gamma itself.
-- wall_model = "collisions" gives the paper dam break of the previous version bit for bit
-  (tests/data, made by tools/make_collisions_reference.py at commit d05fc13).
+- wall_model = "collisions" gives the paper dam break of the previous version to round-off (1e-12 relative;
+  tests/data, made by tools/make_collisions_reference.py at commit d05fc13 on another machine).
 - Still water in the standard form (gravity, Tait): the coarse reservoir stays closer to hydrostatic
   (RMS error 3 % of rho0 g H at 10^3 after 0.15 s, against 25 % with the paper's walls).
 - Settling: the clock and velocities start at 0, the temporary walls are gone afterwards.
@@ -182,7 +182,23 @@ def test_rigid_motion_into_a_wall_compresses():
     np.testing.assert_array_equal(drho_bi[bulk], 0.0)
 
 
-def test_collisions_model_reproduces_the_previous_version_bit_for_bit():
+# the stored reference against a run here: relative round-off, and a floor for the velocities near 0 (m/s)
+REFERENCE_RTOL = 1e-12
+REFERENCE_VEL_ATOL = 1e-12
+
+
+def test_collisions_model_reproduces_the_stored_reference_to_round_off():
+    """The paper's recipe (dam-break-paper, 22.8 mm, 500 particles) after 300 Euler steps against the state
+    stored by commit d05fc13, the last version before the wall integrals (tests/data, made by
+    tools/make_collisions_reference.py), to within round-off: 1e-12 relative, velocities also 1e-12 m/s
+    absolute (they start at 0; the smallest is 1.5e-6 m/s). The floats were stored on another machine, and
+    another CPU's vector code rounds differently: here (AMD EPYC, numba 0.68.1, numpy 2.4.6) positions differ
+    by up to 2.8e-16 m (1.8e-14 relative), velocities 2.4e-14 m/s, densities 1.7e-12 kg/m^3 (1.7e-15
+    relative), so an equality test fails; that round-off is 1/40 of these bounds. A real change is caught:
+    gravity 1e-11 relative larger gives 3-4 times the bound on positions and velocities, the viscosity 1e-6
+    larger 2-4 times, the float64 pair cache 2,000 times (measured). A bit-for-bit check belongs between two
+    code paths run in one process, on the same machine (e.g. the budget's rates against the step's, a resumed
+    run against one made in one go: tests/test_budget.py, tests/test_dam_break_case.py)."""
     ref = np.load(Path(__file__).parent / "data" / "dam_break_22mm_300steps_d05fc13.npz")
     sim = Simulation.from_case(with_spacing(load_case("dam-break-paper"), 0.0228))
     for _ in range(300):
@@ -190,7 +206,8 @@ def test_collisions_model_reproduces_the_previous_version_bit_for_bit():
     st = sim.state
     order = np.argsort(st.ids)
     for key, now in (("pos", st.pos), ("vel", st.vel), ("rho", st.rho), ("h", st.h)):
-        assert np.array_equal(now[order], ref[key]), key
+        atol = REFERENCE_VEL_ATOL if key == "vel" else 0.0
+        np.testing.assert_allclose(now[order], ref[key], rtol=REFERENCE_RTOL, atol=atol, err_msg=key)
 
 
 def _hydro_rms(overrides, t_end, n=10):
