@@ -8,16 +8,27 @@
   are exact to 1e-5, tests/test_wall_integrals.py); it falls as h/dx grows. Measured, constant pressure,
   cubic, largest |a| relative to the truncated sums': h = 2 dx: plane 2.9 %, edge 8.0 %, corner 11.7 %;
   3 dx: 1.2 %, 4.2 %, 6.4 % (Wendland C2: edge 5.1 %); 4 dx: 0.4 %, 2.5 %, 3.8 %. Tested at 3 dx.
-- The continuity wall term: fluid translating rigidly towards a wall is compressed (rho v.grad gamma).
-- wall_model = "collisions" gives the paper dam break of the previous version bit for bit
-  (tests/data, made by tools/make_collisions_reference.py at commit d05fc13).
+  A relative bound alone cannot see an error of the order of g (the truncated sums give 90-240 m/s^2), so
+  each set also has an absolute bound in m/s^2, about 1.15 times the largest |a| measured at 3 dx
+  (P = 5000 Pa; hydrostatic: 0.3 m of water):
+      largest |a|, m/s^2     constant: plane  edge  corner   hydrostatic: plane  edge  corner
+      cubic                            2.66   8.25  9.48                  2.62   3.94  3.54
+      Wendland C2                      3.69  10.92 12.94                  3.28   5.16  4.83
+  A systematic error e added to these is caught whenever |e| > bound + largest |a|: an error of g in any
+  direction at every plane set and at every set of the hydrostatic test with the cubic; along the residual,
+  one of 15 % of it.
+- The continuity wall term: fluid translating rigidly towards a wall is compressed at the energy-consistent
+  rate -2 rho (d gamma/dt)/gamma, d gamma/dt from a finite difference of gamma itself.
+- wall_model = "collisions" gives the paper dam break of the previous version to round-off (1e-12 relative;
+  tests/data, made by tools/make_collisions_reference.py at commit d05fc13 on another machine).
 - Still water in the standard form (gravity, Tait): the coarse reservoir stays closer to hydrostatic
   (RMS error 3 % of rho0 g H at 10^3 after 0.15 s, against 25 % with the paper's walls).
 - Settling: the clock and velocities start at 0, the temporary walls are gone afterwards.
 - The free surface (solver.kernel_correction = "free-surface"): on the still-water lattice at t = 0 the
   layer held at P = 0 feels only half its neighbours' pressure gradient in the symmetric form (it falls at
-  about g/2: measured -4.98 m/s^2 at 20^3); with its kernel gradient corrected it is in equilibrium (0.03),
-  the bulk is untouched, and the wall terms are not applied to it.
+  about g/2: measured a_z -4.94 m/s^2 on average at 20^3, -4.98 to -4.64); with its kernel gradient corrected
+  it is in equilibrium (+0.029 m/s^2 on average, at most 0.049), the bulk is untouched, and the wall terms
+  are not applied to it (`python tools/free_surface_equilibrium.py` prints these figures).
 """
 
 from pathlib import Path
@@ -27,7 +38,7 @@ import pytest
 
 from rbcsph.case_files import load_case
 from rbcsph.config import with_spacing
-from rbcsph.equations import STANDARD_SYMMETRIC, WALL_CONTINUITY, RateParams, compute_rates
+from rbcsph.equations import STANDARD_SYMMETRIC, RateParams, compute_rates
 from rbcsph.kernels import KERNELS
 from rbcsph.neighbours import VerletList
 from rbcsph.simulation import Simulation, _settling_walls
@@ -40,6 +51,13 @@ SIDE = 16         # lattice of SIDE^3 particles in the corner x, y, z > 0 of a l
 G = 9.81
 # error of the wall-completed sums / error of the truncated sums (measured at 3 dx: see the docstring)
 TOLERANCE = {"plane": 0.02, "edge": 0.06, "corner": 0.09}
+# largest |a| of the wall-completed sums, m/s^2: about 1.15 times the measured (see the docstring)
+ABS_BOUND = {
+    ("cubic", "constant"): {"plane": 3.1, "edge": 9.5, "corner": 10.9},
+    ("cubic", "hydrostatic"): {"plane": 3.0, "edge": 4.5, "corner": 4.1},
+    ("wendland-c2", "constant"): {"plane": 4.3, "edge": 12.6, "corner": 14.9},
+    ("wendland-c2", "hydrostatic"): {"plane": 3.8, "edge": 5.9, "corner": 5.6},
+}
 
 
 def params(name, wall_bi, gz=0.0):
@@ -100,6 +118,7 @@ def test_constant_pressure_is_in_equilibrium_near_walls(name):
         err = np.linalg.norm(acc_bi[sel], axis=1).max()
         assert cut > 1.0, where             # the truncated sums push the layer into the walls
         assert err <= TOLERANCE[where] * cut, (where, err, cut)
+        assert err <= ABS_BOUND[name, "constant"][where], (where, err)
 
 
 @pytest.mark.parametrize("name", ["cubic", "wendland-c2"])
@@ -117,28 +136,69 @@ def test_hydrostatic_pressure_balances_gravity_near_walls(name):
         err = np.linalg.norm(acc_bi[sel], axis=1).max()
         # plus the lattice error of the linear part, as in the bulk (1.5-1.8 %, tests/test_sph_operators.py)
         assert err <= (TOLERANCE[where] + 0.02) * cut, (where, err, cut)
+        assert err <= ABS_BOUND[name, "hydrostatic"][where], (where, err)
+
+
+# The wall term of the continuity equation is -ENERGY_FACTOR rho_a (d gamma_a/dt) / gamma_a. The kinematics
+# of a cut support alone, d(gamma rho)/dt = sum_b m_b v_ab . grad W_ab, would give 1; the wall pressure force
+# 2 P_a/rho_a grad gamma_a/gamma_a does the work 2 (P_a/rho_a) v_a . grad gamma_a/gamma_a, which the internal
+# energy (du/dt = P/rho^2 drho/dt) takes back only with 2 (docs/formulation.md, "Continuity").
+ENERGY_FACTOR = 2.0
 
 
 def test_rigid_motion_into_a_wall_compresses():
-    """v uniform towards the floor: no relative motion, so only the wall term changes the density:
-    drho/dt = -2 rho v . grad gamma / gamma > 0 near the floor (the energy-consistent factor 2 of
-    rbcsph.equations.WALL_CONTINUITY), 0 far from it."""
+    """v uniform (0.1 m/s) towards the floor: no relative motion, so only the wall term changes the density,
+    drho_a/dt = -2 rho_a (d gamma_a/dt) / gamma_a with the energy-consistent factor 2, where d gamma_a/dt is
+    taken here independently of the solver's grad gamma: a central difference of gamma itself
+    (rbcsph.wall_integrals) at x_a -+ v_a s, s = 1 ms (0.1 mm = h/300, 7 cells of the 1-D table). Measured
+    agreement: 3.9e-6 relative at the plane, 2.6e-4 at the edges, 3.1e-4 at the corner (the bilinear 2-D
+    tables); bound 1e-3, so the kinematic factor 1 (50 % off) fails. Far from the walls (gamma = 1) it is
+    0 exactly, and without the wall model it is 0 everywhere (round-off)."""
     name = "cubic"
-    pos, h, _, (gamma, grad, _) = corner_lattice(name)
+    pos, h, _, (gamma, _, _) = corner_lattice(name)
     n = len(pos)
     vel = np.zeros((n, 3))
     vel[:, 2] = -0.1
     rho = np.full(n, RHO0)
     _, drho_bi, _ = accelerations(name, np.zeros(n), rho, wall_bi=True, vel=vel)
     _, drho_cut, _ = accelerations(name, np.zeros(n), rho, wall_bi=False, vel=vel)
-    sel = probe_sets(pos, name)["plane"]
-    np.testing.assert_allclose(drho_cut[sel], 0.0, atol=1e-9)
-    expected = -WALL_CONTINUITY * RHO0 * (vel[sel, 2] * grad[sel, 2]) / gamma[sel]
-    np.testing.assert_allclose(drho_bi[sel], expected, rtol=1e-2)
-    assert np.all(drho_bi[sel] > 0.0)
+    info = KERNELS[name]
+    geo = WallGeometry((0, 0, 0), (1.0, 1.0, 1.0), True, np.zeros((0, 6)), np.zeros((0, 6)))
+
+    def gamma_at(x):
+        g, grad, hydro = np.empty(n), np.empty((n, 3)), np.empty((n, 3))
+        geo.fields(np.ascontiguousarray(x), h, wall_tables(info.kid, info.support), (0.0, 0.0, -G), g, grad, hydro)
+        return g
+
+    s = 1e-3
+    dgamma_dt = (gamma_at(pos + vel * s) - gamma_at(pos - vel * s)) / (2.0 * s)
+    expected = -ENERGY_FACTOR * rho * dgamma_dt / gamma
+    np.testing.assert_allclose(drho_cut, 0.0, atol=1e-9)
+    for where, sel in probe_sets(pos, name).items():
+        assert np.all(drho_bi[sel] > 1000.0), where          # compressed: about 7,300 kg/m^3/s
+        np.testing.assert_allclose(drho_bi[sel], expected[sel], rtol=1e-3, err_msg=where)
+    bulk = gamma == 1.0
+    assert bulk.sum() > 0
+    np.testing.assert_array_equal(drho_bi[bulk], 0.0)
 
 
-def test_collisions_model_reproduces_the_previous_version_bit_for_bit():
+# the stored reference against a run here: relative round-off, and a floor for the velocities near 0 (m/s)
+REFERENCE_RTOL = 1e-12
+REFERENCE_VEL_ATOL = 1e-12
+
+
+def test_collisions_model_reproduces_the_stored_reference_to_round_off():
+    """The paper's recipe (dam-break-paper, 22.8 mm, 500 particles) after 300 Euler steps against the state
+    stored by commit d05fc13, the last version before the wall integrals (tests/data, made by
+    tools/make_collisions_reference.py), to within round-off: 1e-12 relative, velocities also 1e-12 m/s
+    absolute (they start at 0; the smallest is 1.5e-6 m/s). The floats were stored on another machine, and
+    another CPU's vector code rounds differently: here (AMD EPYC, numba 0.68.1, numpy 2.4.6) positions differ
+    by up to 2.8e-16 m (1.8e-14 relative), velocities 2.4e-14 m/s, densities 1.7e-12 kg/m^3 (1.7e-15
+    relative), so an equality test fails; that round-off is 1/40 of these bounds. A real change is caught:
+    gravity 1e-11 relative larger gives 3-4 times the bound on positions and velocities, the viscosity 1e-6
+    larger 2-4 times, the float64 pair cache 2,000 times (measured). A bit-for-bit check belongs between two
+    code paths run in one process, on the same machine (e.g. the budget's rates against the step's, a resumed
+    run against one made in one go: tests/test_budget.py, tests/test_dam_break_case.py)."""
     ref = np.load(Path(__file__).parent / "data" / "dam_break_22mm_300steps_d05fc13.npz")
     sim = Simulation.from_case(with_spacing(load_case("dam-break-paper"), 0.0228))
     for _ in range(300):
@@ -146,7 +206,8 @@ def test_collisions_model_reproduces_the_previous_version_bit_for_bit():
     st = sim.state
     order = np.argsort(st.ids)
     for key, now in (("pos", st.pos), ("vel", st.vel), ("rho", st.rho), ("h", st.h)):
-        assert np.array_equal(now[order], ref[key]), key
+        atol = REFERENCE_VEL_ATOL if key == "vel" else 0.0
+        np.testing.assert_allclose(now[order], ref[key], rtol=REFERENCE_RTOL, atol=atol, err_msg=key)
 
 
 def _hydro_rms(overrides, t_end, n=10):
@@ -190,13 +251,16 @@ def _surface_start(correction, n=20):
 
 
 def test_free_surface_correction_puts_the_surface_layer_in_equilibrium():
+    """a_z of the surface layer at t = 0 (20^3): measured mean -4.94 m/s^2 without the correction, +0.029
+    with it (largest |a_z| 0.049); bounds 0.045 and 0.075 (`python tools/free_surface_equilibrium.py`)."""
     n = 20
     layer, az_off, _, _ = _surface_start("off", n)
     _, az_fs, correct, p_fixed = _surface_start("free-surface", n)
     top = layer == n - 1
     assert np.array_equal(correct, p_fixed) and np.array_equal(top, p_fixed == 1)
-    assert az_off[top].mean() < -0.4 * G                       # half the gradient: falls at about g/2
-    assert abs(az_fs[top].mean()) < 0.02 * G
+    assert -0.52 * G < az_off[top].mean() < -0.48 * G          # half the gradient: falls at about g/2
+    assert abs(az_fs[top].mean()) < 0.045, az_fs[top].mean()
+    assert np.abs(az_fs[top]).max() < 0.075, np.abs(az_fs[top]).max()
     below = layer < n - 3                                     # beyond the surface layer's support
     np.testing.assert_array_equal(az_fs[below], az_off[below])
 
