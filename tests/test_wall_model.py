@@ -38,7 +38,7 @@ import pytest
 
 from rbcsph.case_files import load_case
 from rbcsph.config import with_spacing
-from rbcsph.equations import STANDARD_SYMMETRIC, RateParams, compute_rates
+from rbcsph.equations import STANDARD_SYMMETRIC, Particles, RateArrays, RateParams, WallFields, compute_rates
 from rbcsph.kernels import KERNELS
 from rbcsph.neighbours import VerletList
 from rbcsph.simulation import Simulation, _settling_walls
@@ -86,9 +86,9 @@ def accelerations(name, p, rho, wall_bi, vel=None, gz=0.0):
     n = len(pos)
     drho, acc, dh = np.empty(n), np.empty((n, 3)), np.empty(n)
     vel = np.zeros((n, 3)) if vel is None else vel
-    compute_rates(pos, vel, rho, np.full(n, RHO0 * DX ** 3), h, p, np.zeros(n, np.uint8), vl.offsets,
-                  vl.indices, params(name, wall_bi, gz), drho, acc, dh, np.zeros(n, np.uint8),
-                  walls=walls if wall_bi else None)
+    compute_rates(Particles(pos, vel, rho, np.full(n, RHO0 * DX ** 3), h, p, np.zeros(n, np.uint8)), vl,
+                  params(name, wall_bi, gz), RateArrays(drho, acc, dh, np.zeros(n, np.uint8)),
+                  walls=WallFields(*walls) if wall_bi else None)
     return pos, drho, acc
 
 
@@ -236,18 +236,14 @@ def test_standard_form_still_water_is_closer_to_hydrostatic():
 
 
 def _surface_start(correction, n=20):
-    """Still water, standard form, boundary-integral model, n^3 particles: (layer index, az) at t = 0."""
-    from rbcsph.equations import BOTH
-
+    """Still water, standard form, boundary-integral model, n^3 particles, t = 0 (Simulation.rates, id
+    order): (layer index, a_z, kernel-corrected flags, held free-surface flags)."""
     case = with_spacing(load_case("hydrostatic", ["solver.formulation=standard", "solver.wall_model=boundary-integral",
                                                   f"solver.kernel_correction={correction}"]), 1.0 / n)
     sim = Simulation.from_case(case)
-    st = sim.state
-    sim._refresh_neighbours()
-    sim._pressure_and_flags(st.rho, st.h)
-    sim._rates(st.vel, st.rho, st.h, BOTH)
-    layer = np.round(st.pos[:, 2] * n - 0.5).astype(int)
-    return layer, st.acc[:, 2].copy(), st.correct.copy(), st.p_fixed.copy()
+    rates = sim.rates()
+    layer = np.round(rates.position[:, 2] * n - 0.5).astype(int)
+    return layer, rates.acceleration[:, 2], rates.kernel_corrected.astype(np.uint8), sim.fields()["free_surface"]
 
 
 def test_free_surface_correction_puts_the_surface_layer_in_equilibrium():

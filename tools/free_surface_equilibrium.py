@@ -15,22 +15,18 @@ import numpy as np
 
 from rbcsph.case_files import load_case
 from rbcsph.config import with_spacing
-from rbcsph.equations import BOTH
 from rbcsph.simulation import Simulation
 
 
 def surface_start(correction: str, n: int = 20):
-    """(layer index, a_z, correct flags, p_fixed flags) of every particle at t = 0, in the state's order."""
+    """(layer index, a_z, kernel-corrected flags, p_fixed flags) of every particle at t = 0 (id order)."""
     case = with_spacing(load_case("hydrostatic", ["solver.formulation=standard", "solver.wall_model=boundary-integral",
                                                   f"solver.kernel_correction={correction}"]), 1.0 / n)
     sim = Simulation.from_case(case)
-    st = sim.state
-    sim._refresh_neighbours()
-    sim._pressure_and_flags(st.rho, st.h)
-    sim._rates(st.vel, st.rho, st.h, BOTH)
-    layer = np.round(st.pos[:, 2] * n - 0.5).astype(int)
-    order = np.argsort(st.ids)
-    return layer[order], st.acc[order, 2].copy(), st.correct[order].copy(), st.p_fixed[order].copy()
+    rates = sim.rates()
+    layer = np.round(rates.position[:, 2] * n - 0.5).astype(int)
+    held = sim.fields()["free_surface"]
+    return layer, rates.acceleration[:, 2], rates.kernel_corrected.astype(np.uint8), held.astype(np.uint8)
 
 
 def main(n: int = 20) -> None:
