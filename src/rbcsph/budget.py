@@ -51,7 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rbcsph import walls
-from rbcsph.equations import MOMENTUM, N_TERMS, TERM_NAMES, Particles, RateArrays, compute_rates
+from rbcsph.equations import MOMENTUM, N_TERMS, TERM_NAMES, RateArrays, compute_rates
 from rbcsph.errors import CollisionError, InputError
 
 # columns of the SPH terms (the rate loop's, bit k = column k); the collisions follow as column N_SPH_TERMS
@@ -75,15 +75,8 @@ def budget_columns(sim, sel, vel, rho, h) -> tuple[np.ndarray, np.ndarray, np.nd
     ``rho``, ``h`` (internal order): the rate loop once per term, that term alone switched on; the pressure
     (N,) the forces used and the flags (N,) of a corrected kernel gradient. The pressure and correction
     flags are computed from these arrays as the step does; nothing of the run is touched."""
-    st = sim.state
-    n = st.n
-    p = np.empty(n)
-    sim._pressure(rho, p)
-    correct = np.zeros(n, dtype=np.uint8)
-    sim._flags(h, correct)
-    part = Particles(st.pos, vel, rho, st.mass, h, p, correct)
-    nbr = sim.neighbours_covering(h)
-    walls_now = sim.wall_terms(h, own=True)
+    n = sim.state.n
+    part, nbr, walls_now = sim.rate_inputs(vel, rho, h)
     terms = np.empty((n, N_TERMS))
     out = RateArrays(np.zeros(n), np.zeros((n, 3)), np.zeros(n), np.zeros(n, dtype=np.uint8))
     columns = np.empty((len(sel), N_SPH_TERMS, 3))
@@ -91,7 +84,7 @@ def budget_columns(sim, sel, vel, rho, h) -> tuple[np.ndarray, np.ndarray, np.nd
         compute_rates(part, nbr, sim.params._replace(enabled=1 << k), out, MOMENTUM, terms=terms, walls=walls_now,
                       rows=sel)
         columns[:, k] = out.acc[sel]
-    return columns, p, out.corrected
+    return columns, part.p, out.corrected
 
 
 @dataclass(frozen=True)

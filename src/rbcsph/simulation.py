@@ -315,23 +315,34 @@ class Simulation:
         forces at the density advanced by one step, so its ``acc`` differs from this by O(dt).)
         """
         st = self.state
-        vel = st.vel if vel is None else vel
-        rho = st.rho if rho is None else rho
-        h = st.h if h is None else h
+        part, nbr, walls_now = self.rate_inputs(vel, rho, h)
         n = st.n
-        p = np.empty(n)
-        self._pressure(rho, p)
-        correct = np.zeros(n, dtype=np.uint8)
-        self._flags(h, correct)
         out = RateArrays(np.empty(n), np.empty((n, 3)), np.empty(n), np.zeros(n, dtype=np.uint8))
-        compute_rates(Particles(st.pos, vel, rho, st.mass, h, p, correct), self.neighbours_covering(h),
-                      self.params, out, BOTH, walls=self.wall_terms(h, own=True))
-        modify_rates(out.drho, out.dh, rho, st.p_fixed, self.case.solver.free_surface_zero_pressure,
+        compute_rates(part, nbr, self.params, out, BOTH, walls=walls_now)
+        modify_rates(out.drho, out.dh, part.rho, st.p_fixed, self.case.solver.free_surface_zero_pressure,
                      self.const.rho_min)
         order = np.argsort(st.ids, kind="stable")
         return Rates(acceleration=out.acc[order], density_rate=out.drho[order],
-                     smoothing_length_rate=out.dh[order], pressure=p[order],
+                     smoothing_length_rate=out.dh[order], pressure=part.p[order],
                      kernel_corrected=out.corrected[order].astype(bool), position=st.pos[order])
+
+    def rate_inputs(self, vel: np.ndarray | None = None, rho: np.ndarray | None = None,
+                    h: np.ndarray | None = None) -> tuple[Particles, Neighbours, WallFields | None]:
+        """What the rate loop reads for the present positions with ``vel``, ``rho``, ``h`` (internal order;
+        default the state's), as a step prepares it, in new arrays (the run's are not touched): the
+        :class:`~rbcsph.equations.Particles` with the pressure of ``rho`` (with its holds) and the
+        kernel-correction flags, a neighbour list covering ``h``, and the wall fields (None with collisions
+        only). Used by :meth:`rates` and the force budget (:mod:`rbcsph.budget`)."""
+        st = self.state
+        vel = st.vel if vel is None else vel
+        rho = st.rho if rho is None else rho
+        h = st.h if h is None else h
+        p = np.empty(st.n)
+        self._pressure(rho, p)
+        correct = np.zeros(st.n, dtype=np.uint8)
+        self._flags(h, correct)
+        part = Particles(st.pos, vel, rho, st.mass, h, p, correct)
+        return part, self.neighbours_covering(h), self.wall_terms(h, own=True)
 
     def neighbours_covering(self, h: np.ndarray) -> Neighbours:
         """The run's neighbour list if it holds every pair within the support of ``h`` at the present

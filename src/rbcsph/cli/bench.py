@@ -40,8 +40,8 @@ def register(app: typer.Typer) -> None:
             wall_recipe(model)  # refuse a wrong name before measuring anything
 
         console = Console()
-        if not console.is_terminal and console.width < 190:
-            console = Console(width=190)
+        if not console.is_terminal and console.width < 215:
+            console = Console(width=215)
         results = []
         thread_list = threads or [None]
         model_list = wall_models or [None]
