@@ -9,7 +9,7 @@ import pytest
 
 from rbcsph.case_files import builtin_cases, case_from_dict, case_to_toml, load_case, particle_count
 from rbcsph.cli.main import app
-from rbcsph.config import Case
+from rbcsph.config import DEFAULT_RECIPE, RECIPE_KEYS, RECIPES, Case
 from rbcsph.errors import InputError
 from rbcsph.setup import lattice
 
@@ -43,23 +43,111 @@ def test_paper_particle_counts():
     assert dam.solver.dt == 1e-4 and dam.solver.t_end == 0.6 and dam.solver.shepard_every == 30
 
 
-def test_paper_case_is_the_dam_break_with_the_papers_walls():
-    """dam-break-paper differs from dam-break only in the three departures from the paper (wall model,
-    free-surface correction, tension limit), and the wall recipes of rbcsph.bench and the tools turn each
-    into the other."""
+def test_paper_case_is_the_dam_break_with_the_papers_recipe():
+    """dam-break-paper differs from dam-break only in the recipe key (and its name): the three departures
+    from the paper (wall model, free-surface correction, tension limit) are the recipe "rbcsph", the paper's
+    are the recipe "paper", and the wall recipes of rbcsph.bench and the tools turn each case into the other."""
     from rbcsph.case_files import WALL_RECIPES, wall_recipe
 
+    raw = {name: tomllib.loads(builtin_cases()[name].read_text()) for name in ("dam-break", "dam-break-paper")}
+    for data in raw.values():
+        for key in ("name", "description"):
+            del data[key]
+    assert raw["dam-break"]["solver"].pop("recipe") == "rbcsph"
+    assert raw["dam-break-paper"]["solver"].pop("recipe") == "paper"
+    assert raw["dam-break"] == raw["dam-break-paper"]
     paper, ours = load_case("dam-break-paper"), load_case("dam-break")
-    assert paper.solver.wall_model == "collisions" and paper.solver.kernel_correction == "off"
-    assert paper.solver.tension_limit is None
-    assert ours.solver.wall_model == "boundary-integral" and ours.solver.kernel_correction == "free-surface"
-    assert ours.solver.tension_limit == 1.0
+    assert (paper.solver.wall_model, paper.solver.kernel_correction, paper.solver.tension_limit) == \
+        ("collisions", "off", None)
+    assert {key: getattr(ours.solver, key) for key in RECIPE_KEYS} == RECIPES["rbcsph"]
+    assert {key: getattr(paper.solver, key) for key in RECIPE_KEYS} == RECIPES["paper"]
+    assert ours.solver.model_copy(update={"recipe": "paper", **RECIPES["paper"]}) == paper.solver
     assert load_case("dam-break", WALL_RECIPES["collisions"]).solver == paper.solver
+    assert load_case("dam-break", ["solver.recipe=paper"]).solver == paper.solver
     assert load_case("dam-break-paper", WALL_RECIPES["boundary-integral"]).solver == ours.solver
     assert paper.model_copy(update={"name": ours.name, "description": ours.description,
                                     "solver": ours.solver}) == ours
-    with pytest.raises(InputError, match="choose from collisions, boundary-integral"):
+    with pytest.raises(InputError, match="ghosts.*choose from boundary-integral, collisions"):
         wall_recipe("ghosts")
+
+
+#: Each built-in case: its recipe and the keys of the recipe its file overrides. Before solver.recipe existed
+#: the files spelt the three keys; each resolves to the values it had then (checked against that version,
+#: 86cd742, for the whole case: only the key solver.recipe is new), so its runs are unchanged.
+BUILTIN_RECIPES = {
+    "dam-break": ("rbcsph", {}),
+    "dam-break-obstacle": ("rbcsph", {}),
+    "hydrostatic": ("rbcsph", {"tension_limit": None}),  # still water was measured without the limit
+    "dam-break-paper": ("paper", {}),
+    "dam-break-modern": ("paper", {"tension_limit": 1.0}),  # the paper's walls with a tension limit
+}
+
+
+def test_every_builtin_case_has_its_recipe():
+    assert set(BUILTIN_RECIPES) == set(builtin_cases())
+
+
+@pytest.mark.parametrize("name", sorted(BUILTIN_RECIPES))
+def test_builtin_case_resolves_to_its_recipe(name):
+    """The recipe table against the case files: each resolves to its recipe's values but for the keys its
+    file overrides, which are the only keys of the recipe it spells; the file shows every other one as a
+    comment with its value and its recipe ("rbcsph case show NAME" prints them)."""
+    import re
+
+    recipe, overrides = BUILTIN_RECIPES[name]
+    case = load_case(name)
+    assert case.solver.recipe == recipe
+    assert {key: getattr(case.solver, key) for key in RECIPE_KEYS} == {**RECIPES[recipe], **overrides}
+    assert set(case.solver.overridden) == set(overrides)
+    text = builtin_cases()[name].read_text()
+    spelt = set(tomllib.loads(text)["solver"]) & set(RECIPE_KEYS)
+    assert spelt == set(overrides)
+    shown = {m.group(1): (tomllib.loads(f"v = {m.group(2)}")["v"], m.group(3)) for m in
+             re.finditer(r'^# (\w+) = (.+?)\s+# from recipe "([\w-]+)"', text, flags=re.MULTILINE)}
+    assert set(shown) == set(case.solver.from_recipe)
+    for key, (value, source) in shown.items():
+        assert source == recipe and value == ("off" if getattr(case.solver, key) is None else
+                                              getattr(case.solver, key)), key
+
+
+def test_one_recipe_by_default():
+    """A case that names no recipe, in a file, with --set or built in Python, runs this project's recipe;
+    single keys override it; "off" unsets the recipe's tension limit; dumps, copies and respacing keep it."""
+    from rbcsph.config import FluidBlock, Solver, Tank, with_spacing
+
+    assert {key: getattr(Solver(), key) for key in RECIPE_KEYS} == RECIPES[DEFAULT_RECIPE] == RECIPES["rbcsph"]
+    assert Solver().from_recipe == RECIPE_KEYS and Solver().overridden == ()
+    minimal = Case(name="minimal", tank=Tank(size=(0.4, 0.1, 0.3)),
+                   fluid=(FluidBlock(lo=(0.0, 0.0, 0.0), hi=(0.1, 0.1, 0.2), spacing=0.02),))
+    assert minimal.solver == Solver()
+    data = minimal.model_dump()
+    del data["solver"]
+    assert case_from_dict(data) == minimal
+    single = load_case("dam-break", ["solver.wall_model=collisions"]).solver
+    assert (single.recipe, single.wall_model, single.kernel_correction, single.tension_limit) == \
+        ("rbcsph", "collisions", "free-surface", 1.0)
+    assert single.overridden == ("wall_model",)
+    off = Solver(tension_limit="off")
+    assert off.tension_limit is None and off.overridden == ("tension_limit",)
+    assert Solver(recipe="paper", tension_limit="off") == Solver(recipe="paper")
+    for solver in (Solver(), Solver(recipe="paper"), off, single):
+        assert Solver.model_validate(solver.model_dump()) == solver
+        assert Solver.model_validate(solver.model_dump(mode="json")) == solver
+    assert with_spacing(load_case("dam-break-paper"), 0.0114).solver == load_case("dam-break-paper").solver
+    assert minimal.model_copy(update={"name": "copy"}).solver.from_recipe == RECIPE_KEYS
+
+
+def test_recipe_errors_name_the_recipe():
+    message = _error(["solver.recipe=ours"])
+    assert message.startswith('solver.recipe = "ours": must be one of \'rbcsph\', \'paper\'')
+    assert ";" not in message  # only that error: the keys left to the recipe are not reported too
+    # the modern set has no zero-pressure surface: this project's recipe would correct it
+    message = _error(["solver.recipe=rbcsph"], name="dam-break-modern")
+    for text in ('solver.kernel_correction = "free-surface" (the value of solver.recipe = "rbcsph")',
+                 "free_surface_zero_pressure = false", "(from --set solver.recipe=rbcsph)"):
+        assert text in message, message
+    assert "wall_model = 'boundary-integral' (the value of solver.recipe" in \
+        _error(['solver.kernel_correction="walls"'])
 
 
 def test_obstacle_case_geometry():
@@ -337,3 +425,91 @@ def test_particles_that_cannot_fit_are_refused_at_once():
     spacing = (0.114 * 0.228 * 0.228 / particles) ** (1.0 / 3.0)
     message = _error([f"fluid[0].spacing={spacing!r}"])
     assert ("GiB of memory" in message) or (particles > 2 ** 31 - 1 and "can index" in message), message
+
+
+# -- combinations measured to fail: allowed, with one warning line saying what was measured (issue 15) -------
+MEASURED_TO_FAIL = [
+    ("dam-break", ["solver.tension_limit=off"],
+     ['solver.wall_model = "boundary-integral" (from solver.recipe = "rbcsph") with no solver.tension_limit',
+      "blew up on a splash off the far wall at t = 0.37-0.39 s at 11.4, 7.6 and 5.7 mm", "docs/formulation.md"]),
+    ("dam-break-paper", ["solver.wall_model=boundary-integral"], ["with no solver.tension_limit", "0.37-0.39 s"]),
+    ("dam-break-paper", ['solver.kernel_correction="walls"'],
+     ['solver.kernel_correction = "walls" with solver.wall_model = "collisions" (from solver.recipe = "paper")',
+      "measured at 11.4 mm", "22 m/s at t = 0.49 s", "docs/formulation.md"]),
+]
+
+
+def _warnings_of(name, overrides):
+    import warnings
+
+    from rbcsph.errors import CaseWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        case = load_case(name, overrides)
+    return case, [str(w.message) for w in caught if issubclass(w.category, CaseWarning)]
+
+
+@pytest.mark.parametrize("name, overrides, expected", MEASURED_TO_FAIL)
+def test_a_combination_measured_to_fail_runs_with_one_warning(name, overrides, expected):
+    case, lines = _warnings_of(name, overrides)
+    assert len(lines) == 1 and "\n" not in lines[0], lines
+    for text in expected:
+        assert text in lines[0], (text, lines[0])
+
+
+@pytest.mark.parametrize("name, overrides", [
+    *[(name, []) for name in sorted(builtin_cases())],
+    ("hydrostatic", ["solver.formulation=standard"]),          # no tension limit, but not a dam break
+    ("dam-break-obstacle", ["solver.tension_limit=off"]),      # not measured on the obstacle case
+    ("dam-break-paper", ['solver.kernel_correction="all"']),   # not measured
+    ("dam-break-paper", ['solver.kernel_correction="walls"', 'solver.pressure_gradient="difference"']),
+])
+def test_no_warning_where_nothing_was_measured_to_fail(name, overrides):
+    assert _warnings_of(name, overrides)[1] == []
+
+
+def test_command_line_prints_a_warning_as_one_line(tmp_path):
+    """rbcsph case show and rbcsph run print the warning on one line of stderr and go on; summary.json
+    records it, with every resolved key and where the keys of the recipe came from."""
+    import json
+
+    from typer.testing import CliRunner
+
+    runner = CliRunner()
+    for _ in range(2):  # every time, not once per process
+        shown = runner.invoke(app, ["case", "show", "dam-break", "--set", "solver.tension_limit=off"])
+        assert shown.exit_code == 0, shown.output
+        assert shown.stderr.startswith("warning: solver.wall_model") and shown.stderr.count("\n") == 1
+        assert 'tension_limit = "off"  # overrides recipe "rbcsph": 1.0' in shown.stdout
+    out = tmp_path / "run"
+    done = runner.invoke(app, ["run", "dam-break", "--spacing", "0.0228", "--t-end", "0.0004", "--set",
+                               "solver.tension_limit=off", "--no-figures", "--quiet", "--out", str(out)])
+    assert done.exit_code == 0, (done.output, done.exception)
+    assert done.stderr.startswith("warning: ") and done.stderr.count("\n") == 1, done.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["warnings"] == [done.stderr[len("warning: "):].strip()]
+    assert summary["inputs"]["solver"]["recipe"] == "rbcsph"
+    assert summary["inputs"]["solver"]["wall_model"] == "boundary-integral"
+    assert summary["recipe"] == {"name": "rbcsph", "keys": {
+        "solver.wall_model": {"value": "boundary-integral", "from": 'recipe "rbcsph"'},
+        "solver.kernel_correction": {"value": "free-surface", "from": 'recipe "rbcsph"'},
+        "solver.tension_limit": {"value": None, "from": "case", "recipe_value": 1.0}}}
+
+
+def test_show_resolved_prints_every_key_and_its_recipe():
+    from typer.testing import CliRunner
+
+    shown = CliRunner().invoke(app, ["case", "show", "dam-break-modern", "--resolved"])
+    assert shown.exit_code == 0 and shown.stderr == "", shown.output
+    lines = shown.stdout.splitlines()
+    assert '# wall_model = "collisions"  # from recipe "paper"' in lines
+    assert '# kernel_correction = "off"  # from recipe "paper"' in lines
+    assert 'tension_limit = 1.0  # overrides recipe "paper": "off"' in lines
+    assert Case.model_validate(tomllib.loads(shown.stdout)) == load_case("dam-break-modern")
+    # edited to the other recipe, the file follows it but for the key it overrides
+    mine = Case.model_validate(tomllib.loads(shown.stdout.replace('recipe = "paper"', 'recipe = "rbcsph"')
+                                            .replace("free_surface_zero_pressure = false",
+                                                     "free_surface_zero_pressure = true")))
+    assert (mine.solver.wall_model, mine.solver.kernel_correction, mine.solver.tension_limit) == \
+        ("boundary-integral", "free-surface", 1.0)

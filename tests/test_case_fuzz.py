@@ -14,7 +14,12 @@ From each built-in case file the test makes, deterministically (a fixed seed):
   a block with hi < lo, a tank of zero size, a plane through the fluid (random normals), a plane with a
   zero normal, a spacing whose particles could not fit in this machine's memory, a gauge outside the tank,
   a time step above the stability limit;
-- *wrong overrides*: the same wrong kinds of value given as ``--set KEY=VALUE``.
+- *wrong overrides*: the same wrong kinds of value given as ``--set KEY=VALUE``;
+- *extremes*: every time and physics key at values that cannot run (intervals, t_end and the settling of
+  more than 1e9 steps, up to 1e308 s whose step count overflows; a dt of 1e-300 s; rho0 where rho^2 leaves
+  the floating-point range; gamma 1e300; c0 below the flow's speed; delta_p outside the kernel support; g,
+  nu and c0 too large for any time step), each refused in one line naming the key and the value, and at
+  values that run but are far from any fluid (rho0 = 1e-12, 1e30 kg/m^3), accepted with one warning.
 
 Each is decided by :func:`rbcsph.case_files.load_case`, the code ``rbcsph run`` calls before it writes
 anything: every one must be refused with a one-line :class:`InputError` naming the key (or the line of the
@@ -32,6 +37,7 @@ import math
 import random
 import time
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -41,9 +47,9 @@ import tomli_w
 from typer.testing import CliRunner
 
 from rbcsph import config
-from rbcsph.case_files import builtin_cases, load_case
+from rbcsph.case_files import builtin_cases, case_from_dict, load_case
 from rbcsph.cli.main import app
-from rbcsph.errors import InputError
+from rbcsph.errors import CaseWarning, InputError
 
 SEED = 11
 DECIDE_S = 5.0
@@ -61,7 +67,9 @@ class Mutation:
     overrides: tuple[str, ...] = ()
     refuse: tuple[str, ...] = ()        # substrings the one-line message must hold (any of each tuple item)
     accept: Callable[[config.Case], None] | None = None  # assertions on the loaded case, if valid
+    warns: tuple[str, ...] = ()         # substrings of the one warning a valid case must give (else none)
     ident: str = field(default="")
+    warned: list[str] = field(default_factory=list)  # the warnings it gave (set by _decide)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -153,8 +161,11 @@ def _toml(data) -> str:
 # --------------------------------------------------------------------------------------------------
 # The mutations
 # --------------------------------------------------------------------------------------------------
-def _wrong_values(value):
-    """(label, wrong value, rule words) for a scalar of the kind of ``value``."""
+def _wrong_values(value, fld=None):
+    """(label, wrong value, rule words) for a scalar of the kind of ``value`` (of the field ``fld``)."""
+    word = (fld.json_schema_extra or {}).get("or_string") if fld is not None else None
+    if word is not None:  # a number or one word (solver.tension_limit = "off")
+        return [("bool", True, "must be a number"), ("str", word + "x", f'must be a number or "{word}"')]
     if isinstance(value, bool):
         return [("int", int(value), "true or false"), ("str", "true" if value else "false", "true or false")]
     if isinstance(value, int):
@@ -174,15 +185,15 @@ def _generate(name: str, rng: random.Random) -> list[Mutation]:
     original = load_case(name)
     out: list[Mutation] = []
 
-    def add(kind, label, mutated, refuse=(), accept=None, overrides=()):
+    def add(kind, label, mutated, refuse=(), accept=None, overrides=(), warns=()):
         body = mutated if isinstance(mutated, (str, bytes)) else _toml(mutated)
         refuse = tuple(r if isinstance(r, tuple) else (r,) for r in refuse)
-        out.append(Mutation(name, kind, label, body, tuple(overrides), refuse, accept))
+        out.append(Mutation(name, kind, label, body, tuple(overrides), refuse, accept, tuple(warns)))
 
     # wrong types and non-finite numbers, at every scalar
     for loc, value in _leaves(data):
         path = _dotted(loc)
-        for label, bad, rule in _wrong_values(value):
+        for label, bad, rule in _wrong_values(value, _model_field(loc)):
             d = copy.deepcopy(data)
             _set(d, loc, bad)
             add("wrong type", f"{path} as {label}", d, refuse=(f"{path} = ", rule))
@@ -214,6 +225,17 @@ def _generate(name: str, rng: random.Random) -> list[Mutation]:
             add("deleted key (valid)", "name deleted", d,
                 accept=lambda case: (case.name == "mutant" and case.model_copy(update={"name": original.name})
                                      == original) or pytest.fail(f"name {case.name!r}"))
+        elif loc == ("solver", "recipe"):  # as the default recipe given: valid, or refused, as that is
+            given = copy.deepcopy(data)
+            given["solver"]["recipe"] = config.DEFAULT_RECIPE
+            try:
+                reference = case_from_dict(given)
+            except InputError as exc:
+                add("deleted key", f"{path} deleted", d, refuse=(str(exc),))
+            else:
+                add("deleted key (valid)", f"{path} deleted", d,
+                    accept=lambda case, reference=reference: (case.model_copy(update={"name": reference.name})
+                                                              == reference) or pytest.fail(repr(case.solver)))
         elif fld.is_required():
             add("deleted key", f"{path} deleted", d, refuse=(f"missing key '{path}'",))
         else:
@@ -326,10 +348,50 @@ def _generate(name: str, rng: random.Random) -> list[Mutation]:
     d["solver"]["dt"] = 0.5 * d["solver"]["t_end"]
     add("geometry", "dt above the stability limit", d, refuse=("solver.dt = ", "stability limit"))
 
+    # extremes of every time and physics key: refused in one line where they cannot run, warned of where they
+    # run but are far from any fluid
+    def extreme(loc, value, refuse=(), warns=()):
+        d = copy.deepcopy(data)
+        node = d
+        for part in loc[:-1]:
+            node = node.setdefault(part, {})
+        node[loc[-1]] = value
+        label = f"{_dotted(loc)} = {value!r}"
+        if refuse:
+            add("extreme", label, d, refuse=refuse)
+        else:
+            add("extreme (valid)", label, d, warns=warns,
+                accept=lambda case: _get(case, loc) == value or pytest.fail(label))
+
+    steps = ("steps of solver.dt", "more than the 1,000,000,000")
+    for loc in (("output", "snapshot_every"), ("output", "timeseries_every"), ("probes", "every"),
+                ("solver", "t_end"), ("solver", "settle_time")):
+        for value in (1e308, 1e12):
+            extreme(loc, value, refuse=(f"{_dotted(loc)} = {value:g} s", steps))
+    extreme(("solver", "dt"), 1e-300, refuse=("solver.t_end = ", "solver.dt = 1e-300", steps))
+    for value in (1e-200, 1e200, 0.0):
+        extreme(("physics", "rho0"), value, refuse=(f"physics.rho0 = {value!r}", ("must be >= 1e-100",
+                                                                                 "must be <= 1e+100")))
+    for value in (1e-12, 1e30):
+        extreme(("physics", "rho0"), value, warns=(f"physics.rho0 = {value:g} kg/m^3 is far from the density of "
+                                                   "any fluid", "check the unit"))
+    extreme(("physics", "nu"), 1e300, refuse=("solver.dt = ", "stability limit", "viscous"))
+    extreme(("physics", "gravity"), [0.0, 0.0, -1e300], refuse=("|physics.gravity| = inf", "must be a finite"))
+    extreme(("physics", "gravity"), [0.0, 0.0, -1e10], refuse=("solver.dt = ", "stability limit", "body force"))
+    extreme(("solver", "c0"), 1e-3, refuse=("solver.c0 = 0.001 m/s is below the largest expected speed",))
+    extreme(("solver", "c0"), 1e300, refuse=("the Tait coefficient B = inf", "solver.c0"))
+    extreme(("solver", "c0_factor"), 1e300, refuse=("the Tait coefficient B = inf", "solver.c0_factor"))
+    extreme(("solver", "gamma"), 1e300, refuse=("solver.gamma = 1e+300", "must be <= 100"))
+    extreme(("solver", "radius"), 1e300, refuse=("fluid[0]", ("than the particle radius 1e+300 m",)))
+    extreme(("solver", "tension_limit"), 1e300)  # no limit in effect: it runs
+    if original.solver.artificial_pressure.enabled:
+        extreme(("solver", "artificial_pressure", "delta_p"), 1.0,
+                refuse=("solver.artificial_pressure.delta_p = 1 m is outside the kernel support",))
+
     # the same wrong kinds through --set
     for loc, value in rng.sample(list(_leaves(data)), 10):
         path = _dotted(loc)
-        for label, bad, rule in _wrong_values(value)[:2]:
+        for label, bad, rule in _wrong_values(value, _model_field(loc))[:2]:
             literal = tomli_w.dumps({"v": bad})[4:].strip()
             add("wrong override", f"--set {path}={literal}", text, overrides=(f"{path}={literal}",),
                 refuse=(f"{path} = ", rule, "(from --set"))
@@ -337,10 +399,13 @@ def _generate(name: str, rng: random.Random) -> list[Mutation]:
 
 
 def _takes_default(original: config.Case, loc, fld):
-    """The case with the key at ``loc`` deleted: that key has the model's default, nothing else changed."""
+    """The case with the key at ``loc`` deleted: that key has the model's default (a key of the recipe: its
+    recipe's value), nothing else changed."""
     def check(case: config.Case) -> None:
         parent = _get(case, loc[:-1]) if len(loc) > 1 else case
         default = fld.get_default(call_default_factory=True)
+        if loc[:-1] == ("solver",) and loc[-1] in config.RECIPE_KEYS:
+            default = config.RECIPES[case.solver.recipe][loc[-1]]
         got = getattr(parent, loc[-1])
         # artificial pressure, unset, is on in the standard form only (the modified form has none)
         ap_default = case.solver.formulation == "standard"
@@ -397,10 +462,13 @@ def _decide(m: Mutation, tmp_path: Path):
     else:
         path.write_text(m.text, encoding="utf-8")
     start = time.perf_counter()
-    try:
-        case = load_case(path, list(m.overrides))
-    except InputError as exc:
-        return str(exc), time.perf_counter() - start, None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            case = load_case(path, list(m.overrides))
+        except InputError as exc:
+            return str(exc), time.perf_counter() - start, None
+    m.warned = [str(w.message) for w in caught if issubclass(w.category, CaseWarning)]
     return None, time.perf_counter() - start, case
 
 
@@ -409,7 +477,7 @@ def test_the_fuzz_is_large_and_covers_every_case_and_kind():
     assert len(MUTATIONS) >= 200
     assert {m.case for m in MUTATIONS} == set(CASES)
     assert {"wrong type", "non-finite", "deleted key", "unknown key", "broken TOML", "geometry",
-            "wrong override"} <= kinds
+            "wrong override", "extreme"} <= kinds
     refused = sum(1 for m in MUTATIONS if m.accept is None)
     print(f"case-file fuzz: {len(MUTATIONS)} mutations of {len(CASES)} built-in cases, {refused} to be refused, "
           f"{len(MUTATIONS) - refused} valid ones to be accepted")
@@ -425,6 +493,9 @@ def test_mutation_is_decided_in_one_line(m, tmp_path):
     if m.accept is not None:
         assert message is None, f"{m.ident}: a valid mutation was refused: {message}"
         m.accept(case)
+        assert len(m.warned) == (1 if m.warns else 0), (m.ident, m.warned)
+        for text in m.warns:
+            assert text in m.warned[0], (m.ident, text, m.warned)
     else:
         assert message is not None, f"{m.ident}: accepted: {case!r}"[:500]
         assert message.strip() and "\n" not in message and "Traceback" not in message, message
@@ -436,8 +507,10 @@ def test_mutation_is_decided_in_one_line(m, tmp_path):
 # a few of every kind through the real command line
 CLI = [m for m in MUTATIONS if m.accept is None and m.case == "dam-break-obstacle"]
 CLI = [next(m for m in CLI if m.kind == kind) for kind in
-       ("wrong type", "non-finite", "deleted key", "unknown key", "broken TOML", "geometry", "wrong override")] + \
-      [m for m in CLI if m.label in ("not UTF-8", "spacing 1e-07", "plane through the fluid #0")]
+       ("wrong type", "non-finite", "deleted key", "unknown key", "broken TOML", "geometry", "wrong override",
+        "extreme")] + \
+      [m for m in CLI if m.label in ("not UTF-8", "spacing 1e-07", "plane through the fluid #0",
+                                     "output.snapshot_every = 1e+308", "solver.t_end = 1e+308")]
 
 
 @pytest.mark.parametrize("m", CLI, ids=lambda m: m.ident)

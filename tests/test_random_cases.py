@@ -108,6 +108,7 @@ def random_case(rng, name: str) -> Case:
     gravity = (float(9.81 * tilt[0]), float(9.81 * tilt[1]), -9.81)
     wall_model = _pick(rng, WALL_MODELS)
     opts = dict(
+        recipe="paper",  # the wall model and the correction are drawn below; no tension limit, as drawn before
         kernel=_pick(rng, ("cubic", "wendland-c2", "quintic")),
         integrator=_pick(rng, ("euler", "symplectic")),
         formulation=_pick(rng, ("standard", "modified")),

@@ -36,8 +36,9 @@ pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 def reservoir(**solver) -> Case:
-    """Paper 3.1 at 10^3 particles: a 1 m tank, open top, full of water, spacing 0.1 m."""
-    opts = dict(dt=1e-4, t_end=1.0)
+    """Paper 3.1 at 10^3 particles: a 1 m tank, open top, full of water, spacing 0.1 m; the paper's walls
+    (the numbers below were measured with them)."""
+    opts = dict(dt=1e-4, t_end=1.0, recipe="paper")
     opts.update(solver)
     return Case(name="reservoir", kind="hydrostatic", tank=Tank(size=(1.0, 1.0, 1.0), open_top=True),
                 fluid=(FluidBlock(lo=(0.0, 0.0, 0.0), hi=(1.0, 1.0, 1.0), spacing=0.1),),
@@ -45,8 +46,9 @@ def reservoir(**solver) -> Case:
 
 
 def column(**solver) -> Case:
-    """A small dam break: a 0.1 x 0.1 x 0.2 m column (spacing 0.02, 250 particles) in a 0.4 x 0.1 x 0.3 tank."""
-    opts = dict(dt=2e-4, t_end=1.0)
+    """A small dam break: a 0.1 x 0.1 x 0.2 m column (spacing 0.02, 250 particles) in a 0.4 x 0.1 x 0.3 tank,
+    with the paper's walls."""
+    opts = dict(dt=2e-4, t_end=1.0, recipe="paper")
     opts.update(solver)
     return Case(name="column", kind="dam-break", tank=Tank(size=(0.4, 0.1, 0.3)),
                 fluid=(FluidBlock(lo=(0.0, 0.0, 0.0), hi=(0.1, 0.1, 0.2), spacing=0.02),),

@@ -34,9 +34,10 @@ STEPS = 600
 
 
 def droplet_case(n: int, tension_limit: float | None) -> Case:
-    """An n^3 droplet (spacing 5.7 mm) high in a closed tank, with the modern dam-break numerics."""
+    """An n^3 droplet (spacing 5.7 mm) high in a closed tank, with the modern dam-break numerics (the
+    paper's walls)."""
     lo = (0.1, 0.1, 0.3)
-    solver = Solver(kernel="wendland-c2", h_factor=1.3, integrator="symplectic",
+    solver = Solver(recipe="paper", kernel="wendland-c2", h_factor=1.3, integrator="symplectic",
                     free_surface_zero_pressure=False, shepard_every=0,
                     artificial_viscosity=ArtificialViscosity(alpha=0.02),
                     artificial_pressure=ArtificialPressure(enabled=False), delta_sph=DeltaSPH(delta=0.1),
@@ -88,7 +89,8 @@ def test_off_unsets_the_limit_from_a_case_that_sets_it():
 
     assert load_case("dam-break-modern").solver.tension_limit == 1.0
     assert load_case("dam-break-modern", ["solver.tension_limit=off"]).solver.tension_limit is None
-    assert Solver(tension_limit="off") == Solver()
+    assert Solver(recipe="paper", tension_limit="off") == Solver(recipe="paper")
+    assert Solver(tension_limit="off").tension_limit is None and Solver().tension_limit == 1.0
     with pytest.raises(InputError, match=r'solver.tension_limit = "none": must be a number or "off"'):
         load_case("dam-break-modern", ["solver.tension_limit=none"])
 

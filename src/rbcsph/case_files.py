@@ -27,6 +27,7 @@ import re
 import tomllib
 import types
 import typing
+import warnings
 from collections.abc import Mapping, Sequence
 from importlib import resources
 from pathlib import Path
@@ -36,8 +37,8 @@ import numpy as np
 import tomli_w
 from pydantic import BaseModel, ValidationError
 
-from rbcsph.config import Case
-from rbcsph.errors import InputError
+from rbcsph.config import MAX_STEPS, RECIPE_KEYS, RECIPES, UNSET_WORD, Case
+from rbcsph.errors import CaseWarning, InputError
 
 __all__ = ["builtin_cases", "load_case", "case_from_dict", "validate_case", "case_to_toml", "particle_count",
            "respace"]
@@ -48,13 +49,20 @@ _AXES = "xyz"
 # --------------------------------------------------------------------------------------------------
 # Built-in cases
 # --------------------------------------------------------------------------------------------------
-#: ``--set`` overrides that give a dam-break case one of the two wall recipes: the paper's walls
-#: (collisions only, as ``dam-break-paper``) or the wall integrals as ``dam-break`` is shipped (with the
-#: free-surface correction and the tension limit). Used by ``rbcsph bench --wall-model`` and the tools.
-WALL_RECIPES = {"collisions": ("solver.wall_model=collisions", "solver.tension_limit=off",
-                               "solver.kernel_correction=off"),
-                "boundary-integral": ("solver.wall_model=boundary-integral", "solver.tension_limit=1.0",
-                                      "solver.kernel_correction=free-surface")}
+def recipe_overrides(recipe: str) -> tuple[str, ...]:
+    """The ``--set`` overrides that give any case the recipe ``recipe`` of :data:`rbcsph.config.RECIPES`:
+    the recipe's name and each of its keys (so that a case which spells a key gets the recipe's value too)."""
+    values = RECIPES[recipe]
+    return (f"solver.recipe={recipe}",
+            *(f"solver.{key}={UNSET_WORD if value is None else value}" for key, value in values.items()))
+
+
+#: ``--set`` overrides that give a dam-break case one of the two wall recipes, by its wall model: the
+#: paper's walls ("collisions": the recipe "paper", as ``dam-break-paper``) or the wall integrals as
+#: ``dam-break`` is shipped ("boundary-integral": the recipe "rbcsph", with the free-surface correction and
+#: the tension limit). Made from :data:`rbcsph.config.RECIPES`; used by ``rbcsph bench --wall-model`` and the
+#: tools.
+WALL_RECIPES = {values["wall_model"]: recipe_overrides(recipe) for recipe, values in RECIPES.items()}
 
 
 def wall_recipe(name: str) -> tuple[str, ...]:
@@ -533,13 +541,24 @@ def validate_case(case: Case) -> None:
     - no fluid block overlapping an obstacle or another fluid block;
     - probes inside the tank (gauges over its floor), pressure probes not inside an obstacle;
       probe names unique;
+    - every span of steps (``solver.t_end``, ``solver.settle_time``, ``output.snapshot_every``,
+      ``output.timeseries_every``, ``probes.every``) at most 1,000,000,000 steps of ``solver.dt``
+      (:data:`rbcsph.config.MAX_STEPS`: at the cheapest step, 0.19 ms, that is two days);
     - the derived constants (c0, the Tait coefficient B, the stability limit) finite and positive;
+    - ``solver.c0``, when set, at least the largest expected speed sqrt(2 g H) (as ``c0_factor`` >= 1);
+    - ``solver.artificial_pressure.delta_p``, when set, inside the kernel support at the initial h (the term
+      divides by W(delta_p));
     - ``solver.dt`` at most the stability limit (:func:`rbcsph.setup.check_stability`).
+
+    A case that passes but was measured to fail, or whose physics is far from any fluid, is not refused: each
+    line of :func:`case_warnings` is issued as a :class:`~rbcsph.errors.CaseWarning` (the CLI prints it as one
+    line ``warning: ...``).
     """
     from rbcsph import geometry  # numerics (Numba); keeps this module light
     from rbcsph.setup import check_stability, derived_constants
 
     _check_finite(case.model_dump(), "")
+    check_step_counts(case)
     _check_memory(case)
     t = case.tank
     lo_t = tuple(t.origin)
@@ -636,20 +655,149 @@ def validate_case(case: Case) -> None:
     for what, value in derived.items():
         if not (math.isfinite(value) and value > 0):
             raise InputError(f"{what} = {_fmt(float(value))} (derived from physics.rho0 = {_num(case.physics.rho0)}, "
-                             f"|physics.gravity| = {const.g:.4g}, solver.c0, solver.gamma = "
+                             f"|physics.gravity| = {const.g:.4g}, solver.c0 or solver.c0_factor, solver.gamma = "
                              f"{_num(case.solver.gamma)}): must be a finite number > 0; check these keys")
+    _check_sound_speed(case, const)
+    _check_delta_p(case, const)
     check_stability(case, const)
+    for line in case_warnings(case):
+        warnings.warn(line, CaseWarning, stacklevel=2)
+
+
+def check_step_counts(case: Case, t_end: float | None = None) -> None:
+    """Refuse a span of more than :data:`~rbcsph.config.MAX_STEPS` steps of ``solver.dt``: the run
+    (``solver.t_end``, or ``t_end`` when given), the settling and each output interval (whose number of steps
+    would otherwise overflow: 1e308 s)."""
+    s = case.solver
+    run = ("solver.t_end", s.t_end) if t_end is None else ("t_end", t_end)
+    spans = [run, ("solver.settle_time", s.settle_time), ("output.snapshot_every", case.output.snapshot_every),
+             ("output.timeseries_every", case.output.timeseries_every), ("probes.every", case.probes.every)]
+    for k, (path, span) in enumerate(spans):
+        steps = span / s.dt
+        if steps <= MAX_STEPS:
+            continue
+        what = (f"more than the {MAX_STEPS:,} a run can take (the cheapest step takes 0.19 ms: two days); "
+                f"use a larger solver.dt or a shorter {path}") if k < 2 else \
+            (f"more than the {MAX_STEPS:,} any run can take; an interval longer than solver.t_end = "
+             f"{_num(s.t_end)} s writes only the first and the last state")
+        raise InputError(f"{path} = {_num(span)} s is {steps:.3g} steps of solver.dt = {_num(s.dt)} s, {what}")
+
+
+def _check_sound_speed(case: Case, const) -> None:
+    """A given ``solver.c0`` below the largest expected speed is refused, as ``c0_factor`` < 1 is."""
+    from rbcsph.eos import max_speed_estimate
+
+    c0 = case.solver.c0
+    if c0 is None:
+        return
+    # the speed c0_factor scales, as rbcsph.setup.derived_constants takes it
+    speed = max_speed_estimate(max(const.fluid_height, const.spacing), max(const.g, 1e-12))
+    if c0 < speed:
+        raise InputError(
+            f"solver.c0 = {_num(c0)} m/s is below the largest expected speed sqrt(2 g H) = {speed:.4g} m/s "
+            f"(|physics.gravity| = {const.g:.4g} m/s^2, H = {const.fluid_height:.4g} m): the flow would be faster "
+            "than sound, outside the weakly compressible model (c0 = 10 sqrt(2 g H) keeps the density within "
+            "about 1 %); give solver.c0 >= that speed, or leave it unset (solver.c0_factor x sqrt(2 g H))")
+
+
+def _check_delta_p(case: Case, const) -> None:
+    """A given ``delta_p`` outside the kernel support would divide the artificial pressure by W = 0."""
+    ap = case.solver.artificial_pressure
+    support = const.support * const.h0
+    if ap.enabled and ap.delta_p is not None and not ap.delta_p < support:
+        raise InputError(
+            f"solver.artificial_pressure.delta_p = {_num(ap.delta_p)} m is outside the kernel support "
+            f"{_num(const.support)} h = {support:.4g} m (h = solver.h_factor x spacing): the term divides by "
+            "W(delta_p), which is 0 there; Monaghan (2000) takes the spacing (the default)")
+
+
+#: Reference densities outside this range [kg/m^3] are far from any fluid (hydrogen gas 0.09, mercury
+#: 13,534): a case with one is run, with a warning (a unit slip is the likelier cause).
+RHO0_PLAUSIBLE = (0.01, 1.0e5)
+
+
+def case_warnings(case: Case) -> list[str]:
+    """One line for each combination of the case that was measured to fail, and for physics far from any
+    fluid; the case is still run (for research), :func:`validate_case` issues each as a warning.
+
+    - a dam break (``kind = "dam-break"``) with ``solver.wall_model = "boundary-integral"`` and no
+      ``solver.tension_limit``: it blew up on a splash off the far wall at t = 0.37-0.39 s at 11.4, 7.6 and
+      5.7 mm (docs/formulation.md, "Droplets");
+    - a dam break with the paper's walls (``"collisions"``), ``solver.kernel_correction = "walls"`` and the
+      symmetric pressure term of the standard form: at 11.4 mm it went unstable, 22 m/s at t = 0.49 s
+      (docs/formulation.md, "Kernel-gradient correction"; ``"all"`` was not measured and is not warned of);
+    - ``physics.rho0`` outside [0.01, 1e5] kg/m^3 (:data:`RHO0_PLAUSIBLE`).
+    """
+    s = case.solver
+    lines = []
+    dam_break = case.kind == "dam-break"
+    if dam_break and s.wall_model == "boundary-integral" and s.tension_limit is None:
+        lines.append(
+            f'solver.wall_model = "boundary-integral"{_from_recipe(case, "wall_model")} with no '
+            "solver.tension_limit on a dam break: measured, it blew up on a splash off the far wall at "
+            "t = 0.37-0.39 s at 11.4, 7.6 and 5.7 mm (docs/formulation.md, \"Droplets\"); the recipe "
+            f'"rbcsph" has tension_limit = {RECIPES["rbcsph"]["tension_limit"]:g}')
+    if (dam_break and s.wall_model == "collisions" and s.kernel_correction == "walls"
+            and s.formulation == "standard" and s.pressure_gradient == "symmetric"):
+        lines.append(
+            f'solver.kernel_correction = "walls" with solver.wall_model = "collisions"{_from_recipe(case, "wall_model")} '
+            "and the symmetric pressure term on a dam break: measured at 11.4 mm, the run went unstable "
+            "(largest speed 22 m/s at t = 0.49 s; docs/formulation.md, \"Kernel-gradient correction\"), the "
+            'reason the recipe "paper" has kernel_correction = "off"')
+    rho0 = case.physics.rho0
+    if not RHO0_PLAUSIBLE[0] <= rho0 <= RHO0_PLAUSIBLE[1]:
+        lines.append(
+            f"physics.rho0 = {_num(rho0)} kg/m^3 is far from the density of any fluid (hydrogen gas 0.09, "
+            "mercury 13,534): the flow does not depend on it (it scales the masses and pressures), the pressures "
+            "and probes do; check the unit (kg/m^3)")
+    return lines
+
+
+def _from_recipe(case: Case, key: str) -> str:
+    return f' (from solver.recipe = "{case.solver.recipe}")' if key in case.solver.from_recipe else ""
+
+
+def recipe_provenance(case: Case) -> dict:
+    """The recipe of a case and, for each of its keys, the resolved value and where it came from (the
+    recipe, or the case): what ``summary.json`` records under ``"recipe"``."""
+    s = case.solver
+    return {"name": s.recipe,
+            "keys": {f"solver.{key}": ({"value": getattr(s, key), "from": f'recipe "{s.recipe}"'}
+                                       if key in s.from_recipe else
+                                       {"value": getattr(s, key), "from": "case",
+                                        "recipe_value": RECIPES[s.recipe][key]})
+                     for key in RECIPE_KEYS}}
 
 
 # --------------------------------------------------------------------------------------------------
 # Writing a case back
 # --------------------------------------------------------------------------------------------------
 def case_to_toml(case: Case) -> str:
-    """The case as TOML (every key, unset optional keys left out; no comments).
+    """The case as TOML: every key, unset optional keys left out, no comments but one: each key of
+    ``solver.recipe`` whose value is the recipe's is written as a comment line with that value and
+    ``# from recipe "NAME"`` (so that the file, edited to another recipe, follows it), and one given another
+    value is written as a key with ``# overrides recipe "NAME": VALUE`` (a ``tension_limit`` unset against
+    its recipe as ``"off"``).
 
     ``load_case`` of this text, or ``Case.model_validate(tomllib.loads(text))``, gives back ``case``.
     """
-    return _emit_table(_plain(case.model_dump(exclude_none=True)), []).lstrip("\n")
+    data = _plain(case.model_dump(exclude_none=True))
+    solver, s = data["solver"], case.solver
+    for key in RECIPE_KEYS:
+        value = getattr(s, key)
+        shown = UNSET_WORD if value is None else value
+        solver.pop(key, None)
+        solver[key] = _RecipeValue(shown, s.recipe, key not in s.from_recipe)
+    # the recipe first, then its keys, then the rest (in the models' order)
+    data["solver"] = {"recipe": solver.pop("recipe"), **{k: solver.pop(k) for k in RECIPE_KEYS}, **solver}
+    return _emit_table(data, []).lstrip("\n")
+
+
+class _RecipeValue:
+    """The value of a key of the recipe: its recipe's (written as a comment line) or one that overrides it."""
+
+    def __init__(self, value, recipe: str, overrides: bool):
+        self.value, self.recipe, self.overrides = value, recipe, overrides
 
 
 def _plain(value):
@@ -679,7 +827,13 @@ def _key(name: str) -> str:
 def _emit_table(table: dict, prefix: list[str], header: str | None = None) -> str:
     lines = [] if header is None else ["", header]
     for k, v in table.items():
-        if not isinstance(v, dict) and not _is_table_array(v):
+        if isinstance(v, _RecipeValue) and v.overrides:
+            theirs = RECIPES[v.recipe][k]
+            lines.append(f'{_key(k)} = {_value(v.value)}  # overrides recipe "{v.recipe}": '
+                         f"{_value(UNSET_WORD if theirs is None else theirs)}")
+        elif isinstance(v, _RecipeValue):
+            lines.append(f'# {_key(k)} = {_value(v.value)}  # from recipe "{v.recipe}"')
+        elif not isinstance(v, dict) and not _is_table_array(v):
             lines.append(f"{_key(k)} = {_value(v)}")
     text = "\n".join(lines)
     for k, v in table.items():

@@ -10,12 +10,17 @@ Types are strict (pydantic strict mode), in case files, ``--set`` and Python ali
 (an integer is accepted where a float is expected, ``dt = 1`` is ``dt = 1.0``), a flag is a boolean, a
 name is a string; ``true`` is not 1 and ``"1e-4"`` is not 1e-4. NaN and infinity are refused for every
 float. Arrays may be given as lists or tuples (TOML arrays are lists), their items strictly typed.
+
+Three keys of :class:`Solver` only work together: ``wall_model``, ``kernel_correction`` and ``tension_limit``.
+``solver.recipe`` names a measured set of the three (:data:`RECIPES`): this project's ("rbcsph", the
+default) or the paper's ("paper"); each of the three keys left out of a case takes its recipe's value, and
+one given in the case overrides it.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal, Optional, TypeVar
+from typing import Annotated, Any, Literal, Optional, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
 
@@ -24,6 +29,31 @@ _T = TypeVar("_T")
 #: container only, the items keep the models' strict mode).
 Array = Annotated[tuple[_T, ...], Strict(False)]
 Vec3 = Annotated[tuple[float, float, float], Strict(False)]
+
+
+#: The measured recipes ``solver.recipe`` selects, each the value of the three keys that only work together
+#: (a key given in the case overrides its recipe's value). "rbcsph": the walls in the SPH sums, the
+#: free-surface particles' kernel gradient corrected, and a tension limit of rho0 U^2 (the built-in dam-break,
+#: dam-break-obstacle and hydrostatic; docs/validation.md, section 5); "paper": the paper's walls, which act
+#: only through the collisions, no kernel-gradient correction and no tension limit (dam-break-paper). This is
+#: the one table of them: ``rbcsph bench --wall-model`` and the tools use it through
+#: :data:`rbcsph.case_files.WALL_RECIPES`, the case-file reference prints it.
+RECIPES: dict[str, dict[str, Any]] = {
+    "rbcsph": {"wall_model": "boundary-integral", "kernel_correction": "free-surface", "tension_limit": 1.0},
+    "paper": {"wall_model": "collisions", "kernel_correction": "off", "tension_limit": None},
+}
+#: The recipe of a case that does not name one: this project's.
+DEFAULT_RECIPE = "rbcsph"
+#: The keys a recipe sets, in the order of :data:`RECIPES`.
+RECIPE_KEYS = tuple(RECIPES[DEFAULT_RECIPE])
+#: An unset key of a recipe (``tension_limit`` of "paper") as a case file writes it (TOML has no null).
+UNSET_WORD = "off"
+#: The most steps a run, its settling or an output interval may span (``solver.t_end / solver.dt``, ...;
+#: checked by :func:`rbcsph.case_files.validate_case`). The cheapest step rbcsph takes (8 particles, one
+#: thread) costs 0.19 ms (measured), so 1e9 steps is at least two days; the paper's dam break is 6,000
+#: steps. Beyond it a run cannot end, and far beyond (1e308 s) the step count is not even a number.
+MAX_STEPS = 10 ** 9
+_STEPS = "1e9"  # MAX_STEPS in the field descriptions
 
 
 class _Frozen(BaseModel):
@@ -86,7 +116,11 @@ class Plane(_Frozen):
 class Physics(_Frozen):
     """Physical constants of the fluid."""
 
-    rho0: float = Field(1000.0, gt=0, description="reference density [kg/m^3] (water at 20 C)")
+    rho0: float = Field(1000.0, ge=1e-100, le=1e100, description="reference density [kg/m^3] (water at 20 C). "
+                        "The flow does not depend on it (it scales the masses and pressures), but beyond these "
+                        "bounds rho^2 in the sums leaves the floating-point range (measured: 1e-200 gives NaN at "
+                        "the first step, 1e200 a wrong flow); outside [0.01, 1e5], far from any fluid, a "
+                        "warning")
     nu: float = Field(1.0e-6, ge=0, description="kinematic viscosity [m^2/s] (water at 20 C)")
     gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravitational acceleration [m/s^2]; the initial "
                           "hydrostatic density assumes it along -z, and the modified form requires it there")
@@ -107,8 +141,9 @@ class ArtificialPressure(_Frozen):
                           "(P_mod is not the pressure whose sign the term needs)")
     epsilon: float = Field(0.1, ge=0, le=1, description="epsilon (paper: 0.1); used only when enabled")
     n: float = Field(4.0, gt=0, description="exponent n (Monaghan 2000: 4); used only when enabled")
-    delta_p: Optional[float] = Field(None, gt=0, description="delta p [m]; default: the initial spacing; may "
-                                     "be set only when enabled")
+    delta_p: Optional[float] = Field(None, gt=0, description="delta p [m]; default: the initial spacing; inside "
+                                     "the kernel support (the term divides by W(delta p), 0 beyond it: 1 m gave "
+                                     "NaN at the first step); may be set only when enabled")
 
     @model_validator(mode="after")
     def _delta_p_needs_the_term(self):
@@ -125,8 +160,36 @@ class DeltaSPH(_Frozen):
 
 
 class Solver(_Frozen):
-    """Numerical options. Defaults are the paper's dam-break settings (section 3.2)."""
+    """Numerical options. Defaults are the paper's dam-break settings (section 3.2), but for the three keys of
+    the recipe (``recipe``, by default this project's: see :data:`RECIPES`)."""
 
+    recipe: Literal[tuple(RECIPES)] = Field(
+        DEFAULT_RECIPE, description="the measured set of the three keys below, which only work together: "
+        "'rbcsph' (this project's: wall_model = 'boundary-integral', kernel_correction = 'free-surface', "
+        "tension_limit = 1; closer to hydrostatics and to the experiment, docs/validation.md) or 'paper' (the "
+        "paper's: 'collisions', 'off', no limit). Each of the three keys not given takes its recipe's value; "
+        "one given overrides it (a combination measured to fail is allowed, with a warning)")
+    wall_model: Literal["collisions", "boundary-integral"] = Field(
+        None, json_schema_extra={"from_recipe": True}, description="what the SPH sums know of the walls: "
+        "'collisions' (the paper: the walls act only through the reflective collisions, the kernel support is "
+        "cut at them), or 'boundary-integral' (the collisions as well, and each particle's sums completed by "
+        "the analytic fraction gamma of its kernel inside the fluid and the wall pressure on its gradient; "
+        "docs/formulation.md)")
+    kernel_correction: Literal["walls", "all", "free-surface", "off"] = Field(
+        None, json_schema_extra={"from_recipe": True}, description="kernel-gradient correction L^-1 grad W: "
+        "for particles whose support reaches a wall ('walls', as the paper), for all particles ('all'), for "
+        "the free-surface particles held at P = 0 ('free-surface': their pressure gradient is then exact for a "
+        "linear field where the free surface cuts the support; with wall_model = 'boundary-integral' it "
+        "replaces their wall terms; needs free_surface_zero_pressure), or never ('off'; with the symmetric "
+        "pressure term the correction near the walls was seen to make the dam break unstable)")
+    tension_limit: Optional[float] = Field(
+        None, ge=0, json_schema_extra={"or_string": UNSET_WORD, "from_recipe": True},
+        description="largest tension (negative gauge pressure) the fluid carries, in units of rho0 U^2 (U = "
+        "sqrt(2 g H), H the fluid height): P >= -tension_limit rho0 U^2, and a particle at that limit is not "
+        "stretched further (the fluid separates: its density stops falling). \"off\": no limit (the paper), "
+        "also where the recipe has one. Beyond about rho0 U^2 a tension is not made by the flow but by "
+        "particles that lost their neighbours, and droplets then collapse and blow up; 1 is argued in "
+        "docs/formulation.md")
     kernel: Literal["cubic", "wendland-c2", "quintic"] = Field("cubic", description="interpolation function")
     h_factor: float = Field(1.2, gt=0.5, le=3.0, description="initial smoothing length h = h_factor x spacing")
     formulation: Literal["standard", "modified"] = Field(
@@ -138,18 +201,17 @@ class Solver(_Frozen):
         "round-off (docs/formulation.md)")
     integrator: Literal["euler", "symplectic"] = Field(
         "euler", description="'euler': first order as the paper; 'symplectic': second-order kick-drift-kick")
-    dt: float = Field(1.0e-4, gt=0, description="time step [s]")
-    t_end: float = Field(0.6, gt=0, description="end time [s]")
-    c0: Optional[float] = Field(None, gt=0, description="speed of sound [m/s]; default c0_factor x sqrt(2 g H)")
+    dt: float = Field(1.0e-4, gt=0, description="time step [s]; at most the stability limit, and at least "
+                      f"t_end / {_STEPS} (at most {_STEPS} steps)")
+    t_end: float = Field(0.6, gt=0, description=f"end time [s]; at most {_STEPS} steps of dt")
+    c0: Optional[float] = Field(None, gt=0, description="speed of sound [m/s]; default c0_factor x sqrt(2 g H); "
+                                "at least sqrt(2 g H), the largest expected speed, as c0_factor >= 1 (below it "
+                                "the flow is faster than sound: c0 = 1e-3 blew the dam break up at the third step)")
     c0_factor: float = Field(10.0, ge=1, description="c0 = c0_factor x the largest expected speed; not used "
                              "when c0 is set")
-    gamma: float = Field(7.0, gt=1, description="Tait exponent")
-    tension_limit: Optional[float] = Field(
-        None, ge=0, json_schema_extra={"or_string": "off"}, description="largest tension (negative gauge pressure) the fluid carries, in units of "
-        "rho0 U^2 (U = sqrt(2 g H), H the fluid height): P >= -tension_limit rho0 U^2, and a particle at that "
-        "limit is not stretched further (the fluid separates: its density stops falling). Unset or \"off\": "
-        "no limit (the paper). Beyond about rho0 U^2 a tension is not made by the flow but by particles that lost "
-        "their neighbours, and droplets then collapse and blow up; 1 is argued in docs/formulation.md")
+    gamma: float = Field(7.0, gt=1, le=100, description="Tait exponent (water 7). At most 100: the local sound "
+                         "speed c0 (rho/rho0)^((gamma-1)/2), for which the time step is checked at c0, is then "
+                         "already 1.6 c0 at a 1 % compression (1e300 gave NaN at the second step)")
     cr: float = Field(1.0, ge=0, le=1, description="coefficient of restitution CR at the walls")
     cf: float = Field(0.0, ge=0, le=1, description="coefficient of friction CF at the walls")
     radius: Optional[float] = Field(None, gt=0, description="particle radius for the walls [m]; default spacing/2")
@@ -157,25 +219,12 @@ class Solver(_Frozen):
     free_surface_zero_pressure: bool = Field(
         True, description="mark the free-surface particles at t = 0 and keep their pressure at 0 (paper 3.2)")
     shepard_every: int = Field(30, ge=0, description="Shepard density renormalisation every N steps (0: never)")
-    kernel_correction: Literal["walls", "all", "free-surface", "off"] = Field(
-        "off", description="kernel-gradient correction L^-1 grad W: for particles whose support reaches a "
-        "wall ('walls', as the paper), for all particles ('all'), for the free-surface particles held at P = 0 "
-        "('free-surface': their pressure gradient is then exact for a linear field where the free surface "
-        "cuts the support; with wall_model = 'boundary-integral' it replaces their wall terms; needs "
-        "free_surface_zero_pressure), or never ('off', the default: with the symmetric pressure term the "
-        "correction near the walls was seen to make the dam break unstable)")
-    wall_model: Literal["collisions", "boundary-integral"] = Field(
-        "collisions", description="what the SPH sums know of the walls: 'collisions' (the paper: the walls "
-        "act only through the reflective collisions, the kernel support is cut at them), or "
-        "'boundary-integral' (the collisions as well, and each particle's sums completed by the analytic "
-        "fraction gamma of its kernel inside the fluid and the wall pressure on its gradient; "
-        "docs/formulation.md)")
     settle_time: float = Field(
         0.0, ge=0, description="damped settling before t = 0 [s] (0: none): the fluid starts on a lattice, "
         "whose sums near the walls differ from the wall integrals by a few per cent; it is first let settle "
         "with its velocities damped (time scale 2 H/(pi c0)), each fluid block held in place by temporary "
         "walls on its faces inside the tank, its top free; then the velocities are set to 0 and the clock "
-        "starts (docs/formulation.md)")
+        f"starts (docs/formulation.md); at most {_STEPS} steps of dt")
     artificial_viscosity: ArtificialViscosity = ArtificialViscosity()
     artificial_pressure: ArtificialPressure = ArtificialPressure()
     delta_sph: DeltaSPH = DeltaSPH()
@@ -199,16 +248,47 @@ class Solver(_Frozen):
             raise ValueError(f"dt = {self.dt} must not exceed t_end = {self.t_end}")
         if self.wall_model == "boundary-integral" and self.kernel_correction in ("walls", "all"):
             raise ValueError(f"kernel_correction = {self.kernel_correction!r} cannot be combined with "
-                             "wall_model = 'boundary-integral' (the wall integrals already complete the support "
-                             "cut by the walls); set kernel_correction = 'off' or 'free-surface'")
+                             f"wall_model = 'boundary-integral'{self._recipe_note('wall_model')} (the wall "
+                             "integrals already complete the support cut by the walls); set kernel_correction = "
+                             "'off' or 'free-surface', or wall_model = 'collisions' (as recipe = 'paper')")
         return self
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_recipe(cls, data):
+        """Each of the keys of :data:`RECIPES` that the data leaves out takes the value of its recipe. A key
+        given, even as ``None`` (``tension_limit``: no limit), is kept. With an unknown recipe the default
+        recipe's values are filled in, so that the one error is the recipe's name."""
+        if isinstance(data, dict):
+            name = data.get("recipe", DEFAULT_RECIPE)
+            table = RECIPES.get(name, RECIPES[DEFAULT_RECIPE]) if isinstance(name, str) else RECIPES[DEFAULT_RECIPE]
+            missing = {key: value for key, value in table.items() if key not in data}
+            if missing:
+                data = {**data, **missing}
+        return data
+
+    @property
+    def from_recipe(self) -> tuple[str, ...]:
+        """The keys of :data:`RECIPES` whose value is that of ``recipe`` (left to it, or given the same
+        value): read from the values, so it survives ``model_dump``, TOML and ``--resume`` round trips."""
+        table = RECIPES[self.recipe]
+        return tuple(key for key in RECIPE_KEYS if getattr(self, key) == table[key])
+
+    @property
+    def overridden(self) -> tuple[str, ...]:
+        """The keys of :data:`RECIPES` given a value other than their recipe's."""
+        return tuple(key for key in RECIPE_KEYS if key not in self.from_recipe)
+
+    def _recipe_note(self, key: str) -> str:
+        """`` (the value of solver.recipe = "NAME")`` when ``key`` has its recipe's value, else ``""``."""
+        return f' (the value of solver.recipe = "{self.recipe}")' if key in self.from_recipe else ""
 
     @field_validator("tension_limit", mode="before")
     @classmethod
     def _tension_limit_off(cls, value):
         """``"off"`` is the unset value: a case that sets a limit can be run without one by
         ``--set solver.tension_limit=off`` (TOML has no null)."""
-        return None if value == "off" else value
+        return None if value == UNSET_WORD else value
 
     @model_validator(mode="before")
     @classmethod
@@ -231,9 +311,10 @@ class Solver(_Frozen):
                 'solver.artificial_pressure.enabled = false, or use solver.formulation = "standard"')
         if self.kernel_correction == "free-surface" and not self.free_surface_zero_pressure:
             raise ValueError(
-                'solver.kernel_correction = "free-surface" with solver.free_surface_zero_pressure = false: the '
-                "correction is for the particles held at P = 0, and there are none; set "
-                'solver.free_surface_zero_pressure = true, or solver.kernel_correction = "off"')
+                f'solver.kernel_correction = "free-surface"{self._recipe_note("kernel_correction")} with '
+                "solver.free_surface_zero_pressure = false: the correction is for the particles held at P = 0, "
+                'and there are none; set solver.free_surface_zero_pressure = true, or solver.kernel_correction '
+                '= "off"')
         if (self.formulation == "standard" and self.pressure_gradient == "difference"
                 and self.kernel_correction == "off"):
             raise ValueError(
@@ -247,8 +328,11 @@ class Solver(_Frozen):
 class Output(_Frozen):
     """What is written and how often."""
 
-    snapshot_every: float = Field(0.02, gt=0, description="interval between snapshots (VTK, HDF5) [s]")
-    timeseries_every: float = Field(0.005, gt=0, description="interval between time-series rows [s]")
+    snapshot_every: float = Field(0.02, gt=0, description="interval between snapshots (VTK, HDF5) [s]; one "
+                                  "longer than solver.t_end writes the first and the last state only; at most "
+                                  f"{_STEPS} steps of solver.dt")
+    timeseries_every: float = Field(0.005, gt=0, description="interval between time-series rows [s]; at most "
+                                    f"{_STEPS} steps of solver.dt")
     vtk: bool = Field(True, description="write the ParaView series (.pvd + .vtu)")
     hdf5: bool = Field(True, description="write snapshots.h5 (also used by --resume)")
     figures: bool = Field(True, description="draw the case's figures at the end")
@@ -272,7 +356,7 @@ class PressureProbe(_Frozen):
 class Probes(_Frozen):
     """Probes sampled into probes.csv."""
 
-    every: float = Field(0.005, gt=0, description="sampling interval [s]")
+    every: float = Field(0.005, gt=0, description=f"sampling interval [s]; at most {_STEPS} steps of solver.dt")
     gauges: Array[GaugeProbe] = Field((), description="water-height gauges")
     pressure: Array[PressureProbe] = Field((), description="pressure probes")
     pressure_rule: Literal["hydrostatic", "shepard"] = Field(

@@ -15,3 +15,8 @@ class CollisionError(RbcsphError):
 
 class SimulationError(RbcsphError):
     """A run that cannot go on: a NaN, a blow-up, a particle lost. Says where and when."""
+
+
+class CaseWarning(UserWarning):
+    """A case that runs but was measured to fail, or whose physics is far from any fluid: issued (with
+    :mod:`warnings`) when the case is checked; the CLI prints it as one line ``warning: ...`` on stderr."""

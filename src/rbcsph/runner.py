@@ -8,7 +8,8 @@
 - ``timeseries.csv``: every ``output.timeseries_every`` seconds (columns depend on the case kind);
 - ``probes.csv``: the case's gauges and pressure probes every ``probes.every`` seconds, when it has any
   (see :mod:`rbcsph.probes`);
-- ``summary.json``: inputs, steps, wall time, particle-steps per second and the case's checks;
+- ``summary.json``: inputs (every key, resolved), the recipe and which of its keys came from it, the case's
+  warnings, steps, wall time, particle-steps per second and the case's checks;
 - the figures of the case kind (see :mod:`rbcsph.cases.analysis`).
 
 A NaN or a blow-up stops the run with a :class:`~rbcsph.errors.SimulationError` naming the step, the time and
@@ -28,6 +29,7 @@ from typing import Callable, Iterable
 import numpy as np
 
 from rbcsph import __version__
+from rbcsph.case_files import case_warnings, check_step_counts, recipe_provenance
 from rbcsph.cases.analysis import analysis_for
 from rbcsph.config import Case
 from rbcsph.errors import InputError, RbcsphError
@@ -149,6 +151,8 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
              callbacks: Iterable[Callable[[Simulation], None]] = (), figures: bool | None = None) -> dict:
     """Run ``case`` (or resume it from ``out_dir``) and write its output; return the summary dict."""
     out_dir = Path(out_dir)
+    if t_end is not None:  # the case's own t_end was checked with the case
+        check_step_counts(case, t_end)
     n_threads = set_threads(threads)
     t_start = time.perf_counter()
     if resume:
@@ -180,6 +184,7 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
     steps = sim.step_count - steps_before
     summary = {
         "case": case.name, "kind": case.kind, "version": __version__, "inputs": case.model_dump(mode="json"),
+        "recipe": recipe_provenance(case), "warnings": case_warnings(case),
         "derived": {"particles": sim.state.n, "spacing_m": sim.const.spacing, "h0_m": sim.const.h0,
                     "radius_m": sim.const.radius, "c0_m_per_s": sim.const.c0, "tait_B_Pa": sim.const.b,
                     "dt_stability_limit_s": sim.const.dt_limit},
@@ -233,11 +238,13 @@ def _flatten(value, prefix: str = "") -> dict:
 
 
 def check_resume_case(case: Case, stored: Case, out_dir) -> None:
-    """Refuse to resume with a case that differs from the stored one in anything but ``solver.t_end``."""
+    """Refuse to resume with a case that differs from the stored one in anything but ``solver.t_end``. The
+    resolved values are compared, not ``solver.recipe``, the name of three of them (a run made before the key
+    existed stored the values only)."""
     given = _flatten(case.model_dump(mode="json"))
     kept = _flatten(stored.model_dump(mode="json"))
     for key in sorted(set(given) | set(kept)):
-        if key == "solver.t_end" or given.get(key) == kept.get(key):
+        if key in ("solver.t_end", "solver.recipe") or given.get(key) == kept.get(key):
             continue
         raise InputError(f"--resume {out_dir}: the run was made with {key} = {kept.get(key)!r}, not "
                          f"{given.get(key)!r}; give the same case and options (only --t-end may change)")

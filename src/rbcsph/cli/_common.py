@@ -1,15 +1,16 @@
-"""Shared helpers for CLI commands: one-line errors with exit status 2."""
+"""Shared helpers for CLI commands: one-line errors with exit status 2, one-line warnings."""
 
 from __future__ import annotations
 
 import contextlib
 import functools
 import sys
+import warnings
 
 import typer
 from typer.core import TyperGroup
 
-from rbcsph.errors import RbcsphError
+from rbcsph.errors import CaseWarning, RbcsphError
 
 
 def _click_exception_types() -> tuple[type[Exception], ...]:
@@ -40,15 +41,38 @@ def fail(message: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
+@contextlib.contextmanager
+def one_line_warnings():
+    """Print each :class:`~rbcsph.errors.CaseWarning` (a case measured to fail, physics far from any fluid)
+    as one line ``warning: ...`` on stderr, once per command (a case checked twice, as ``--spacing`` does,
+    warns once); other warnings as Python prints them."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", CaseWarning)
+        show = warnings.showwarning
+        printed: set[str] = set()
+
+        def one_line(message, category, filename, lineno, file=None, line=None):
+            if issubclass(category, CaseWarning):
+                if str(message) not in printed:
+                    printed.add(str(message))
+                    typer.echo(f"warning: {message}", err=True)
+            else:
+                show(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = one_line
+        yield
+
+
 def user_errors(func):
     """Decorator: turn :class:`RbcsphError` (every user error: :class:`~rbcsph.errors.InputError` from
-    validation included) into a one-line error with exit status 2; anything else is a bug and keeps its
-    traceback."""
+    validation included) into a one-line error with exit status 2, and print each case warning on one line
+    (:func:`one_line_warnings`); anything else is a bug and keeps its traceback."""
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
         try:
-            return func(*args, **kwargs)
+            with one_line_warnings():
+                return func(*args, **kwargs)
         except RbcsphError as exc:
             fail(str(exc))
         except KeyboardInterrupt:

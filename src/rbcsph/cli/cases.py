@@ -1,10 +1,14 @@
 """``rbcsph cases`` and ``rbcsph case show``: list the built-in cases and print their TOML files.
 
-The files document themselves (every key with its meaning, unit, default and the paper's value), so the
-way to a new case is::
+The files document themselves (every key with its meaning, unit, default and the paper's value; the keys
+a case takes from its recipe, ``solver.recipe``, as comment lines with their value and
+``# from recipe "NAME"``), so the way to a new case is::
 
     rbcsph case show dam-break > my.toml      # edit my.toml, then
     rbcsph run my.toml
+
+``--resolved`` (or any ``--set``) prints instead the case as it is run: every key with its resolved value,
+the recipe's keys as comment lines that say so.
 """
 
 from __future__ import annotations
@@ -45,8 +49,12 @@ def show(
         "--set", metavar="KEY=VALUE",
         help="Override a key (repeatable), e.g. --set solver.dt=5e-5; the case is then printed as "
              "resolved TOML, without the comments.")] = None,
+    resolved: Annotated[bool, typer.Option(
+        "--resolved", help="Print the case as it is run (every key with its resolved value; the keys of its "
+                           "recipe as comments '# from recipe \"NAME\"'), not the commented file.")] = False,
 ) -> None:
-    """Print a built-in case file verbatim, with its comments (redirect it to a file to edit it)."""
+    """Print a built-in case file verbatim, with its comments (redirect it to a file to edit it); the keys it
+    takes from its recipe are comment lines with their value and '# from recipe "NAME"'."""
     cases = builtin_cases()
     if name not in cases:
         import difflib
@@ -54,8 +62,8 @@ def show(
         close = difflib.get_close_matches(name, cases, n=1)
         hint = f" (did you mean '{close[0]}'?)" if close else ""
         fail(f"no built-in case '{name}'{hint}; built-in cases: {', '.join(cases)}")
-    if set_:
-        typer.echo(case_to_toml(load_case(name, set_)), nl=False)
+    if set_ or resolved:
+        typer.echo(case_to_toml(load_case(name, set_ or ())), nl=False)
         return
     try:
         text = cases[name].read_text(encoding="utf-8")
