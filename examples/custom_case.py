@@ -2,7 +2,9 @@
 
 No case file is needed: the configuration classes of ``rbcsph`` (``Case``, ``Tank``, ``FluidBlock``,
 ``Plane``, ``Solver``, ``Probes``, ...) take the keys of a case file (``docs/case-files.md``), with the
-same checks (a bad value raises ``rbcsph.InputError`` naming it). The case (beyond the paper):
+same checks (a bad value raises ``rbcsph.InputError`` naming it) and the same defaults: the walls are this
+project's recipe (``Solver(recipe="rbcsph")``, the default; ``recipe="paper"`` for the paper's). The case
+(beyond the paper):
 
 - a closed 0.6 x 0.1 x 0.3 m tank; a 0.12 m long, 0.24 m high water column against its back wall x = 0;
 - a beach: the reflective plane z = (x - 0.3) / 2, rising from x = 0.3 m to 0.15 m at the far wall;

@@ -42,4 +42,4 @@ def test_bench_holds_both_wall_models_and_their_ratio(tmp_path):
 
 def test_bench_refuses_an_unknown_wall_model():
     result = CliRunner().invoke(app, ["bench", "--sizes", "600", "--wall-model", "ghosts"])
-    assert result.exit_code == 2 and "choose from collisions, boundary-integral" in result.output
+    assert result.exit_code == 2 and "'ghosts': choose from boundary-integral, collisions" in result.output

@@ -27,3 +27,16 @@ def test_case_reference_lists_every_key():
         assert f"`{name}" in text
     for key in ("solver.dt", "solver.artificial_pressure.delta_p", "fluid[i].spacing", "probes.pressure[i].point"):
         assert f"`{key}`" in text
+
+
+def test_case_reference_documents_the_recipes():
+    """The recipe key, its table and that the three keys default to it (so a minimal case, docs and code
+    agree: a case that leaves them out runs this project's recipe)."""
+    from rbcsph.config import DEFAULT_RECIPE, RECIPE_KEYS, RECIPES
+
+    text = (ROOT / "docs" / "case-files.md").read_text(encoding="utf-8")
+    assert "`solver.recipe`" in text and "## Recipes" in text and "examples/minimal_case.toml" in text
+    for key in RECIPE_KEYS:
+        row = next(line for line in text.splitlines() if line.startswith(f"| `solver.{key}` |"))
+        assert "from `solver.recipe`" in row, row
+    assert f'| `"{DEFAULT_RECIPE}"` (default) |' in text and all(f'| `"{name}"`' in text for name in RECIPES)

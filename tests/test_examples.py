@@ -36,9 +36,31 @@ def test_custom_case(tmp_path):
     assert case.name == "beach" and len(case.planes) == 1 and len(case.probes.gauges) == 2
 
 
-@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.py")), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", sorted([*EXAMPLES.glob("*.py"), *EXAMPLES.glob("*.toml")]), ids=lambda p: p.name)
 def test_every_example_is_tested(path):
-    assert path.stem in {"dam_break_with_obstacle", "custom_case", "back_wall_budget"}, f"add a test for {path.name}"
+    assert path.stem in {"dam_break_with_obstacle", "custom_case", "back_wall_budget", "minimal_case"}, \
+        f"add a test for {path.name}"
+
+
+def test_minimal_case(tmp_path):
+    """A tank and one fluid block with its spacing: it loads, resolves to this project's recipe (as the same
+    Case built in Python does), and runs (20 steps, through the command line as a user runs it), with no
+    warning."""
+    import rbcsph
+    from rbcsph.config import RECIPE_KEYS, RECIPES
+
+    case = rbcsph.load_case(EXAMPLES / "minimal_case.toml")
+    assert case.solver.recipe == "rbcsph" and case.solver.from_recipe == RECIPE_KEYS
+    assert {key: getattr(case.solver, key) for key in RECIPE_KEYS} == RECIPES["rbcsph"]
+    built = rbcsph.Case(name="minimal_case", tank=rbcsph.Tank(size=(0.4, 0.1, 0.3)),
+                        fluid=(rbcsph.FluidBlock(lo=(0.0, 0.0, 0.0), hi=(0.1, 0.1, 0.2), spacing=0.01),))
+    assert built == case
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", MPLBACKEND="Agg")
+    done = subprocess.run([sys.executable, "-m", "rbcsph.cli.main", "run", str(EXAMPLES / "minimal_case.toml"),
+                           "--t-end", "0.002", "--quiet", "--no-figures", "--out", str(tmp_path)],
+                          capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0 and done.stderr == "", done.stderr[-3000:]
+    assert "2000 particles, 20 steps" in done.stdout, done.stdout
 
 
 def test_back_wall_budget(tmp_path):

@@ -25,6 +25,7 @@ from pydantic import BaseModel
 from rbcsph import case_files, config
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "case-files.md"
+MINIMAL = Path(__file__).resolve().parents[1] / "examples" / "minimal_case.toml"
 
 INTRO = """\
 # Case files
@@ -63,9 +64,36 @@ A case file without `name` is named after the file. In Python: `rbcsph.case_file
 overrides)` returns the frozen `rbcsph.config.Case`, and `case_to_toml(case)` writes it back.
 """
 
+RECIPES_INTRO = """## Recipes
+
+Three keys of `[solver]` only work together: `wall_model`, `kernel_correction` and `tension_limit`.
+`solver.recipe` names a measured set of the three, and each of them that a case leaves out takes its
+recipe's value; one given in the case (or with `--set`) overrides it. The default recipe is this
+project's, `"rbcsph"`, so a minimal case, a tank and one fluid block with its spacing, runs it
+(`examples/minimal_case.toml`):
+
+```toml
+{minimal}```
+
+So does a `Case(...)` built in Python with no `solver`, or a `Solver(...)` that leaves the three out. The
+recipes (`rbcsph.config.RECIPES`, the one table of them; `rbcsph bench --wall-model` uses it too):
+"""
+
+RECIPES_OUTRO = """`rbcsph case show NAME` prints a built-in case file, where the keys a case takes from its recipe are
+comment lines with their value and `# from recipe "NAME"`; `rbcsph case show NAME --resolved` (or with
+`--set`) prints the case as it is run, every key resolved, the recipe's keys so marked and an override
+with `# overrides recipe "NAME": VALUE`, and `summary.json` records both (`"inputs"`, `"recipe"`).
+`solver.tension_limit = "off"` means no limit, also where the recipe has one (TOML has no null). A
+combination measured to fail is run for research, with one warning line saying what was measured (the
+list is under "Checks across keys" below).
+"""
+
 MODEL_RULES = """\
 Besides the ranges in the tables, the models check: each `tank.size` > 0; `hi` > `lo` on every axis of
 a fluid block and of an obstacle; a plane's `normal` not zero; `solver.dt` <= `solver.t_end`.
+
+With `solver.wall_model = "boundary-integral"`, `solver.kernel_correction = "walls"` and `"all"` are refused
+(the wall integrals already complete the support cut by the walls).
 
 Combinations that would be accepted and then not applied are refused:
 - fluid blocks of different `spacing` (the particle mass `rho0 spacing^3`, `h`, the particle radius and
@@ -75,7 +103,9 @@ Combinations that would be accepted and then not applied are refused:
   carries gravity along -z only);
 - `solver.pressure_gradient = "difference"` in the standard form with `solver.kernel_correction = "off"`
   (there the difference form applies only to corrected particles);
-- `solver.artificial_pressure.delta_p` set while `enabled = false`.
+- `solver.artificial_pressure.delta_p` set while `enabled = false`;
+- `solver.kernel_correction = "free-surface"` with `solver.free_surface_zero_pressure = false` (there are
+  no particles held at P = 0 to correct; the message says when the value came from the recipe).
 
 Keys that are read only in some combinations, and say so above: `solver.pair_cache` (Euler integrator
 only), `solver.c0_factor` (not when `solver.c0` is set), `solver.artificial_pressure.epsilon` and `n`
@@ -143,6 +173,10 @@ def _toml(value) -> str:
 def _default(field) -> str:
     if field.is_required():
         return "required"
+    if (field.json_schema_extra or {}).get("from_recipe"):
+        values = ", ".join(f"{_toml('off' if table[_recipe_key(field)] is None else table[_recipe_key(field)])} "
+                           f"({name})" for name, table in config.RECIPES.items())
+        return f"from `solver.recipe`: {values}"
     value = field.default
     if value is None:
         return "unset"
@@ -151,6 +185,22 @@ def _default(field) -> str:
     if isinstance(value, tuple) and not value:
         return "none"
     return f"`{_toml(value)}`"
+
+
+def _recipe_key(field) -> str:
+    """The name of a field of ``Solver`` that a recipe sets."""
+    return next(name for name, f in config.Solver.model_fields.items() if f is field)
+
+
+def _recipes_table() -> list[str]:
+    keys = config.RECIPE_KEYS
+    lines = ["| recipe | " + " | ".join(f"`solver.{k}`" for k in keys) + " |",
+             "|---|" + "---|" * len(keys)]
+    for name, table in config.RECIPES.items():
+        default = " (default)" if name == config.DEFAULT_RECIPE else ""
+        cells = [f"`{_toml('off' if table[k] is None else table[k])}`" for k in keys]
+        lines.append(f"| `\"{name}\"`{default} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _allowed(field) -> str:
@@ -197,7 +247,7 @@ def _cell(text: str) -> str:
 
 
 def _doc(model: type[BaseModel]) -> str:
-    return " ".join(inspect.cleandoc(model.__doc__ or "").split())
+    return _markdown(" ".join(inspect.cleandoc(model.__doc__ or "").split()))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -255,6 +305,12 @@ def _builtin_table() -> list[str]:
 def render() -> str:
     """The text of ``docs/case-files.md``."""
     out = [INTRO.rstrip("\n")]
+    # the example without its header comment
+    minimal = "\n".join(row for row in MINIMAL.read_text(encoding="utf-8").splitlines()
+                        if not row.startswith("#")).strip("\n") + "\n"
+    out.append("\n" + RECIPES_INTRO.format(minimal=minimal).rstrip("\n") + "\n")
+    out.extend(_recipes_table())
+    out.append("\n" + RECIPES_OUTRO.rstrip("\n"))
     out.extend(_builtin_table())
     out.append("\n## Keys\n")
     out.append("Tables in the order of a case file; `[i]` is the index of an item of an array of tables "
@@ -267,6 +323,10 @@ def render() -> str:
     checks = doc.split("\n\n", 1)[1] if "\n\n" in doc else doc
     out.append("\nWhen a case is loaded, `rbcsph.case_files.validate_case` also checks:\n")
     out.append(_markdown(checks.strip()))
+    doc = inspect.getdoc(case_files.case_warnings) or ""
+    listed = doc.split("\n\n", 1)[1] if "\n\n" in doc else doc
+    out.append("\nThe warnings (`rbcsph.case_files.case_warnings`), each one line:\n")
+    out.append(_markdown(listed.strip()))
     return "\n".join(out) + "\n"
 
 

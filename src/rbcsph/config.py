@@ -161,7 +161,7 @@ class DeltaSPH(_Frozen):
 
 class Solver(_Frozen):
     """Numerical options. Defaults are the paper's dam-break settings (section 3.2), but for the three keys of
-    the recipe (``recipe``, by default this project's: see :data:`RECIPES`)."""
+    the recipe (``solver.recipe``, by default this project's: see :data:`RECIPES`)."""
 
     recipe: Literal[tuple(RECIPES)] = Field(
         DEFAULT_RECIPE, description="the measured set of the three keys below, which only work together: "
