@@ -513,3 +513,27 @@ def test_show_resolved_prints_every_key_and_its_recipe():
                                                      "free_surface_zero_pressure = true")))
     assert (mine.solver.wall_model, mine.solver.kernel_correction, mine.solver.tension_limit) == \
         ("boundary-integral", "free-surface", 1.0)
+
+
+def test_resume_compares_the_resolved_values_not_the_recipe_name(tmp_path):
+    """A run stored before solver.recipe existed (the three keys spelt, no recipe) resumes with the case
+    that now names the paper's recipe: the values are the same; a changed value is still refused."""
+    from rbcsph.runner import check_resume_case
+
+    paper = load_case("dam-break-paper")
+    old = paper.model_dump(mode="json")
+    del old["solver"]["recipe"]  # as a snapshots.h5 of 86cd742 stores it: every key, no recipe
+    stored = Case.model_validate(old)
+    assert stored.solver.recipe == "rbcsph" and stored.solver.wall_model == "collisions"
+    check_resume_case(paper, stored, tmp_path)
+    with pytest.raises(InputError, match="made with solver.kernel_correction = 'off', not 'free-surface'"):
+        check_resume_case(paper.model_copy(update={"solver": load_case("dam-break").solver}), stored, tmp_path)
+
+
+def test_a_run_longer_than_any_is_refused_before_it_starts(tmp_path):
+    import rbcsph
+
+    out = tmp_path / "never"
+    with pytest.raises(InputError, match=r"^t_end = 1e\+308 s is inf steps of solver.dt = 0.0001 s"):
+        rbcsph.run(load_case("dam-break-obstacle"), out, t_end=1e308)
+    assert not out.exists()
