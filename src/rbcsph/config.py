@@ -54,6 +54,18 @@ UNSET_WORD = "off"
 #: steps. Beyond it a run cannot end, and far beyond (1e308 s) the step count is not even a number.
 MAX_STEPS = 10 ** 9
 _STEPS = "1e9"  # MAX_STEPS in the field descriptions
+#: What each recipe is, for the description of ``solver.recipe``.
+_RECIPE_ABOUT = {"rbcsph": "this project's, closer to hydrostatics and to the experiment, docs/validation.md",
+                 "paper": "the paper's"}
+
+
+def _recipes_text() -> str:
+    """``'rbcsph' (this project's...: wall_model = '...', ...) or 'paper' (...)``, from :data:`RECIPES`."""
+    def shown(value):
+        return repr(UNSET_WORD if value is None else value)
+    return " or ".join(f"'{name}' ({_RECIPE_ABOUT[name]}: " + ", ".join(f"{key} = {shown(value)}"
+                                                                       for key, value in table.items()) + ")"
+                       for name, table in RECIPES.items())
 
 
 class _Frozen(BaseModel):
@@ -165,10 +177,8 @@ class Solver(_Frozen):
 
     recipe: Literal[tuple(RECIPES)] = Field(
         DEFAULT_RECIPE, description="the measured set of the three keys below, which only work together: "
-        "'rbcsph' (this project's: wall_model = 'boundary-integral', kernel_correction = 'free-surface', "
-        "tension_limit = 1; closer to hydrostatics and to the experiment, docs/validation.md) or 'paper' (the "
-        "paper's: 'collisions', 'off', no limit). Each of the three keys not given takes its recipe's value; "
-        "one given overrides it (a combination measured to fail is allowed, with a warning)")
+        f"{_recipes_text()}. Each of the three keys not given takes its recipe's value; one given overrides it "
+        "(a combination measured to fail is allowed, with a warning)")
     wall_model: Literal["collisions", "boundary-integral"] = Field(
         None, json_schema_extra={"from_recipe": True}, description="what the SPH sums know of the walls: "
         "'collisions' (the paper: the walls act only through the reflective collisions, the kernel support is "
