@@ -27,7 +27,7 @@ pytestmark = pytest.mark.usefixtures("one_thread")
 
 def column(**solver) -> Case:
     """A small dam break: a 0.1 x 0.1 x 0.2 m column (spacing 0.02, 250 particles) in a 0.4 x 0.1 x 0.3 tank."""
-    opts = dict(dt=2e-4, t_end=1.0)
+    opts = dict(dt=2e-4, t_end=1.0, recipe="paper")  # the options below add to the paper's walls
     opts.update(solver)
     return Case(name="column", kind="dam-break", tank=Tank(size=(0.4, 0.1, 0.3)),
                 fluid=(FluidBlock(lo=(0.0, 0.0, 0.0), hi=(0.1, 0.1, 0.2), spacing=0.02),),

@@ -73,11 +73,13 @@ def test_paper_case_is_the_dam_break_with_the_papers_recipe():
 
 #: Each built-in case: its recipe and the keys of the recipe its file overrides. Before solver.recipe existed
 #: the files spelt the three keys; each resolves to the values it had then (checked against that version,
-#: 86cd742, for the whole case: only the key solver.recipe is new), so its runs are unchanged.
+#: 86cd742, for the whole case: only the key solver.recipe is new), so its runs are unchanged, except
+#: hydrostatic, which gained the recipe's tension limit (still water carries no tension: a run with it is
+#: bit-identical to one without, measured at 10^3 in the standard form to 0.5 s).
 BUILTIN_RECIPES = {
     "dam-break": ("rbcsph", {}),
     "dam-break-obstacle": ("rbcsph", {}),
-    "hydrostatic": ("rbcsph", {"tension_limit": None}),  # still water was measured without the limit
+    "hydrostatic": ("rbcsph", {}),  # its tension limit is inactive on still water (a run is bit-identical)
     "dam-break-paper": ("paper", {}),
     "dam-break-modern": ("paper", {"tension_limit": 1.0}),  # the paper's walls with a tension limit
 }
