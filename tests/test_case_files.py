@@ -431,13 +431,14 @@ def test_particles_that_cannot_fit_are_refused_at_once():
 
 # -- combinations measured to fail: allowed, with one warning line saying what was measured (issue 15) -------
 MEASURED_TO_FAIL = [
-    ("dam-break", ["solver.tension_limit=off"],
+    ("dam-break", ["solver.tension_limit=off", "solver.kernel_correction=off"],
      ['solver.wall_model = "boundary-integral" (from solver.recipe = "rbcsph") with no solver.tension_limit',
-      "blew up on a splash off the far wall at t = 0.37-0.39 s at 11.4, 7.6 and 5.7 mm", "docs/formulation.md"]),
-    ("dam-break-paper", ["solver.wall_model=boundary-integral"], ["with no solver.tension_limit", "0.37-0.39 s"]),
+      'kernel_correction = "off"', "blew up on a splash off the far wall (t = 0.431 s at 11.4 mm",
+      "docs/formulation.md"]),
+    ("dam-break-paper", ["solver.wall_model=boundary-integral"], ["with no solver.tension_limit", "0.431 s"]),
     ("dam-break-paper", ['solver.kernel_correction="walls"'],
      ['solver.kernel_correction = "walls" with solver.wall_model = "collisions" (from solver.recipe = "paper")',
-      "measured at 11.4 mm", "22 m/s at t = 0.49 s", "docs/formulation.md"]),
+      "measured at 11.4 mm", "18 m/s at t = 0.46 s", "docs/formulation.md"]),
 ]
 
 
@@ -463,7 +464,8 @@ def test_a_combination_measured_to_fail_runs_with_one_warning(name, overrides, e
 @pytest.mark.parametrize("name, overrides", [
     *[(name, []) for name in sorted(builtin_cases())],
     ("hydrostatic", ["solver.formulation=standard"]),          # no tension limit, but not a dam break
-    ("dam-break-obstacle", ["solver.tension_limit=off"]),      # not measured on the obstacle case
+    ("dam-break-obstacle", ["solver.tension_limit=off", "solver.kernel_correction=off"]),  # not measured there
+    ("dam-break", ["solver.tension_limit=off"]),  # with the free-surface correction it ran to 0.6 s (11.4 mm)
     ("dam-break-paper", ['solver.kernel_correction="all"']),   # not measured
     ("dam-break-paper", ['solver.kernel_correction="walls"', 'solver.pressure_gradient="difference"']),
 ])
@@ -480,13 +482,15 @@ def test_command_line_prints_a_warning_as_one_line(tmp_path):
 
     runner = CliRunner()
     for _ in range(2):  # every time, not once per process
-        shown = runner.invoke(app, ["case", "show", "dam-break", "--set", "solver.tension_limit=off"])
+        shown = runner.invoke(app, ["case", "show", "dam-break", "--set", "solver.tension_limit=off", "--set",
+                                    "solver.kernel_correction=off"])
         assert shown.exit_code == 0, shown.output
         assert shown.stderr.startswith("warning: solver.wall_model") and shown.stderr.count("\n") == 1
         assert 'tension_limit = "off"  # overrides recipe "rbcsph": 1.0' in shown.stdout
     out = tmp_path / "run"
     done = runner.invoke(app, ["run", "dam-break", "--spacing", "0.0228", "--t-end", "0.0004", "--set",
-                               "solver.tension_limit=off", "--no-figures", "--quiet", "--out", str(out)])
+                               "solver.tension_limit=off", "--set", "solver.kernel_correction=off", "--no-figures",
+                               "--quiet", "--out", str(out)])
     assert done.exit_code == 0, (done.output, done.exception)
     assert done.stderr.startswith("warning: ") and done.stderr.count("\n") == 1, done.stderr
     summary = json.loads((out / "summary.json").read_text())
@@ -495,7 +499,7 @@ def test_command_line_prints_a_warning_as_one_line(tmp_path):
     assert summary["inputs"]["solver"]["wall_model"] == "boundary-integral"
     assert summary["recipe"] == {"name": "rbcsph", "keys": {
         "solver.wall_model": {"value": "boundary-integral", "from": 'recipe "rbcsph"'},
-        "solver.kernel_correction": {"value": "free-surface", "from": 'recipe "rbcsph"'},
+        "solver.kernel_correction": {"value": "off", "from": "case", "recipe_value": "free-surface"},
         "solver.tension_limit": {"value": None, "from": "case", "recipe_value": 1.0}}}
 
 

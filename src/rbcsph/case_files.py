@@ -720,29 +720,35 @@ def case_warnings(case: Case) -> list[str]:
     """One line for each combination of the case that was measured to fail, and for physics far from any
     fluid; the case is still run (for research), :func:`validate_case` issues each as a warning.
 
-    - a dam break (``kind = "dam-break"``) with ``solver.wall_model = "boundary-integral"`` and no
-      ``solver.tension_limit``: it blew up on a splash off the far wall at t = 0.37-0.39 s at 11.4, 7.6 and
-      5.7 mm (docs/formulation.md, "Droplets");
+    - a dam break (``kind = "dam-break"``) with ``solver.wall_model = "boundary-integral"``, no
+      ``solver.tension_limit`` and no free-surface correction: it blew up on a splash off the far wall
+      (t = 0.431 s at 11.4 mm on 2026-12-17; 0.37-0.39 s at 11.4, 7.6 and 5.7 mm with the version of
+      2026-12-15; docs/formulation.md, "Droplets"). With the free-surface correction and no limit it ran to
+      0.6 s at 11.4 mm (the finer spacings were not run so): not warned of;
     - a dam break with the paper's walls (``"collisions"``), ``solver.kernel_correction = "walls"`` and the
-      symmetric pressure term of the standard form: at 11.4 mm it went unstable, 22 m/s at t = 0.49 s
-      (docs/formulation.md, "Kernel-gradient correction"; ``"all"`` was not measured and is not warned of);
+      symmetric pressure term of the standard form: at 11.4 mm it went unstable (18 m/s at t = 0.46 s, blew
+      up at 0.462 s on 2026-12-17; 22 m/s at 0.49 s with an earlier version) (docs/formulation.md,
+      "Kernel-gradient correction"; ``"all"`` was not measured and is not warned of);
     - ``physics.rho0`` outside [0.01, 1e5] kg/m^3 (:data:`RHO0_PLAUSIBLE`).
     """
     s = case.solver
     lines = []
     dam_break = case.kind == "dam-break"
-    if dam_break and s.wall_model == "boundary-integral" and s.tension_limit is None:
+    if (dam_break and s.wall_model == "boundary-integral" and s.tension_limit is None
+            and s.kernel_correction != "free-surface"):
         lines.append(
             f'solver.wall_model = "boundary-integral"{_from_recipe(case, "wall_model")} with no '
-            "solver.tension_limit on a dam break: measured, it blew up on a splash off the far wall at "
-            "t = 0.37-0.39 s at 11.4, 7.6 and 5.7 mm (docs/formulation.md, \"Droplets\"); the recipe "
+            f'solver.tension_limit and solver.kernel_correction = "{s.kernel_correction}" on a dam break: '
+            "measured, it blew up on a splash off the far wall (t = 0.431 s at 11.4 mm; 0.37-0.39 s at 11.4, 7.6 "
+            "and 5.7 mm with an earlier version; docs/formulation.md, \"Droplets\"); the recipe "
             f'"rbcsph" has tension_limit = {RECIPES["rbcsph"]["tension_limit"]:g}')
     if (dam_break and s.wall_model == "collisions" and s.kernel_correction == "walls"
             and s.formulation == "standard" and s.pressure_gradient == "symmetric"):
         lines.append(
             f'solver.kernel_correction = "walls" with solver.wall_model = "collisions"{_from_recipe(case, "wall_model")} '
             "and the symmetric pressure term on a dam break: measured at 11.4 mm, the run went unstable "
-            "(largest speed 22 m/s at t = 0.49 s; docs/formulation.md, \"Kernel-gradient correction\"), the "
+            "(largest speed 18 m/s at t = 0.46 s, blew up at 0.462 s; docs/formulation.md, \"Kernel-gradient "
+            "correction\"), the "
             'reason the recipe "paper" has kernel_correction = "off"')
     rho0 = case.physics.rho0
     if not RHO0_PLAUSIBLE[0] <= rho0 <= RHO0_PLAUSIBLE[1]:
