@@ -5,9 +5,10 @@
   For a constant and for a hydrostatic pressure the wall-completed acceleration is compared with the exact
   one (0), and its error with that of the truncated sums alone (collisions only). The residual is the
   lattice quadrature error of the sums near the wall (first layer at dx/2 from it; the integrals themselves
-  are exact to 1e-5, tests/test_wall_integrals.py); it falls as h/dx grows. Measured, constant pressure,
-  cubic, largest |a| relative to the truncated sums': h = 2 dx: plane 2.9 %, edge 8.0 %, corner 11.7 %;
-  3 dx: 1.2 %, 4.2 %, 6.4 % (Wendland C2: edge 5.1 %); 4 dx: 0.4 %, 2.5 %, 3.8 %. Tested at 3 dx.
+  are exact to 1.5e-5, tests/test_wall_integrals.py); it falls as h/dx grows. Measured, constant pressure,
+  cubic, largest |a| relative to the truncated sums' (`python tools/wall_lattice_residual.py`, 2026-12-17):
+  h = 2 dx: plane 3.6 %, edge 8.5 %, corner 12.2 %; 3 dx: 2.0 %, 4.8 %, 7.0 %; 4 dx: 1.2 %, 3.0 %, 4.5 %.
+  Tested at 3 dx (TOLERANCE).
   A relative bound alone cannot see an error of the order of g (the truncated sums give 90-240 m/s^2), so
   each set also has an absolute bound in m/s^2, about 1.15 times the largest |a| measured at 3 dx
   (P = 5000 Pa; hydrostatic: 0.3 m of water):
