@@ -54,10 +54,9 @@ from the analytic walls (:mod:`rbcsph.wall_integrals`):
 Smoothing length, variable (Liu & Liu 2003, sect. 4.5): :math:`\dot h_a = -\frac{h_a}{3\rho_a}\dot\rho_a`.
 
 Each term is one function of :mod:`rbcsph.terms`; this module is the loop that calls them. All in one
-gather loop over particles (:func:`rate_sums`, one :func:`particle_rates` per particle): for each particle
-the correction matrix is summed first over its neighbours (:func:`correction_matrix`), then the pair terms
-in a second sweep of the same neighbours, still in cache (:func:`neighbour_sums`), then the per-particle
-terms (walls, gravity, smoothing length). What depends on one particle only (:math:`P_b/\rho_b^2`,
+gather loop over particles (:func:`rate_sums`): for each particle the correction matrix is summed first
+over its neighbours (:func:`correction_matrix`), then the pair terms in a second sweep of the same
+neighbours, still in cache, then the per-particle terms (walls, gravity, smoothing length). What depends on one particle only (:math:`P_b/\rho_b^2`,
 :math:`c_b`, :math:`R_b`, :math:`1/\rho_b`) is computed once per particle beforehand
 (:func:`particle_terms`), and each pair takes two divisions for :math:`1/r` and :math:`1/h_{ab}` and
 multiplies by them afterwards (docs/performance.md: divisions set the cost of this loop).
@@ -175,7 +174,8 @@ def compute_rates(part: Particles, nbr, prm: RateParams, out: RateArrays, mode: 
     the density first, then computes the forces from the new density (see :mod:`rbcsph.integrators`).
     ``terms``: an ``(N, N_TERMS)`` work array for the per-particle terms (allocated here if not given; the
     solver passes one kept between steps, so that a step allocates nothing). ``rows``: the particles
-    whose rates are computed (indices; default all); the others' entries of ``out`` are untouched.
+    whose rates are computed (int64 indices; default all, ``np.arange(N)``, allocated here unless given);
+    the others' entries of ``out`` are untouched.
 
     ``cache``: with ``PairCache(STORE, f, ap)`` (``mode`` CONTINUITY) the kernel-gradient factor F and the
     artificial-pressure factor of every listed pair go to ``f[k]``, ``ap[k]`` (arrays at least as long as
@@ -202,10 +202,8 @@ def compute_rates(part: Particles, nbr, prm: RateParams, out: RateArrays, mode: 
         raise ValueError("the pair cache needs f and ap at least as long as the neighbour list")
     elif (cache.mode == STORE) != (mode == CONTINUITY) or mode == BOTH:
         raise ValueError("the pair cache is stored by the CONTINUITY sweep and reused by the MOMENTUM sweep")
-    if rows is None:
-        rate_sums(part, terms, nbr, prm, mode, cache, walls, out)
-    else:
-        rate_sums_of(np.ascontiguousarray(rows, dtype=np.int64), part, terms, nbr, prm, mode, cache, walls, out)
+    rows = np.arange(part.rho.shape[0]) if rows is None else np.ascontiguousarray(rows, dtype=np.int64)
+    rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out)
 
 
 @pnjit
@@ -245,21 +243,12 @@ def pair_kernel_values(kid, r2, hab, with_ap, ap_dp, ap_n):
 
 
 @njit(inline="always")
-def cached_kernel_values(k, r2, hab, prm, cache, with_ap):
-    """F and the artificial-pressure factor of neighbour-list entry ``k``: read from the pair cache
-    (REUSE), or evaluated (and kept, with STORE); F = 0 for a pair beyond the support or coincident (its
-    gradient is zero): it contributes nothing."""
-    if cache.mode == REUSE:
-        return cache.f[k], cache.ap[k]
+def kernel_values_in_support(r2, hab, prm, with_ap):
+    """F and the artificial-pressure factor of a pair (:func:`pair_kernel_values`), or (0, 0) for a pair
+    beyond the support or coincident (its gradient is zero): it contributes nothing."""
     if r2 >= (prm.support * hab) ** 2 or r2 == 0.0:
-        if cache.mode == STORE:
-            cache.f[k] = 0.0
         return 0.0, 0.0
-    f, fn = pair_kernel_values(prm.kid, r2, hab, with_ap, prm.ap_dp, prm.ap_n)
-    if cache.mode == STORE:
-        cache.f[k] = f
-        cache.ap[k] = fn
-    return f, fn
+    return pair_kernel_values(prm.kid, r2, hab, with_ap, prm.ap_dp, prm.ap_n)
 
 
 @njit
@@ -303,136 +292,139 @@ def apply_correction(m, gx, gy, gz):
 
 
 @pnjit
-def rate_sums(part, terms, nbr, prm, mode, cache, walls, out):
-    """The rates of every particle (see :func:`compute_rates`); no allocation."""
-    for a in prange(part.pos.shape[0]):
-        particle_rates(a, part, terms, nbr, prm, mode, cache, walls, out)
+def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
+    """The rates of the particles ``rows`` (see :func:`compute_rates`); no allocation. For each particle:
+    1. its kernel correction, 2. its pair sums over its neighbours (the terms of :mod:`rbcsph.terms`),
+    3. its per-particle terms (the wall terms and the division by gamma_a, the smoothing-length rate,
+    gravity).
 
-
-@pnjit
-def rate_sums_of(rows, part, terms, nbr, prm, mode, cache, walls, out):
-    """The rates of the particles ``rows`` only (the force budget of a selection)."""
-    for i in prange(rows.shape[0]):
-        particle_rates(rows[i], part, terms, nbr, prm, mode, cache, walls, out)
-
-
-@njit
-def particle_rates(a, part, terms, nbr, prm, mode, cache, walls, out):
-    """Rates of particle ``a``: its kernel correction, its neighbour sums, then the per-particle terms
-    (the wall terms and the division by gamma_a, the smoothing-length rate, gravity)."""
-    m = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0)
-    if part.correct[a]:
-        m = correction_matrix(a, part.pos, part.rho, part.mass, part.h, nbr.offsets, nbr.indices, prm.kid,
-                              prm.support)
-    flag = m[9]
-    out.corrected[a] = 1 if flag > 0.0 else 0
-    symmetric = (prm.form == STANDARD_SYMMETRIC or prm.form == MODIFIED_SYMMETRIC
-                 or (prm.form == STANDARD_DIFFERENCE and flag == 0.0))
-    sdrho, sx, sy, sz = neighbour_sums(a, part, terms, nbr, prm, mode, cache, m, symmetric)
-    rhoa = part.rho[a]
-    inv_gamma = 1.0
-    # a corrected particle (the free surface at P = 0) has its gradient completed by L^-1 instead
-    wall_terms = prm.wall_bi and flag == 0.0
-    if wall_terms:
-        inv_gamma = 1.0 / walls.gamma[a]
-        if mode != MOMENTUM:
-            sdrho = (sdrho + wall_continuity(rhoa, part.vel[a, 0], part.vel[a, 1], part.vel[a, 2],
-                                             walls.grad[a])) * inv_gamma
-    if mode != MOMENTUM:
-        out.drho[a] = sdrho
-        out.dh[a] = smoothing_length_rate(part.h[a], rhoa, sdrho) if prm.variable_h else 0.0
-    if mode == CONTINUITY:
-        return
-    if wall_terms:
-        # the wall pressure (its own term), then every sum of the particle divided by gamma_a
-        on = prm.enabled & WALL_PRESSURE_BIT != 0
-        own = 2.0 * terms[a, P_OVER_RHO2] * rhoa if symmetric and on else 0.0
-        hyd = 1.0 if prm.form < MODIFIED and on else 0.0
-        sx = add_wall_pressure(sx, own, walls.grad[a, 0], hyd, walls.hydro[a, 0]) * inv_gamma
-        sy = add_wall_pressure(sy, own, walls.grad[a, 1], hyd, walls.hydro[a, 1]) * inv_gamma
-        sz = add_wall_pressure(sz, own, walls.grad[a, 2], hyd, walls.hydro[a, 2]) * inv_gamma
-    if prm.form < MODIFIED and prm.enabled & GRAVITY_BIT:  # gravity is inside P_mod in the modified form
-        sx += prm.gx
-        sy += prm.gy
-        sz += prm.gz
-    out.acc[a, 0] = sx
-    out.acc[a, 1] = sy
-    out.acc[a, 2] = sz
-
-
-@njit
-def neighbour_sums(a, part, terms, nbr, prm, mode, cache, m, symmetric):
-    """The pair sums of particle ``a``: the density rate (eq. 2 and the density diffusion) unless ``mode``
-    is MOMENTUM, the acceleration's pair terms (those ``prm.enabled`` has) unless it is CONTINUITY.
-    ``m``: the kernel correction of :func:`correction_matrix`; ``symmetric``: the pressure form."""
-    pos = part.pos
-    vel = part.vel
-    xa = pos[a, 0]
-    ya = pos[a, 1]
-    za = pos[a, 2]
-    ha = part.h[a]
-    rhoa = part.rho[a]
-    vxa = vel[a, 0]
-    vya = vel[a, 1]
-    vza = vel[a, 2]
+    Written as one loop on purpose: a function call per particle that passes the bundles of arrays costs
+    a reference count per array and call, and made the step 1.1-1.6 times dearer (measured); the terms are
+    scalar functions, inlined.
+    """
+    # the arrays out of their bundles before the parallel loop: written through a named tuple's field
+    # inside a prange body, the writes were lost (Numba 0.68 parfor lowering, measured)
+    pos, vel, rho, mass, h, p, correct = part.pos, part.vel, part.rho, part.mass, part.h, part.p, part.correct
+    offsets, indices = nbr.offsets, nbr.indices
+    cache_mode, cache_f, cache_ap = cache.mode, cache.f, cache.ap
+    gamma, grad_gamma, hydro = walls.gamma, walls.grad, walls.hydro
+    drho_out, acc_out, dh_out, corrected_out = out.drho, out.acc, out.dh, out.corrected
     momentum = mode != CONTINUITY
-    # artificial pressure: standard form only (a case with it enabled in the modified form is refused,
-    # rbcsph.config.Solver; P_mod is not the pressure whose sign the term needs)
-    ap_on = prm.form < MODIFIED and prm.ap_epsilon > 0.0
-    with_ap = ap_on and (momentum or cache.mode == STORE)
-    ap_on = ap_on and prm.enabled & ARTIFICIAL_PRESSURE_BIT != 0
-    av_on = prm.alpha + prm.beta > 0.0 and prm.enabled & ARTIFICIAL_VISCOSITY_BIT != 0
-    lam_on = prm.enabled & LAMINAR_VISCOSITY_BIT != 0
+    continuity = mode != MOMENTUM
+    # which terms are on (RateParams.enabled: all in a step, one in a column of the force budget)
     own_on = prm.enabled & PRESSURE_OWN_BIT != 0
     others_on = prm.enabled & PRESSURE_NEIGHBOURS_BIT != 0
-    pa = pa_rho2 = ca = ra = inv_rhoa = 0.0
-    if momentum:
-        pa = part.p[a] if own_on else 0.0
-        pa_rho2 = terms[a, P_OVER_RHO2] if own_on else 0.0
-        ca = terms[a, SOUND]
-        ra = terms[a, AP_COEF]
-        inv_rhoa = terms[a, INV_RHO]
-    sdrho = 0.0
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
-    for k in range(nbr.offsets[a], nbr.offsets[a + 1]):
-        b = nbr.indices[k]
-        dx = xa - pos[b, 0]
-        dy = ya - pos[b, 1]
-        dz = za - pos[b, 2]
-        r2 = dx * dx + dy * dy + dz * dz
-        hab = 0.5 * (ha + part.h[b])
-        f, fn = cached_kernel_values(k, r2, hab, prm, cache, with_ap)
-        if f == 0.0:  # outside the support (or coincident): no contribution
+    # artificial pressure: standard form only (a case with it enabled in the modified form is refused,
+    # rbcsph.config.Solver; P_mod is not the pressure whose sign the term needs); its factor is kept by the
+    # density sweep for the force sweep
+    ap_exists = prm.form < MODIFIED and prm.ap_epsilon > 0.0
+    with_ap = ap_exists and (momentum or cache_mode == STORE)
+    ap_on = ap_exists and prm.enabled & ARTIFICIAL_PRESSURE_BIT != 0
+    av_on = prm.alpha + prm.beta > 0.0 and prm.enabled & ARTIFICIAL_VISCOSITY_BIT != 0
+    lam_on = prm.enabled & LAMINAR_VISCOSITY_BIT != 0
+    wall_p_on = prm.enabled & WALL_PRESSURE_BIT != 0
+    gravity_on = prm.form < MODIFIED and prm.enabled & GRAVITY_BIT != 0  # inside P_mod in the modified form
+    for i in prange(rows.shape[0]):
+        a = rows[i]
+        # --- 1. kernel-gradient correction (identity where not asked, or where L is near singular)
+        m = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+        if correct[a]:
+            m = correction_matrix(a, pos, rho, mass, h, offsets, indices, prm.kid, prm.support)
+        flag = m[9]
+        corrected_out[a] = 1 if flag > 0.0 else 0
+        symmetric = (prm.form == STANDARD_SYMMETRIC or prm.form == MODIFIED_SYMMETRIC
+                     or (prm.form == STANDARD_DIFFERENCE and flag == 0.0))
+        # --- 2. pair sums
+        xa = pos[a, 0]
+        ya = pos[a, 1]
+        za = pos[a, 2]
+        ha = h[a]
+        rhoa = rho[a]
+        vxa = vel[a, 0]
+        vya = vel[a, 1]
+        vza = vel[a, 2]
+        pa = pa_rho2 = ca = ra = inv_rhoa = 0.0
+        if momentum:
+            pa = p[a] if own_on else 0.0
+            pa_rho2 = terms[a, P_OVER_RHO2] if own_on else 0.0
+            ca = terms[a, SOUND]
+            ra = terms[a, AP_COEF]
+            inv_rhoa = terms[a, INV_RHO]
+        sdrho = 0.0
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        for k in range(offsets[a], offsets[a + 1]):
+            b = indices[k]
+            dx = xa - pos[b, 0]
+            dy = ya - pos[b, 1]
+            dz = za - pos[b, 2]
+            r2 = dx * dx + dy * dy + dz * dz
+            hab = 0.5 * (ha + h[b])
+            if cache_mode == REUSE:  # the pair cache: F and the factor kept by the density sweep
+                f = cache_f[k]
+                if f == 0.0:  # outside the support (or coincident): no contribution
+                    continue
+                fn = cache_ap[k]
+            else:
+                if r2 >= (prm.support * hab) ** 2 or r2 == 0.0:
+                    if cache_mode == STORE:
+                        cache_f[k] = 0.0
+                    continue
+                f, fn = pair_kernel_values(prm.kid, r2, hab, with_ap, prm.ap_dp, prm.ap_n)
+                if cache_mode == STORE:
+                    cache_f[k] = f
+                    cache_ap[k] = fn
+            gx, gy, gz = apply_correction(m, f * dx, f * dy, f * dz)
+            mb = mass[b]
+            vbx = vxa - vel[b, 0]
+            vby = vya - vel[b, 1]
+            vbz = vza - vel[b, 2]
+            xdotg = dx * gx + dy * gy + dz * gz
+            if continuity:
+                sdrho += continuity_pair(mb, vbx, vby, vbz, gx, gy, gz)
+                if prm.delta > 0.0:
+                    sdrho += molteni_diffusion(prm.delta, hab, prm.c0, rhoa, rho[b], mb, xdotg, r2)
+                if not momentum:
+                    continue
+            inv_rhob = terms[b, INV_RHO]
+            # 1 / (r^2 + eta^2), eta = 0.1 h_ab: shared by the artificial and the laminar viscosity
+            inv_den = 1.0 / (r2 + 0.01 * hab * hab)
+            if symmetric:
+                coef = symmetric_pressure(mb, pa_rho2, terms[b, P_OVER_RHO2] if others_on else 0.0)
+            else:  # consistent difference form (standard) or modified pressure, eq. (3)
+                coef = difference_pressure(mb, inv_rhob, pa, p[b] if others_on else 0.0, inv_rhoa)
+            if av_on:
+                coef += artificial_viscosity(mb, hab, vbx * dx + vby * dy + vbz * dz, inv_den,
+                                             0.5 * (ca + terms[b, SOUND]), 0.5 * (rhoa + rho[b]), prm.alpha,
+                                             prm.beta)
+            if ap_on:
+                coef += artificial_pressure(mb, ra, terms[b, AP_COEF], fn)
+            visc = laminar_viscosity(prm.nu, mb, xdotg, inv_rhob, inv_den) if lam_on else 0.0
+            sx += coef * gx + visc * vbx
+            sy += coef * gy + visc * vby
+            sz += coef * gz + visc * vbz
+        # --- 3. per-particle terms; a corrected particle (the free surface at P = 0) has its gradient
+        # completed by L^-1 instead of the wall terms
+        wall_terms = prm.wall_bi and flag == 0.0
+        inv_gamma = 1.0 / gamma[a] if wall_terms else 1.0
+        if continuity:
+            if wall_terms:
+                sdrho = (sdrho + wall_continuity(rhoa, vxa, vya, vza, grad_gamma[a])) * inv_gamma
+            drho_out[a] = sdrho
+            dh_out[a] = smoothing_length_rate(ha, rhoa, sdrho) if prm.variable_h else 0.0
+        if not momentum:
             continue
-        gx, gy, gz = apply_correction(m, f * dx, f * dy, f * dz)
-        mb = part.mass[b]
-        vbx = vxa - vel[b, 0]
-        vby = vya - vel[b, 1]
-        vbz = vza - vel[b, 2]
-        xdotg = dx * gx + dy * gy + dz * gz
-        if mode != MOMENTUM:
-            sdrho += continuity_pair(mb, vbx, vby, vbz, gx, gy, gz)
-            if prm.delta > 0.0:
-                sdrho += molteni_diffusion(prm.delta, hab, prm.c0, rhoa, part.rho[b], mb, xdotg, r2)
-            if not momentum:
-                continue
-        inv_rhob = terms[b, INV_RHO]
-        # 1 / (r^2 + eta^2), eta = 0.1 h_ab: shared by the artificial and the laminar viscosity
-        inv_den = 1.0 / (r2 + 0.01 * hab * hab)
-        if symmetric:
-            coef = symmetric_pressure(mb, pa_rho2, terms[b, P_OVER_RHO2] if others_on else 0.0)
-        else:  # consistent difference form (standard) or modified pressure, eq. (3)
-            coef = difference_pressure(mb, inv_rhob, pa, part.p[b] if others_on else 0.0, inv_rhoa)
-        if av_on:
-            coef += artificial_viscosity(mb, hab, vbx * dx + vby * dy + vbz * dz, inv_den,
-                                         0.5 * (ca + terms[b, SOUND]), 0.5 * (rhoa + part.rho[b]),
-                                         prm.alpha, prm.beta)
-        if ap_on:
-            coef += artificial_pressure(mb, ra, terms[b, AP_COEF], fn)
-        visc = laminar_viscosity(prm.nu, mb, xdotg, inv_rhob, inv_den) if lam_on else 0.0
-        sx += coef * gx + visc * vbx
-        sy += coef * gy + visc * vby
-        sz += coef * gz + visc * vbz
-    return sdrho, sx, sy, sz
+        if wall_terms:  # the wall pressure (its own term), then every sum of the particle divided by gamma_a
+            own = 2.0 * terms[a, P_OVER_RHO2] * rhoa if symmetric and wall_p_on else 0.0
+            hyd = 1.0 if prm.form < MODIFIED and wall_p_on else 0.0
+            sx = add_wall_pressure(sx, own, grad_gamma[a, 0], hyd, hydro[a, 0]) * inv_gamma
+            sy = add_wall_pressure(sy, own, grad_gamma[a, 1], hyd, hydro[a, 1]) * inv_gamma
+            sz = add_wall_pressure(sz, own, grad_gamma[a, 2], hyd, hydro[a, 2]) * inv_gamma
+        if gravity_on:
+            sx += prm.gx
+            sy += prm.gy
+            sz += prm.gz
+        acc_out[a, 0] = sx
+        acc_out[a, 1] = sy
+        acc_out[a, 2] = sz

@@ -268,6 +268,13 @@ class Simulation:
         self._pressure(rho)
         self._flags(h)
 
+    def _all_rows(self) -> np.ndarray:
+        """0 .. N-1 (int64), kept: the rows of the rate loop when it computes every particle."""
+        rows = self.state.work.get("all_rows")
+        if rows is None or len(rows) != self.state.n:
+            rows = self.state.work["all_rows"] = np.arange(self.state.n, dtype=np.int64)
+        return rows
+
     def _pair_cache(self, mode: int) -> PairCache | None:
         """The pair cache in ``mode``, its arrays as long as the neighbour list's storage (reallocated only
         when it grew); None for NO_CACHE."""
@@ -295,7 +302,7 @@ class Simulation:
             correct[:] = 0
         out = RateArrays(st.drho, st.acc, st.dh, st.corrected)
         compute_rates(Particles(st.pos, vel, rho, st.mass, h, st.p, correct), self.neighbours, self.params,
-                      out, mode, terms=terms, cache=self._pair_cache(cache), walls=walls_now)
+                      out, mode, terms=terms, cache=self._pair_cache(cache), walls=walls_now, rows=self._all_rows())
         if mode != MOMENTUM:
             modify_rates(st.drho, st.dh, rho, st.p_fixed, s.free_surface_zero_pressure, self.const.rho_min)
         if mode != CONTINUITY:

@@ -20,8 +20,11 @@ changed no bit of a result (the 300-step reference of the paper's recipe is repr
 
 Adding a term: write its function here (formula in the docstring, citation), give it a bit in
 :data:`rbcsph.equations.TERM_NAMES` if it enters the momentum equation (it becomes a column of the force
-budget by itself), and call it in :func:`rbcsph.equations.neighbour_sums` (pair terms) or
-:func:`rbcsph.equations.particle_rates` (per-particle terms) under that bit.
+budget by itself), and call it in :func:`rbcsph.equations.rate_sums` (in its pair loop, or among the
+per-particle terms after it) under that bit. Two rules keep the loop fast and right: a term takes scalars
+(an array passed to an inlined function in the pair loop costs a reference count per pair: measured, the
+continuity sweep 1.35 times dearer), and after editing this file delete Numba's cache of the modules that
+inline it (``find src -name '*.nb[ic]' -delete``: the cache does not see a change in another module).
 """
 
 from __future__ import annotations
