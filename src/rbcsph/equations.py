@@ -299,8 +299,10 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
     gravity).
 
     Written as one loop on purpose: a function call per particle that passes the bundles of arrays costs
-    a reference count per array and call, and made the step 1.1-1.6 times dearer (measured); the terms are
-    scalar functions, inlined.
+    reference counts per array and call, and made the step 1.2-1.6 times dearer (measured); the terms are
+    functions of scalars, inlined. The loop runs over ``rows`` even in a step (the solver passes 0..N-1,
+    kept): with this body, looping over the particle index itself, ``prange(N)``, was miscompiled by
+    Numba 0.68's parfor lowering (wrong rates, found by comparing with the previous version bit for bit).
     """
     # the arrays out of their bundles before the parallel loop: written through a named tuple's field
     # inside a prange body, the writes were lost (Numba 0.68 parfor lowering, measured)
