@@ -122,7 +122,8 @@ P_OVER_RHO2 = 0   # P / rho^2 [m^2/s^2]
 SOUND = 1         # sound speed c [m/s]
 AP_COEF = 2       # artificial-pressure R [m^2/s^2]
 INV_RHO = 3       # 1 / rho [m^3/kg]
-N_TERMS = 4
+NEIGHBOUR_P_OVER_RHO2 = 4  # P / rho^2 as a neighbour's, 0 where the budget has its neighbours' pressure off
+N_TERMS = 5
 
 RateParams = namedtuple("RateParams", [
     "kid",          # kernel id (rbcsph.kernels)
@@ -210,10 +211,13 @@ def compute_rates(part: Particles, nbr, prm: RateParams, out: RateArrays, mode: 
 def particle_terms(rho, p, prm, terms):
     """Per-particle parts of the pair terms, from the density and pressure: P/rho^2, the sound speed
     c = c0 (rho/rho0)^((gamma-1)/2), Monaghan's R (artificial pressure) and 1/rho (columns P_OVER_RHO2,
-    SOUND, AP_COEF, INV_RHO)."""
+    SOUND, AP_COEF, INV_RHO), and P/rho^2 again as the symmetric pressure term reads it for a neighbour
+    (NEIGHBOUR_P_OVER_RHO2: 0 when ``prm.enabled`` has the neighbours' pressure off, so that the pair loop
+    needs no test for it)."""
     for a in prange(rho.shape[0]):
         inv_rho = 1.0 / rho[a]
         terms[a, P_OVER_RHO2] = p[a] * inv_rho * inv_rho
+        terms[a, NEIGHBOUR_P_OVER_RHO2] = terms[a, P_OVER_RHO2] if prm.enabled & PRESSURE_NEIGHBOURS_BIT else 0.0
         terms[a, SOUND] = local_sound_speed(rho[a], prm.rho0, prm.c0, prm.gamma)
         terms[a, AP_COEF] = artificial_pressure_coefficient(p[a], rho[a], prm.ap_epsilon)
         terms[a, INV_RHO] = inv_rho
@@ -323,7 +327,7 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
     with_ap = ap_exists and (momentum or cache_mode == STORE)
     ap_on = ap_exists and prm.enabled & ARTIFICIAL_PRESSURE_BIT != 0
     av_on = prm.alpha + prm.beta > 0.0 and prm.enabled & ARTIFICIAL_VISCOSITY_BIT != 0
-    lam_on = prm.enabled & LAMINAR_VISCOSITY_BIT != 0
+    nu = prm.nu if prm.enabled & LAMINAR_VISCOSITY_BIT != 0 else 0.0  # laminar viscosity switched off: nu = 0
     wall_p_on = prm.enabled & WALL_PRESSURE_BIT != 0
     gravity_on = prm.form < MODIFIED and prm.enabled & GRAVITY_BIT != 0  # inside P_mod in the modified form
     for i in prange(rows.shape[0]):
@@ -393,7 +397,7 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
             # 1 / (r^2 + eta^2), eta = 0.1 h_ab: shared by the artificial and the laminar viscosity
             inv_den = 1.0 / (r2 + 0.01 * hab * hab)
             if symmetric:
-                coef = symmetric_pressure(mb, pa_rho2, terms[b, P_OVER_RHO2] if others_on else 0.0)
+                coef = symmetric_pressure(mb, pa_rho2, terms[b, NEIGHBOUR_P_OVER_RHO2])
             else:  # consistent difference form (standard) or modified pressure, eq. (3)
                 coef = difference_pressure(mb, inv_rhob, pa, p[b] if others_on else 0.0, inv_rhoa)
             if av_on:
@@ -402,7 +406,7 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
                                              prm.beta)
             if ap_on:
                 coef += artificial_pressure(mb, ra, terms[b, AP_COEF], fn)
-            visc = laminar_viscosity(prm.nu, mb, xdotg, inv_rhob, inv_den) if lam_on else 0.0
+            visc = laminar_viscosity(nu, mb, xdotg, inv_rhob, inv_den)
             sx += coef * gx + visc * vbx
             sy += coef * gy + visc * vby
             sz += coef * gz + visc * vbz
