@@ -1,6 +1,7 @@
 """Why the dam-break column stops at the back wall: the force budget of the back-wall layers.
 
-Runs the paper's dam break (built-in case ``dam-break``, standard form) with a force budget
+Runs the paper's dam break (built-in case ``dam-break-paper``, the paper's recipe, whose column stays on the
+back wall; ``--case dam-break`` for this project's) with a force budget
 (``rbcsph.record_budget``) of four selections fixed at t = 0: the layer of particles touching the back wall
 x = 0 (centres within one spacing), the next layer, and the parts of both that start above z = 0.1 m
 (where the sheet stays). Writes into ``--out``: ``budget.csv``, ``selection.csv``, ``budget.png`` (see
@@ -32,13 +33,14 @@ WINDOWS = ((0.0, 0.13), (0.13, 0.25))  # s: falling, plateau (the issue's)
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--case", default="dam-break-paper", help="built-in case or case file (default: the paper's)")
     ap.add_argument("--spacing", type=float, default=0.0114)
     ap.add_argument("--t-end", type=float, default=0.25)
     ap.add_argument("--every", type=float, default=0.0025)
     ap.add_argument("--out", type=Path, default=Path("runs/back-wall-budget"))
     args = ap.parse_args()
     s = args.spacing
-    case = rbcsph.load_case("dam-break", spacing=s)
+    case = rbcsph.load_case(args.case, spacing=s)
     selections = {
         "layer-1": "back-wall-layer",
         "layer-2": "back-wall-layer-2",
