@@ -246,15 +246,6 @@ def pair_kernel_values(kid, r2, hab, with_ap, ap_dp, ap_n):
     return f, fn
 
 
-@njit(inline="always")
-def kernel_values_in_support(r2, hab, prm, with_ap):
-    """F and the artificial-pressure factor of a pair (:func:`pair_kernel_values`), or (0, 0) for a pair
-    beyond the support or coincident (its gradient is zero): it contributes nothing."""
-    if r2 >= (prm.support * hab) ** 2 or r2 == 0.0:
-        return 0.0, 0.0
-    return pair_kernel_values(prm.kid, r2, hab, with_ap, prm.ap_dp, prm.ap_n)
-
-
 @njit
 def correction_matrix(a, pos, rho, mass, h, offsets, indices, kid, support):
     """L_a^-1 (nine entries, row-major) and a flag (1.0 if L_a was inverted, 0.0 if the identity is used),
