@@ -145,10 +145,10 @@ def test_recipe_errors_name_the_recipe():
     assert ";" not in message  # only that error: the keys left to the recipe are not reported too
     # the modern set has no zero-pressure surface: this project's recipe would correct it
     message = _error(["solver.recipe=rbcsph"], name="dam-break-modern")
-    for text in ('solver.kernel_correction = "free-surface" (the value of solver.recipe = "rbcsph")',
+    for text in ('solver.kernel_correction = "free-surface" (from solver.recipe = "rbcsph")',
                  "free_surface_zero_pressure = false", "(from --set solver.recipe=rbcsph)"):
         assert text in message, message
-    assert "wall_model = 'boundary-integral' (the value of solver.recipe" in \
+    assert "wall_model = 'boundary-integral' (from solver.recipe" in \
         _error(['solver.kernel_correction="walls"'])
 
 

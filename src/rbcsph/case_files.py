@@ -685,13 +685,10 @@ def check_step_counts(case: Case, t_end: float | None = None) -> None:
 
 def _check_sound_speed(case: Case, const) -> None:
     """A given ``solver.c0`` below the largest expected speed is refused, as ``c0_factor`` < 1 is."""
-    from rbcsph.eos import max_speed_estimate
-
     c0 = case.solver.c0
     if c0 is None:
         return
-    # the speed c0_factor scales, as rbcsph.setup.derived_constants takes it
-    speed = max_speed_estimate(max(const.fluid_height, const.spacing), max(const.g, 1e-12))
+    speed = const.expected_speed  # the speed c0_factor scales
     if c0 < speed:
         raise InputError(
             f"solver.c0 = {_num(c0)} m/s is below the largest expected speed sqrt(2 g H) = {speed:.4g} m/s "
@@ -737,7 +734,7 @@ def case_warnings(case: Case) -> list[str]:
     if (dam_break and s.wall_model == "boundary-integral" and s.tension_limit is None
             and s.kernel_correction != "free-surface"):
         lines.append(
-            f'solver.wall_model = "boundary-integral"{_from_recipe(case, "wall_model")} with no '
+            f'solver.wall_model = "boundary-integral"{s.recipe_note("wall_model")} with no '
             f'solver.tension_limit and solver.kernel_correction = "{s.kernel_correction}" on a dam break: '
             "measured, it blew up on a splash off the far wall (t = 0.431 s at 11.4 mm; 0.37-0.39 s at 11.4, 7.6 "
             "and 5.7 mm with an earlier version; docs/formulation.md, \"Droplets\"); the recipe "
@@ -745,7 +742,7 @@ def case_warnings(case: Case) -> list[str]:
     if (dam_break and s.wall_model == "collisions" and s.kernel_correction == "walls"
             and s.formulation == "standard" and s.pressure_gradient == "symmetric"):
         lines.append(
-            f'solver.kernel_correction = "walls" with solver.wall_model = "collisions"{_from_recipe(case, "wall_model")} '
+            f'solver.kernel_correction = "walls" with solver.wall_model = "collisions"{s.recipe_note("wall_model")} '
             "and the symmetric pressure term on a dam break: measured at 11.4 mm, the run went unstable "
             "(largest speed 18 m/s at t = 0.46 s, blew up at 0.462 s; docs/formulation.md, \"Kernel-gradient "
             "correction\"), the "
@@ -757,10 +754,6 @@ def case_warnings(case: Case) -> list[str]:
             "mercury 13,534): the flow does not depend on it (it scales the masses and pressures), the pressures "
             "and probes do; check the unit (kg/m^3)")
     return lines
-
-
-def _from_recipe(case: Case, key: str) -> str:
-    return f' (from solver.recipe = "{case.solver.recipe}")' if key in case.solver.from_recipe else ""
 
 
 def recipe_provenance(case: Case) -> dict:

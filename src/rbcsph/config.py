@@ -258,7 +258,7 @@ class Solver(_Frozen):
             raise ValueError(f"dt = {self.dt} must not exceed t_end = {self.t_end}")
         if self.wall_model == "boundary-integral" and self.kernel_correction in ("walls", "all"):
             raise ValueError(f"kernel_correction = {self.kernel_correction!r} cannot be combined with "
-                             f"wall_model = 'boundary-integral'{self._recipe_note('wall_model')} (the wall "
+                             f"wall_model = 'boundary-integral'{self.recipe_note('wall_model')} (the wall "
                              "integrals already complete the support cut by the walls); set kernel_correction = "
                              "'off' or 'free-surface', or wall_model = 'collisions' (as recipe = 'paper')")
         return self
@@ -289,9 +289,10 @@ class Solver(_Frozen):
         """The keys of :data:`RECIPES` given a value other than their recipe's."""
         return tuple(key for key in RECIPE_KEYS if key not in self.from_recipe)
 
-    def _recipe_note(self, key: str) -> str:
-        """`` (the value of solver.recipe = "NAME")`` when ``key`` has its recipe's value, else ``""``."""
-        return f' (the value of solver.recipe = "{self.recipe}")' if key in self.from_recipe else ""
+    def recipe_note(self, key: str) -> str:
+        """`` (from solver.recipe = "NAME")`` when ``key`` has its recipe's value, else ``""``: for the
+        messages that name a key the user may not have written."""
+        return f' (from solver.recipe = "{self.recipe}")' if key in self.from_recipe else ""
 
     @field_validator("tension_limit", mode="before")
     @classmethod
@@ -321,7 +322,7 @@ class Solver(_Frozen):
                 'solver.artificial_pressure.enabled = false, or use solver.formulation = "standard"')
         if self.kernel_correction == "free-surface" and not self.free_surface_zero_pressure:
             raise ValueError(
-                f'solver.kernel_correction = "free-surface"{self._recipe_note("kernel_correction")} with '
+                f'solver.kernel_correction = "free-surface"{self.recipe_note("kernel_correction")} with '
                 "solver.free_surface_zero_pressure = false: the correction is for the particles held at P = 0, "
                 'and there are none; set solver.free_surface_zero_pressure = true, or solver.kernel_correction '
                 '= "off"')

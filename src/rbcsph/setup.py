@@ -47,6 +47,7 @@ class Constants:
     kid: int              # kernel id
     fluid_height: float   # largest fluid height above the tank floor [m]
     dt_limit: float       # the largest stable dt by the rules above [s]
+    expected_speed: float  # sqrt(2 g H): the largest speed expected, which c0 and the tension limit scale [m/s]
     p_min: float = -math.inf  # pressure floor, -solver.tension_limit rho0 U^2 (-inf: none) [Pa] (rbcsph.tension)
     rho_min: float = 0.0      # density of that floor, below which the fluid is not stretched (0: none) [kg/m^3]
 
@@ -93,6 +94,7 @@ def derived_constants(case: Case) -> Constants:
     return Constants(spacing=spacing, h0=h0, radius=s.radius if s.radius is not None else 0.5 * spacing,
                      c0=c0, b=b, g=g,
                      support=info.support, kid=info.kid, fluid_height=height, dt_limit=min(limits),
+                     expected_speed=speed,
                      p_min=p_min, rho_min=rho_min)
 
 

@@ -302,7 +302,8 @@ class Simulation:
             correct[:] = 0
         out = RateArrays(st.drho, st.acc, st.dh, st.corrected)
         compute_rates(Particles(st.pos, vel, rho, st.mass, h, st.p, correct), self.neighbours, self.params,
-                      out, mode, terms=terms, cache=self._pair_cache(cache), walls=walls_now, rows=self._all_rows())
+                      out, mode, terms=terms, cache=self._pair_cache(cache), walls=walls_now,
+                      rows=self._all_rows())
         if mode != MOMENTUM:
             modify_rates(st.drho, st.dh, rho, st.p_fixed, s.free_surface_zero_pressure, self.const.rho_min)
         if mode != CONTINUITY:
