@@ -437,6 +437,12 @@ class Solver(_Frozen):
         "form), or the 'difference' form sum (m_b/rho_b)(P_b - P_a) grad W / rho_a (eq. 3 as printed; in the "
         "standard form only where the kernel gradient is corrected). The difference form amplifies "
         "round-off (docs/formulation.md)")
+    wall_gradient: Literal["exact", "lattice"] = Field(
+        "exact", description="grad gamma of the wall integrals: 'exact' (the integral over the walls) or "
+        "'lattice' (each face's integral as the midpoint rule of the particle lattice continued through the "
+        "wall sees it, so that the initial lattice's own sum sum_b V_b grad W_ab matches it and the symmetric "
+        "pressure term's own part 2 P_a/rho_a (sum_b V_b grad W_ab - grad gamma_a) vanishes there; "
+        "rbcsph.wall_integrals.face_gradient_integral, docs/formulation.md)")
     integrator: Literal["euler", "symplectic"] = Field(
         "euler", description="'euler': first order as the paper; 'symplectic': second-order kick-drift-kick")
     dt: float = Field(1.0e-4, gt=0, description="time step [s]; at most the stability limit, and at least "
@@ -600,6 +606,12 @@ class Solver(_Frozen):
                 'solver.shifting.surface = "detected" with solver.free_surface_zero_pressure = false: the '
                 "detected surface is held at P = 0, which that key switches off; set "
                 'solver.free_surface_zero_pressure = true, or solver.shifting.surface = "marked"')
+        if self.wall_gradient == "lattice" and self.wall_model != "boundary-integral":
+            raise ValueError(
+                f'solver.wall_gradient = "lattice" with solver.wall_model = {self.wall_model!r}'
+                f'{self.recipe_note("wall_model")}: the wall gradient is a term of the wall integrals, which the '
+                'collisions alone do not have; set solver.wall_model = "boundary-integral", or '
+                'solver.wall_gradient = "exact"')
         if (self.formulation == "standard" and self.pressure_gradient == "difference"
                 and self.kernel_correction == "off"):
             raise ValueError(

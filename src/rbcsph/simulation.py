@@ -64,7 +64,7 @@ from rbcsph.shifting import shift_particles, shift_work
 from rbcsph.setup import Constants, check_stability, derived_constants, initial_particles, wall_arrays
 from rbcsph.state import ParticleState, fastest, first_invalid
 from rbcsph.wall_integrals import (FAR, WallGeometry, moving_wall_arrays, rigid_body_fields, wall_fields_moving,
-                                   wall_tables)
+                                   lattice_tables, wall_tables)
 
 #: Particles are re-sorted by cell (memory locality) every this many steps.
 REORDER_EVERY = 100
@@ -470,17 +470,17 @@ class Simulation:
             elif self.per_wall:  # each face with its own wall's motion, and the wall flux
                 flux = np.empty(st.n) if own else st.scratch("wall_flux", st.rho)
                 wall_fields_moving(st.pos, st.h if h is None else h, *self._per_wall_arrays(),
-                                   wall_tables(self.const.kid, self.const.support), *fields, flux)
+                                   self._wall_tables(), *fields, flux)
                 self._add_rotating_obstacles(st.h if h is None else h, fields, flux, own)
                 self._wall_flux = flux
             elif self.tank_frame is None:
                 self.wall_geometry.fields(st.pos, st.h if h is None else h,
-                                          wall_tables(self.const.kid, self.const.support),
+                                          self._wall_tables(),
                                           self.case.physics.gravity, *fields)
             else:  # the walls where the tank is now, the wall pressure with its acceleration
                 shift, _, gravity = self._tank_frame_now()
                 self.wall_geometry.fields(st.pos, st.h if h is None else h,
-                                          wall_tables(self.const.kid, self.const.support), gravity, *fields,
+                                          self._wall_tables(), gravity, *fields,
                                           shift=shift)
             if not own:
                 self._wall_seconds += _time.perf_counter() - t0
@@ -549,6 +549,13 @@ class Simulation:
             self._per_wall_step = self.step_count
         return self._per_wall
 
+    def _wall_tables(self):
+        """The kernel's wall tables (:func:`rbcsph.wall_integrals.wall_tables`), with the particle spacing
+        where the wall gradient is the lattice-consistent one (``solver.wall_gradient = "lattice"``)."""
+        if self.case.solver.wall_gradient == "lattice":
+            return lattice_tables(self.const.kid, self.const.support, self.const.spacing / self.const.h0)
+        return wall_tables(self.const.kid, self.const.support)
+
     def _rigid_work(self, own: bool) -> np.ndarray:
         st = self.state
         return np.empty((st.n, 12)) if own else st.scratch("wall_rigid_work", st.acc, shape=(st.n, 12))
@@ -571,7 +578,7 @@ class Simulation:
         rigid_body_fields(st.pos, h, geometry.tank, geometry.union_boxes, geometry.union_signs, pose.origin,
                           pose.centre, pose.rotation, pose.velocity, pose.omega, pose.acceleration, pose.alpha,
                           np.asarray(self.case.physics.gravity, dtype=float),
-                          wall_tables(self.const.kid, self.const.support), 0, self._rigid_work(own), *fields, flux)
+                          self._wall_tables(), 0, self._rigid_work(own), *fields, flux)
         return flux
 
     def _add_rotating_obstacles(self, h: np.ndarray, fields: WallFields, flux: np.ndarray, own: bool) -> None:
@@ -586,7 +593,7 @@ class Simulation:
         m = self.wall_motion
         free = np.array([-FAR, -FAR, -FAR, FAR, FAR, FAR])
         gravity = np.asarray(self.case.physics.gravity, dtype=float)
-        tab = wall_tables(self.const.kid, self.const.support)
+        tab = self._wall_tables()
         work = self._rigid_work(own)
         for j in self.turning_boxes:
             pose = m.box_motions[j].pose(self.time)

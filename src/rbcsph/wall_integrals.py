@@ -71,7 +71,7 @@ import numpy as np
 from rbcsph.errors import InputError
 from rbcsph.geometry import box_distance, make_planes
 from rbcsph.jit import njit, pnjit, prange
-from rbcsph.kernels import CUBIC, QUINTIC, WENDLAND_C2, kernel_shape, kernel_sigma
+from rbcsph.kernels import CUBIC, QUINTIC, WENDLAND_C2, kernel_shape, kernel_shape_derivative, kernel_sigma
 
 #: nodes of the 1-D tables (A_1, G_1) and per side of the 2-D tables (M, G_2, A_2)
 N_1D = 4096
@@ -89,6 +89,11 @@ WallTables = namedtuple("WallTables", [
     "m", "g2", "a2",  # (N_2D + 1, N_2D + 1) M(s, e), G_2(t; e), A_2(d1, d2) on kappa (i, j) / N_2D
     "n",            # (N_2D + 1, N_2D + 1) N(s, e) = int_{w > e} Phi(sqrt(s^2 + w^2)) dw (face moments)
     "glx", "glw",   # GL_RUN Gauss-Legendre nodes and weights on [0, 1]
+    "kid",          # the kernel's id (rbcsph.kernels)
+    "lattice",      # the particle spacing in units of h0 for the lattice-consistent wall gradient (0: the
+                    # exact integral; lattice_tables, solver.wall_gradient)
+    "g1s",          # (N_1D + 1,) its plane sums G_1^s(t) on the nodes of g1 (empty when lattice = 0)
+    "g2s",          # (N_2D + 1, N_2D + 1) its half-plane sums G_2^s(t; e) on the nodes of g2 (empty: off)
 ])
 
 
@@ -302,7 +307,8 @@ def wall_tables(kid: int, support: float) -> WallTables:
     _build_2d(kid, support, breaks, gx, gw, m, g2, a2, nm)
     rx, rw = _gauss(GL_RUN)
     return WallTables(kappa=float(support), breaks=breaks, a1=a1, g1=g1, m=m, g2=g2, a2=a2, n=nm, glx=rx,
-                      glw=rw)
+                      glw=rw, kid=int(kid), lattice=0.0, g1s=np.zeros(0),
+                      g2s=np.zeros((0, 0)))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -466,6 +472,23 @@ def box_integral(tab, lo0, lo1, lo2, hi0, hi1, hi2):
 @njit
 def rectangle_integral(tab, t, lo1, lo2, hi1, hi2):
     """Integral of W over the rectangle [lo1, hi1] x [lo2, hi2] of a plane at distance |t|, in units of h."""
+    return _rectangle(tab, t, lo1, lo2, hi1, hi2, False)
+
+
+@njit
+def face_gradient_integral(tab, t, lo1, lo2, hi1, hi2, f):
+    """The face integral ``f`` (:func:`rectangle_integral`) as the wall gradient takes it: ``f`` itself, or
+    with ``tab.lattice`` > 0 its lattice counterpart (:func:`lattice_plane_sums`), the face's rectangle
+    decomposed into the same tails beyond its edges, each tail the sum over the lattice continued beyond the
+    edge (the tank's lattice is aligned with its walls)."""
+    if tab.lattice <= 0.0 or f == 0.0:
+        return f
+    return _rectangle(tab, t, lo1, lo2, hi1, hi2, True)
+
+
+@njit
+def _rectangle(tab, t, lo1, lo2, hi1, hi2, lattice):
+    """:func:`rectangle_integral` (``lattice`` False) or its lattice sum (True, :func:`tail_face_lattice`)."""
     kappa = tab.kappa
     at = abs(t)
     if at >= kappa:
@@ -489,7 +512,10 @@ def rectangle_integral(tab, t, lo1, lo2, hi1, hi2):
                     else:
                         e2 = d
                     count += 1
-            total += coef * tail_face(tab, at, count, e1, e2)
+            if lattice:
+                total += coef * tail_face_lattice(tab, at, count, e1, e2)
+            else:
+                total += coef * tail_face(tab, at, count, e1, e2)
     return total
 
 
@@ -515,6 +541,89 @@ def rectangle_moment(tab, t, lo_v, hi_v, lo_w, hi_w):
         else:
             total += 2.0 * c[k] * (_lookup_2d(tab.n, kappa, s_lo, 0.0) - _lookup_2d(tab.n, kappa, s_hi, 0.0))
     return total
+
+
+@njit
+def _lattice_tail(kid, kappa, s, t, e1, e2, count):
+    r"""Minus the sum of :math:`s^3\,\partial_n W` over the lattice sites beyond a plane at distance t and
+    beyond ``count`` of its in-plane edges at e1, e2 (units of h), seen from a site: layers at
+    :math:`u_j = t + (j+\frac12)s`, in-plane rows at :math:`e + (m+\frac12)s` beyond an edge, :math:`ls`
+    (all l) along a free in-plane axis."""
+    reach = int(kappa / s) + 1
+    total = 0.0
+    u = t + 0.5 * s
+    while u < kappa:
+        for m in range(-reach, reach + 1):
+            if count >= 1:
+                if m < 0:
+                    continue
+                v = e1 + (m + 0.5) * s
+            else:
+                v = m * s
+            for l in range(-reach, reach + 1):
+                if count >= 2:
+                    if l < 0:
+                        continue
+                    w = e2 + (l + 0.5) * s
+                else:
+                    w = l * s
+                r = math.sqrt(u * u + v * v + w * w)
+                if r < kappa:
+                    total -= s * s * s * u * kernel_sigma(kid) * kernel_shape_derivative(kid, r) / r
+        u += s
+    return total
+
+
+@njit(inline="always")
+def tail_face_lattice(tab, t, count, e1, e2):
+    """The lattice counterpart of :func:`tail_face`: G_1^s, G_2^s from their tables, G_3^s (only near
+    corners) summed directly."""
+    if count == 0:
+        return _lookup_1d(tab.g1s, tab.kappa, t)
+    if count == 1:
+        return _lookup_2d(tab.g2s, tab.kappa, t, e1)
+    return _lattice_tail(tab.kid, tab.kappa, tab.lattice, t, e1, e2, 2)
+
+
+@pnjit
+def lattice_plane_sums(kid, kappa, s, out, out2):
+    r"""The lattice plane sums :math:`G_1^s(t)` on ``t = kappa i / (len(out) - 1)`` (units of h; ``s`` the
+    particle spacing in units of h): minus the sum of :math:`V\,\partial_n W` over the cubic lattice of
+    spacing s continued through a plane wall, seen from a lattice site at distance t from the wall,
+
+    .. math:: G_1^s(t) = \sum_{j\ge 0}\sum_{m,l\in\mathbb{Z}} s^3\,u_j\,
+              \frac{-W'(r)}{r},\qquad u_j = t + (j + \tfrac12)s,\quad r^2 = u_j^2 + (m^2 + l^2)s^2
+
+    (the layers of the lattice beyond the wall at (j + 1/2) s, the first fluid layer being s/2 in front of
+    it). Its exact counterpart is :math:`G_1(t) = \int_{\mathbb{R}^2} W` (the gradient of the fluid
+    fraction of a half-space, :math:`\partial\gamma/\partial t`). On the initial lattice the fluid's own
+    sum :math:`\sum_b V_b\nabla W_{ab}` is :math:`G_1^s`, not :math:`G_1`, by the symmetry of the whole
+    lattice about a site (cubic, h = 1.2 s, wall-normal, units of 1/h: 0.564 and 0.025 in the first two
+    layers against the exact 0.545 and 0.055; ``python tools/lattice_quadrature.py``), and the symmetric
+    pressure term multiplies the difference by :math:`2P_a/\rho_a`, pushing the first layer into the wall
+    (docs/formulation.md, "What is left: lattice quadrature").
+
+    Into ``out`` (N + 1,), :math:`G_1^s(t)` on t = kappa i / N; into ``out2`` (M + 1, M + 1) the half-plane
+    sums :math:`G_2^s(t; e)` on kappa (i, j) / M, the in-plane rows beyond an edge at e
+    (:func:`_lattice_tail`)."""
+    n = out.shape[0] - 1
+    for i in prange(n + 1):
+        out[i] = _lattice_tail(kid, kappa, s, kappa * i / n, 0.0, 0.0, 0)
+    m = out2.shape[0] - 1
+    for i in prange(m + 1):
+        for j in range(m + 1):
+            out2[i, j] = _lattice_tail(kid, kappa, s, kappa * i / m, kappa * j / m, 0.0, 1)
+
+
+@lru_cache(maxsize=16)
+def lattice_tables(kid: int, support: float, spacing_over_h: float) -> WallTables:
+    """The wall tables of kernel ``kid`` with the lattice-consistent wall gradient for a particle spacing of
+    ``spacing_over_h`` smoothing lengths (:func:`face_gradient_integral`)."""
+    tab = wall_tables(kid, support)
+    g1s = np.empty(N_1D + 1)
+    g2s = np.empty((N_2D + 1, N_2D + 1))
+    lattice_plane_sums(kid, float(support), float(spacing_over_h), g1s, g2s)
+    return tab._replace(lattice=float(spacing_over_h), g1s=g1s, g2s=g2s)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -552,7 +661,9 @@ def _box_faces(tab, x, h, lo, hi, sign, gvec, grad, hydro):
             continue
         g_lo = sign * f_lo * inv_h
         g_hi = -sign * f_hi * inv_h
-        grad[k] += g_lo + g_hi
+        q_lo = sign * face_gradient_integral(tab, t_lo, a1, a2, b1, b2, f_lo) * inv_h  # g_lo: exact walls
+        q_hi = -sign * face_gradient_integral(tab, t_hi, a1, a2, b1, b2, f_hi) * inv_h
+        grad[k] += q_lo + q_hi
         moment = 0.0  # sum_j g_j (mu_j(lo face) - mu_j(hi face)), the in-plane part of g.(y - x)
         if gvec[j1] != 0.0:
             moment += gvec[j1] * (rectangle_moment(tab, t_lo, a1, b1, a2, b2)
@@ -640,8 +751,10 @@ def _box_faces_moving(tab, x, h, lo, hi, sign, face_v, face_g, grad, hydro):
             continue
         g_lo = sign * f_lo * inv_h
         g_hi = -sign * f_hi * inv_h
-        grad[k] += g_lo + g_hi
-        flux += face_v[2 * k, k] * g_lo + face_v[2 * k + 1, k] * g_hi
+        q_lo = sign * face_gradient_integral(tab, t_lo, a1, a2, b1, b2, f_lo) * inv_h  # g_lo: exact walls
+        q_hi = -sign * face_gradient_integral(tab, t_hi, a1, a2, b1, b2, f_hi) * inv_h
+        grad[k] += q_lo + q_hi
+        flux += face_v[2 * k, k] * q_lo + face_v[2 * k + 1, k] * q_hi
         gl = face_g[2 * k]
         gh = face_g[2 * k + 1]
         moment = 0.0  # the in-plane part of g.(y - x) of each face, with that face's gravity
@@ -725,7 +838,9 @@ def _box_faces_rigid(tab, x, h, lo, hi, sign, gvec, grad, hydro):
             continue
         g_lo = sign * f_lo * inv_h
         g_hi = -sign * f_hi * inv_h
-        grad[k] += g_lo + g_hi
+        q_lo = sign * face_gradient_integral(tab, t_lo, a1, a2, b1, b2, f_lo) * inv_h  # g_lo: exact walls
+        q_hi = -sign * face_gradient_integral(tab, t_hi, a1, a2, b1, b2, f_hi) * inv_h
+        grad[k] += q_lo + q_hi
         moment = 0.0
         if gvec[j1] != 0.0:
             moment += gvec[j1] * (rectangle_moment(tab, t_lo, a1, b1, a2, b2)
