@@ -102,5 +102,12 @@ def test_still_water_starts_in_balance_at_the_walls_with_the_lattice_gradient():
 
 def test_lattice_gradient_needs_the_wall_integrals():
     with pytest.raises(Exception, match="wall_gradient"):
-        load_case("hydrostatic", ["solver.wall_model=collisions", "solver.kernel_correction=off",
-                                  "solver.wall_gradient=lattice"])
+        load_case("hydrostatic", ["solver.recipe=paper", "solver.wall_gradient=lattice"])
+    # this project's recipe sets it; with the collisions pinned (flap-wavemaker) it is simply not used
+    assert load_case("hydrostatic", ["solver.wall_model=collisions", "solver.kernel_correction=off"]
+                     ).solver.wall_gradient == "lattice"
+
+
+def test_the_recipes_choose_the_wall_gradient():
+    assert load_case("dam-break").solver.wall_gradient == "lattice"
+    assert load_case("dam-break-paper").solver.wall_gradient == "exact"

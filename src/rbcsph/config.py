@@ -43,10 +43,10 @@ Vec3 = Annotated[tuple[float, float, float], Strict(False)]
 #: each left out of the case's table takes its recipe's value): the Fourtakas form with delta = 0.1 in
 #: "rbcsph" (docs/validation.md, last section), off in "paper".
 RECIPES: dict[str, dict[str, Any]] = {
-    "rbcsph": {"wall_model": "boundary-integral", "kernel_correction": "free-surface", "tension_limit": 1.0,
-               "delta_sph.form": "fourtakas", "delta_sph.delta": 0.1},
-    "paper": {"wall_model": "collisions", "kernel_correction": "off", "tension_limit": None,
-              "delta_sph.form": "molteni", "delta_sph.delta": 0.0},
+    "rbcsph": {"wall_model": "boundary-integral", "wall_gradient": "lattice", "kernel_correction": "free-surface",
+               "tension_limit": 1.0, "delta_sph.form": "fourtakas", "delta_sph.delta": 0.1},
+    "paper": {"wall_model": "collisions", "wall_gradient": "exact", "kernel_correction": "off",
+              "tension_limit": None, "delta_sph.form": "molteni", "delta_sph.delta": 0.0},
 }
 #: The recipe of a case that does not name one: this project's.
 DEFAULT_RECIPE = "rbcsph"
@@ -404,7 +404,7 @@ class Solver(_Frozen):
     the recipe (``solver.recipe``, by default this project's: see :data:`RECIPES`)."""
 
     recipe: Literal[tuple(RECIPES)] = Field(
-        DEFAULT_RECIPE, description="the measured set of the three keys below, which only work together, and of the "
+        DEFAULT_RECIPE, description="the measured set of the four keys below, which only work together, and of the "
         f"density diffusion: {_recipes_text()}. Each of these keys not given takes its recipe's value; one given overrides it "
         "(a combination measured to fail is allowed, with a warning)")
     wall_model: Literal["collisions", "boundary-integral"] = Field(
@@ -413,6 +413,13 @@ class Solver(_Frozen):
         "cut at them), or 'boundary-integral' (the collisions as well, and each particle's sums completed by "
         "the analytic fraction gamma of its kernel inside the fluid and the wall pressure on its gradient; "
         "docs/formulation.md)")
+    wall_gradient: Literal["exact", "lattice"] = Field(
+        None, json_schema_extra={"from_recipe": True}, description="grad gamma of the wall integrals (only "
+        "with wall_model = 'boundary-integral'): 'exact' (the integral over the walls) or 'lattice' (each face's "
+        "integral as the particle lattice continued through the wall sums it, so that the initial lattice's own "
+        "sum sum_b V_b grad W_ab matches it and the symmetric pressure term's own part "
+        "2 P_a/rho_a (sum_b V_b grad W_ab - grad gamma_a) vanishes at faces, edges and corners; "
+        "rbcsph.wall_integrals.face_gradient_integral, docs/formulation.md)")
     kernel_correction: Literal["walls", "all", "free-surface", "off"] = Field(
         None, json_schema_extra={"from_recipe": True}, description="kernel-gradient correction L^-1 grad W: "
         "for particles whose support reaches a wall ('walls', as the paper), for all particles ('all'), for "
@@ -437,12 +444,6 @@ class Solver(_Frozen):
         "form), or the 'difference' form sum (m_b/rho_b)(P_b - P_a) grad W / rho_a (eq. 3 as printed; in the "
         "standard form only where the kernel gradient is corrected). The difference form amplifies "
         "round-off (docs/formulation.md)")
-    wall_gradient: Literal["exact", "lattice"] = Field(
-        "exact", description="grad gamma of the wall integrals: 'exact' (the integral over the walls) or "
-        "'lattice' (each face's integral as the midpoint rule of the particle lattice continued through the "
-        "wall sees it, so that the initial lattice's own sum sum_b V_b grad W_ab matches it and the symmetric "
-        "pressure term's own part 2 P_a/rho_a (sum_b V_b grad W_ab - grad gamma_a) vanishes there; "
-        "rbcsph.wall_integrals.face_gradient_integral, docs/formulation.md)")
     integrator: Literal["euler", "symplectic"] = Field(
         "euler", description="'euler': first order as the paper; 'symplectic': second-order kick-drift-kick")
     dt: float = Field(1.0e-4, gt=0, description="time step [s]; at most the stability limit, and at least "
@@ -606,7 +607,8 @@ class Solver(_Frozen):
                 'solver.shifting.surface = "detected" with solver.free_surface_zero_pressure = false: the '
                 "detected surface is held at P = 0, which that key switches off; set "
                 'solver.free_surface_zero_pressure = true, or solver.shifting.surface = "marked"')
-        if self.wall_gradient == "lattice" and self.wall_model != "boundary-integral":
+        if (self.wall_gradient == "lattice" and self.wall_model != "boundary-integral"
+                and "wall_gradient" not in self.from_recipe):  # the recipe's value is not used there
             raise ValueError(
                 f'solver.wall_gradient = "lattice" with solver.wall_model = {self.wall_model!r}'
                 f'{self.recipe_note("wall_model")}: the wall gradient is a term of the wall integrals, which the '
