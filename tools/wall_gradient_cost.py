@@ -1,0 +1,55 @@
+"""CPU time of a step with the lattice-consistent wall gradient against the exact one, in one process
+(``solver.wall_gradient``, docs/validation.md section 21).
+
+The built-in ``dam-break`` at 8,788 particles (spacing a/13) and the paper's still water at 20^3, each
+built twice (``exact``, ``lattice``); after 5 untimed steps each, blocks of 10 steps of each in turn,
+``--blocks`` blocks (default 5); ``time.process_time`` per step (it does not count the time the process
+waits for a core on a loaded machine). Prints the medians and their ratio. Run with one thread:
+
+    NUMBA_NUM_THREADS=1 python tools/wall_gradient_cost.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+from rbcsph.case_files import load_case
+from rbcsph.config import with_spacing
+from rbcsph.simulation import Simulation
+
+CASES = {"dam-break, 8,788 particles": ("dam-break", 0.114 / 13),
+         "still water 20^3, standard form": ("hydrostatic", 0.05)}
+
+
+def _sim(name: str, spacing: float, gradient: str) -> Simulation:
+    overrides = [f"solver.wall_gradient={gradient}"]
+    if name == "hydrostatic":
+        overrides.append("solver.formulation=standard")
+    sim = Simulation.from_case(with_spacing(load_case(name, overrides), spacing))
+    for _ in range(5):
+        sim.step()
+    return sim
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--blocks", type=int, default=5)
+    args = parser.parse_args()
+    for label, (name, spacing) in CASES.items():
+        sims = {g: _sim(name, spacing, g) for g in ("exact", "lattice")}
+        times = {g: [] for g in sims}
+        for _ in range(args.blocks):
+            for g, sim in sims.items():
+                for _ in range(10):
+                    t = time.process_time()
+                    sim.step()
+                    times[g].append(time.process_time() - t)
+        med = {g: statistics.median(v) for g, v in times.items()}
+        print(f"{label}: CPU time per step, median of {len(times['exact'])}: exact {1e3 * med['exact']:.1f} ms, "
+              f"lattice {1e3 * med['lattice']:.1f} ms; ratio {med['lattice'] / med['exact']:.3f}")
+
+
+if __name__ == "__main__":
+    main()
