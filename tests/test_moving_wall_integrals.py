@@ -498,8 +498,9 @@ def test_a_box_turned_on_its_own_by_90_degrees_has_the_rates_of_the_box_at_rest_
     the rates of every particle are those of the case with the box at rest with its x and y extents
     swapped (its part of the wall fields in its own frame, added to the tank's), to the tables' accuracy: in
     the box's frame the faces' in-plane axes take other roles in the quadrature of the corners' quarter planes
-    within 1e-5 of the largest rate, the tables' accuracy (measured: 2.0e-6 of 6.1 m/s^2, 5.6e-3 of
-    3927 kg/m^3/s)."""
+    within 2e-5 of the largest rate, the tables' accuracy (measured with the exact wall gradient: 2.0e-6 of
+    6.1 m/s^2, 5.6e-3 of 3927 kg/m^3/s; with the lattice gradient of the recipe, whose half-plane sums are a
+    table too: 1.2e-5 of the largest acceleration)."""
     moving = Simulation.from_case(_paddle_case(tmp_path))
     assert moving.per_wall and moving.turning_boxes == (0,)
     moving.step_count = int(round(1.0 / moving.dt))
@@ -511,8 +512,8 @@ def test_a_box_turned_on_its_own_by_90_degrees_has_the_rates_of_the_box_at_rest_
         sim.state.vel[:] = 0.05 * np.sin(9.0 * sim.state.pos)
     a, b = rest.rates(), moving.rates()
     assert np.max(np.abs(a.density_rate)) > 10.0
-    np.testing.assert_allclose(b.acceleration, a.acceleration, rtol=0, atol=1e-5 * np.max(np.abs(a.acceleration)))
-    np.testing.assert_allclose(b.density_rate, a.density_rate, rtol=0, atol=1e-5 * np.max(np.abs(a.density_rate)))
+    np.testing.assert_allclose(b.acceleration, a.acceleration, rtol=0, atol=2e-5 * np.max(np.abs(a.acceleration)))
+    np.testing.assert_allclose(b.density_rate, a.density_rate, rtol=0, atol=2e-5 * np.max(np.abs(a.density_rate)))
     moving.step_count = 0   # and unturned, they differ next to the box
     c = moving.rates()
     assert np.max(np.abs(c.acceleration - a.acceleration)) > 0.1
