@@ -543,30 +543,27 @@ def rectangle_moment(tab, t, lo_v, hi_v, lo_w, hi_w):
     return total
 
 
+@njit(inline="always")
+def _lattice_row(i, beyond, e, s):
+    """Offset (units of h) of row ``i`` of the lattice along an in-plane axis: beyond an edge at ``e`` the
+    rows (i + 1/2) s past it (i >= 0), along a free axis i s (all i)."""
+    return e + (i + 0.5) * s if beyond else i * s
+
+
 @njit
 def _lattice_tail(kid, kappa, s, t, e1, e2, count):
     r"""Minus the sum of :math:`s^3\,\partial_n W` over the lattice sites beyond a plane at distance t and
     beyond ``count`` of its in-plane edges at e1, e2 (units of h), seen from a site: layers at
     :math:`u_j = t + (j+\frac12)s`, in-plane rows at :math:`e + (m+\frac12)s` beyond an edge, :math:`ls`
-    (all l) along a free in-plane axis."""
+    (all l) along a free in-plane axis (:func:`_lattice_row`)."""
     reach = int(kappa / s) + 1
     total = 0.0
     u = t + 0.5 * s
     while u < kappa:
-        for m in range(-reach, reach + 1):
-            if count >= 1:
-                if m < 0:
-                    continue
-                v = e1 + (m + 0.5) * s
-            else:
-                v = m * s
-            for l in range(-reach, reach + 1):
-                if count >= 2:
-                    if l < 0:
-                        continue
-                    w = e2 + (l + 0.5) * s
-                else:
-                    w = l * s
+        for m in range(0 if count >= 1 else -reach, reach + 1):
+            v = _lattice_row(m, count >= 1, e1, s)
+            for l in range(0 if count >= 2 else -reach, reach + 1):
+                w = _lattice_row(l, count >= 2, e2, s)
                 r = math.sqrt(u * u + v * v + w * w)
                 if r < kappa:
                     total -= s * s * s * u * kernel_sigma(kid) * kernel_shape_derivative(kid, r) / r
