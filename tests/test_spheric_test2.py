@@ -134,6 +134,16 @@ def test_validate_runs_the_case_at_a_tiny_spacing(tmp_path):
     result = json.loads((out / "spheric_test2.json").read_text())
     assert result["finished"] and result["particles"] == 720 and result["run_reaches_s"] == pytest.approx(0.001)
     assert (out / "run-100mm" / "probes.csv").exists()
+    # --set reaches the run (the stored case), and a bad key is refused by name
+    other = tmp_path / "w"
+    res = CliRunner().invoke(app, ["validate", "spheric-test2", "--spacing", "0.1", "--t-end", "0.001",
+                                   "--set", "solver.wall_gradient=exact", "--out", str(other), "--threads", "1"])
+    assert res.exit_code == 0, res.output
+    stored = json.loads((other / "run-100mm" / "summary.json").read_text())
+    assert stored["inputs"]["solver"]["wall_gradient"] == "exact"
+    bad = CliRunner().invoke(app, ["validate", "spheric-test2", "--set", "solver.wall_gradient=nope",
+                                   "--out", str(other)])
+    assert bad.exit_code != 0 and "wall_gradient" in bad.output
     missing = CliRunner().invoke(app, ["validate", "spheric-test2", "--from-run", str(tmp_path / "none"),
                                        "--out", str(out)])
     assert missing.exit_code == 2 and "no probes.csv" in missing.output

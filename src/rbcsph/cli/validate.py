@@ -175,6 +175,8 @@ def spheric_test2(
                                                   "case (its probes.csv; also a run still going) instead of "
                                                   "running it.")] = None,
     t_end: Annotated[float | None, typer.Option("--t-end", help="End time in s (default: the case's, 2 s).")] = None,
+    overrides: Annotated[list[str], typer.Option("--set", help="KEY=VALUE override of the case, repeatable "
+                                                 "(e.g. --set solver.wall_gradient=exact).")] = [],
     threads: Annotated[int | None, typer.Option("--threads", help="Number of threads (default: all cores).")] = None,
     strict: Annotated[bool, typer.Option("--strict", help="Exit 1 when a target is missed (default: only a "
                                          "failed run exits non-zero).")] = False,
@@ -183,7 +185,7 @@ def spheric_test2(
     errors against the targets."""
     from rbcsph.validation.spheric_test2 import report_lines, validate
 
-    result = validate(out, spacing=spacing, from_run=from_run, t_end=t_end, threads=threads)
+    result = validate(out, spacing=spacing, from_run=from_run, t_end=t_end, threads=threads, overrides=overrides)
     console = _console()
     for line in report_lines(result):
         console.print(line, highlight=False, markup=False)

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -214,9 +215,10 @@ def plot(sim: dict, experiment: dict, out: Path, label: str) -> list[Path]:
 
 
 def validate(out: Path, *, spacing: float = 0.025, from_run: Path | None = None, t_end: float | None = None,
-             progress: bool = True, threads: int | None = None) -> dict:
+             progress: bool = True, threads: int | None = None, overrides: Sequence[str] = ()) -> dict:
     """Run the case at ``spacing`` into ``OUT/run-<mm>mm`` (or read ``from_run``), compare, write the
-    figures and ``spheric_test2.json``; return the result dict (``run_error`` set if the run failed)."""
+    figures and ``spheric_test2.json``; return the result dict (``run_error`` set if the run failed).
+    ``overrides``: ``KEY=VALUE`` strings as ``--set`` gives them, applied to the case before the spacing."""
     from rbcsph.case_files import load_case
     from rbcsph.errors import RbcsphError
     from rbcsph.runner import PROBES, SUMMARY, run_case
@@ -224,7 +226,7 @@ def validate(out: Path, *, spacing: float = 0.025, from_run: Path | None = None,
     out = Path(out)
     run_error = None
     if from_run is None:
-        case = case_at_spacing(load_case("spheric-test2"), spacing)
+        case = case_at_spacing(load_case("spheric-test2", list(overrides)), spacing)
         if t_end is not None:
             case = case.model_copy(update={"solver": case.solver.model_copy(update={"t_end": t_end})})
         run_dir = out / f"run-{spacing * 1e3:g}mm"
