@@ -64,13 +64,18 @@ def test_lattice_gradient_is_the_lattice_own_sum_at_planes_edges_and_corners(nam
     assert worst_lattice < 2e-3 * scale, (worst_lattice, worst_exact, scale)
 
 
-def test_the_exact_gradient_is_unchanged_by_the_option():
-    info = KERNELS["cubic"]
-    pos = _corner_lattice()
-    a = _fields(wall_tables(info.kid, info.support), pos, 1.2 * DX)
-    b = _fields(wall_tables(info.kid, info.support)._replace(lattice=0.0), pos, 1.2 * DX)
-    for x, y in zip(a, b):
-        np.testing.assert_array_equal(x, y)
+@pytest.mark.parametrize("name", ["cubic", "wendland-c2"])
+def test_lattice_sums_converge_to_the_exact_integrals_as_the_spacing_falls(name):
+    """The lattice sums are midpoint rules of the exact face integrals: their largest difference from G_1
+    and G_2 over the whole table falls about fourfold each time the spacing halves (second order)."""
+    info = KERNELS[name]
+    errors = []
+    for s in (0.8, 0.4, 0.2):
+        tab = lattice_tables(info.kid, info.support, s)
+        errors.append(max(np.abs(tab.g1s - tab.g1).max(), np.abs(tab.g2s - tab.g2).max()))
+    assert errors[0] > 1e-2  # the lattice differs from the integral at the spacings SPH uses
+    for coarse, fine in zip(errors, errors[1:]):
+        assert fine < coarse / 3.0, errors
 
 
 def _start(n, gradient):
