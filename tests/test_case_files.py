@@ -517,6 +517,8 @@ def test_command_line_prints_a_warning_as_one_line(tmp_path):
     assert summary["recipe"] == {"name": "rbcsph", "keys": {
         "solver.wall_model": {"value": "boundary-integral", "from": 'recipe "rbcsph"'},
         "solver.wall_gradient": {"value": "lattice", "from": 'recipe "rbcsph"'},
+        "solver.wall_moment": {"value": "lattice", "from": 'recipe "rbcsph"'},
+        "solver.gradient_normalisation": {"value": "lattice", "from": 'recipe "rbcsph"'},
         "solver.kernel_correction": {"value": "off", "from": "case", "recipe_value": "free-surface"},
         "solver.tension_limit": {"value": None, "from": "case", "recipe_value": 1.0},
         "solver.delta_sph.form": {"value": "fourtakas", "from": 'recipe "rbcsph"'},

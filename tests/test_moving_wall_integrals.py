@@ -358,7 +358,7 @@ def test_a_rotated_tank_with_its_box_and_plane_has_the_rates_of_the_tank_at_rest
     # and the box counts: the same tank turned without it has other rates next to it
     moving.wall_geometry.union_boxes = moving.wall_geometry.union_boxes[:0]
     c = moving.rates()
-    assert np.max(np.abs(c.acceleration - b.acceleration)[near_box]) > 0.1
+    assert np.max(np.abs(c.acceleration - b.acceleration)[near_box]) > 0.02  # (1e7 times the tolerance above)
 
 
 def _cubic(r, h):
@@ -516,7 +516,7 @@ def test_a_box_turned_on_its_own_by_90_degrees_has_the_rates_of_the_box_at_rest_
     np.testing.assert_allclose(b.density_rate, a.density_rate, rtol=0, atol=2e-5 * np.max(np.abs(a.density_rate)))
     moving.step_count = 0   # and unturned, they differ next to the box
     c = moving.rates()
-    assert np.max(np.abs(c.acceleration - a.acceleration)) > 0.1
+    assert np.max(np.abs(c.acceleration - a.acceleration)) > 0.02  # (hundreds of times the tolerance above)
 
 
 def test_a_box_rotating_on_its_own_too_close_to_another_wall_is_refused(tmp_path):

@@ -1,5 +1,6 @@
 """CPU time of a step with the lattice-consistent wall gradient against the exact one, in one process
-(``solver.wall_gradient``, docs/validation.md section 21).
+(``solver.wall_gradient``, docs/validation.md section 21; any other key of two values with ``--key``,
+``--values``: ``--key solver.wall_moment`` for section 22).
 
 The built-in ``dam-break`` at 8,788 particles (spacing a/13) and the paper's still water at 20^3, each
 built twice (``exact``, ``lattice``); after 5 untimed steps each, blocks of 10 steps of each in turn,
@@ -23,8 +24,8 @@ CASES = {"dam-break, 8,788 particles": ("dam-break", 0.114 / 13),
          "still water 20^3, standard form": ("hydrostatic", 0.05)}
 
 
-def _sim(name: str, spacing: float, gradient: str) -> Simulation:
-    overrides = [f"solver.wall_gradient={gradient}"]
+def _sim(name: str, spacing: float, key: str, value: str) -> Simulation:
+    overrides = [f"{key}={value}"]
     if name == "hydrostatic":
         overrides.append("solver.formulation=standard")
     sim = Simulation.from_case(with_spacing(load_case(name, overrides), spacing))
@@ -36,9 +37,13 @@ def _sim(name: str, spacing: float, gradient: str) -> Simulation:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--blocks", type=int, default=5)
+    parser.add_argument("--key", default="solver.wall_gradient", help="the case key compared")
+    parser.add_argument("--values", nargs=2, default=["exact", "lattice"], metavar=("BASE", "NEW"),
+                        help="its two values, the base first")
     args = parser.parse_args()
+    base, new = args.values
     for label, (name, spacing) in CASES.items():
-        sims = {g: _sim(name, spacing, g) for g in ("exact", "lattice")}
+        sims = {g: _sim(name, spacing, args.key, g) for g in (base, new)}
         times = {g: [] for g in sims}
         for _ in range(args.blocks):
             for g, sim in sims.items():
@@ -47,8 +52,8 @@ def main() -> None:
                     sim.step()
                     times[g].append(time.process_time() - t)
         med = {g: statistics.median(v) for g, v in times.items()}
-        print(f"{label}: CPU time per step, median of {len(times['exact'])}: exact {1e3 * med['exact']:.1f} ms, "
-              f"lattice {1e3 * med['lattice']:.1f} ms; ratio {med['lattice'] / med['exact']:.3f}")
+        print(f"{label}: CPU time per step, median of {len(times[base])}: {args.key} = {base} "
+              f"{1e3 * med[base]:.1f} ms, {new} {1e3 * med[new]:.1f} ms; ratio {med[new] / med[base]:.3f}")
 
 
 if __name__ == "__main__":

@@ -32,7 +32,7 @@ Array = Annotated[tuple[_T, ...], Strict(False)]
 Vec3 = Annotated[tuple[float, float, float], Strict(False)]
 
 
-#: The measured recipes ``solver.recipe`` selects, each the value of the three keys that only work together
+#: The measured recipes ``solver.recipe`` selects, each the value of the keys that only work together
 #: (a key given in the case overrides its recipe's value). "rbcsph": the walls in the SPH sums, the
 #: free-surface particles' kernel gradient corrected, and a tension limit of rho0 U^2 (the built-in dam-break,
 #: dam-break-obstacle and hydrostatic; docs/validation.md, section 5); "paper": the paper's walls, which act
@@ -43,9 +43,11 @@ Vec3 = Annotated[tuple[float, float, float], Strict(False)]
 #: each left out of the case's table takes its recipe's value): the Fourtakas form with delta = 0.1 in
 #: "rbcsph" (docs/validation.md, last section), off in "paper".
 RECIPES: dict[str, dict[str, Any]] = {
-    "rbcsph": {"wall_model": "boundary-integral", "wall_gradient": "lattice", "kernel_correction": "free-surface",
+    "rbcsph": {"wall_model": "boundary-integral", "wall_gradient": "lattice", "wall_moment": "lattice",
+               "gradient_normalisation": "lattice", "kernel_correction": "free-surface",
                "tension_limit": 1.0, "delta_sph.form": "fourtakas", "delta_sph.delta": 0.1},
-    "paper": {"wall_model": "collisions", "wall_gradient": "exact", "kernel_correction": "off",
+    "paper": {"wall_model": "collisions", "wall_gradient": "exact", "wall_moment": "exact",
+              "gradient_normalisation": "off", "kernel_correction": "off",
               "tension_limit": None, "delta_sph.form": "molteni", "delta_sph.delta": 0.0},
 }
 #: The recipe of a case that does not name one: this project's.
@@ -400,11 +402,11 @@ class SurfaceHold(_Frozen):
 
 
 class Solver(_Frozen):
-    """Numerical options. Defaults are the paper's dam-break settings (section 3.2), but for the three keys of
+    """Numerical options. Defaults are the paper's dam-break settings (section 3.2), but for the keys of
     the recipe (``solver.recipe``, by default this project's: see :data:`RECIPES`)."""
 
     recipe: Literal[tuple(RECIPES)] = Field(
-        DEFAULT_RECIPE, description="the measured set of the four keys below, which only work together, and of the "
+        DEFAULT_RECIPE, description="the measured set of the six keys below, which only work together, and of the "
         f"density diffusion: {_recipes_text()}. Each of these keys not given takes its recipe's value; one given overrides it "
         "(a combination measured to fail is allowed, with a warning)")
     wall_model: Literal["collisions", "boundary-integral"] = Field(
@@ -420,6 +422,23 @@ class Solver(_Frozen):
         "sum sum_b V_b grad W_ab matches it and the symmetric pressure term's own part "
         "2 P_a/rho_a (sum_b V_b grad W_ab - grad gamma_a) vanishes at faces, edges and corners; "
         "rbcsph.wall_integrals.face_gradient_integral, docs/formulation.md)")
+    wall_moment: Literal["exact", "lattice"] = Field(
+        None, json_schema_extra={"from_recipe": True}, description="the hydrostatic wall moment H of the wall integrals (only with wall_model = "
+        "'boundary-integral' and the standard form): 'exact' (the wall pressure P_a + rho g.(y - x_a) integrated "
+        "over the walls) or 'lattice' (the particle lattice continued through the walls sums it, so that every "
+        "particle of the initial lattice feels the interior's pressure sum and no circulation is driven along "
+        "the walls; rbcsph.wall_integrals.lattice_wall_moment, docs/validation.md section 22)")
+    continuity_pairs: Literal["divided", "energy-consistent"] = Field(
+        "divided", description="the continuity pair sum with the wall integrals: 'divided' "
+        "((1/gamma_a) sum_b m_b v_ab . grad W_ab) or 'energy-consistent' (sum_b m_b (v_a/gamma_a - v_b/gamma_b) . "
+        "grad W_ab, the counterpart of the momentum sums divided by gamma_a, so that the pair terms exchange no "
+        "energy with the internal energy; docs/validation.md section 22)")
+    gradient_normalisation: Literal["off", "lattice"] = Field(
+        None, json_schema_extra={"from_recipe": True}, description="'lattice': the kernel gradient in the pair sums and the wall terms divided by the "
+        "initial lattice's first moment M_1 = sum_b V_b (z_b - z_a) dW_ab/dz_a (0.982 for the cubic kernel at "
+        "h = 1.2 dx), so that the SPH gradient of a linear field on that lattice is exact (the constant part of "
+        "the kernel-gradient correction, derived from the kernel and the spacing; not where L^-1 corrects "
+        "it); 'off': the kernel's gradient (docs/validation.md section 22)")
     kernel_correction: Literal["walls", "all", "free-surface", "off"] = Field(
         None, json_schema_extra={"from_recipe": True}, description="kernel-gradient correction L^-1 grad W: "
         "for particles whose support reaches a wall ('walls', as the paper), for all particles ('all'), for "
@@ -614,6 +633,13 @@ class Solver(_Frozen):
                 f'{self.recipe_note("wall_model")}: the wall gradient is a term of the wall integrals, which the '
                 'collisions alone do not have; set solver.wall_model = "boundary-integral", or '
                 'solver.wall_gradient = "exact"')
+        if (self.wall_moment == "lattice" and self.wall_model != "boundary-integral"
+                and "wall_moment" not in self.from_recipe):
+            raise ValueError(
+                f'solver.wall_moment = "lattice" with solver.wall_model = {self.wall_model!r}'
+                f'{self.recipe_note("wall_model")}: the wall moment is a term of the wall integrals, which the '
+                'collisions alone do not have; set solver.wall_model = "boundary-integral", or '
+                'solver.wall_moment = "exact"')
         if (self.formulation == "standard" and self.pressure_gradient == "difference"
                 and self.kernel_correction == "off"):
             raise ValueError(

@@ -63,8 +63,8 @@ from rbcsph.neighbours import VerletList, cell_order, speed_skin
 from rbcsph.shifting import shift_particles, shift_work
 from rbcsph.setup import Constants, check_stability, derived_constants, initial_particles, wall_arrays
 from rbcsph.state import ParticleState, fastest, first_invalid
-from rbcsph.wall_integrals import (FAR, WallGeometry, moving_wall_arrays, rigid_body_fields, wall_fields_moving,
-                                   lattice_tables, wall_tables)
+from rbcsph.wall_integrals import (FAR, WallGeometry, lattice_first_moment, lattice_moment_correction, lattice_tables,
+                                   moving_wall_arrays, rigid_body_fields, wall_fields_moving, wall_tables)
 
 #: Particles are re-sorted by cell (memory locality) every this many steps.
 REORDER_EVERY = 100
@@ -103,7 +103,10 @@ def rate_params(case: Case, const: Constants) -> RateParams:
         # surface; none in the modified form, whose density carries no hydrostatic part (it starts at rho0)
         hydro_gx=gx if s.formulation == "standard" else 0.0, hydro_gy=gy if s.formulation == "standard" else 0.0,
         hydro_gz=gz if s.formulation == "standard" else 0.0,
-        hydro_ref=gz * free_surface_height(case) if s.formulation == "standard" else 0.0)
+        hydro_ref=gz * free_surface_height(case) if s.formulation == "standard" else 0.0,
+        pair_gamma=1 if s.continuity_pairs == "energy-consistent" else 0,
+        grad_scale=(1.0 / lattice_first_moment(const.kid, const.support, const.spacing / const.h0)
+                    if s.gradient_normalisation == "lattice" else 1.0))
 
 
 def _settling_walls(case: Case) -> tuple[np.ndarray, np.ndarray]:
@@ -204,6 +207,7 @@ class Simulation:
     per_wall: bool = False
     _per_wall_step: int = -1
     _per_wall: tuple | None = None
+    _per_wall_gravity: np.ndarray | None = None  # g - a of the tank (per_wall): the lattice moment's gravity
     _wall_flux: np.ndarray | None = None  # sum_w v_w . grad gamma_w of the last wall fields (per_wall)
     #: the obstacles that rotate on their own (per_wall, the tank not rotating): their part of the wall
     #: fields in their own frame, added to the other walls' (:meth:`_add_rotating_obstacles`)
@@ -469,8 +473,12 @@ class Simulation:
                 self._wall_flux = self._rotating_tank_fields(st.h if h is None else h, fields, own)
             elif self.per_wall:  # each face with its own wall's motion, and the wall flux
                 flux = np.empty(st.n) if own else st.scratch("wall_flux", st.rho)
-                wall_fields_moving(st.pos, st.h if h is None else h, *self._per_wall_arrays(),
-                                   self._wall_tables(), *fields, flux)
+                arrays = self._per_wall_arrays()
+                tab = self._wall_tables()
+                wall_fields_moving(st.pos, st.h if h is None else h, *arrays, tab, *fields, flux)
+                if tab.moment_s > 0.0:  # the lattice moment for the gravity all faces share
+                    lattice_moment_correction(st.pos, st.h if h is None else h, arrays[0], arrays[3], arrays[4],
+                                              tab, self._per_wall_gravity, fields[0], fields[2])
                 self._add_rotating_obstacles(st.h if h is None else h, fields, flux, own)
                 self._wall_flux = flux
             elif self.tank_frame is None:
@@ -546,14 +554,18 @@ class Simulation:
                 m.tank_lo + shift, m.tank_hi + shift, case.tank.open_top, tank_v, tank_a, planes,
                 stacked(plane_rates, 0), stacked(plane_rates, 1), self.boxes[kept].reshape(-1, 6),
                 stacked(box_rates, 0), stacked(box_rates, 1), case.physics.gravity)
+            self._per_wall_gravity = np.asarray(case.physics.gravity, dtype=float) - np.asarray(tank_a, dtype=float)
             self._per_wall_step = self.step_count
         return self._per_wall
 
     def _wall_tables(self):
         """The kernel's wall tables (:func:`rbcsph.wall_integrals.wall_tables`), with the particle spacing
         where the wall gradient is the lattice-consistent one (``solver.wall_gradient = "lattice"``)."""
-        if self.case.solver.wall_gradient == "lattice":
-            return lattice_tables(self.const.kid, self.const.support, self.const.spacing / self.const.h0)
+        gradient = self.case.solver.wall_gradient == "lattice"
+        moment = self.case.solver.wall_moment == "lattice"
+        if gradient or moment:
+            return lattice_tables(self.const.kid, self.const.support, self.const.spacing / self.const.h0,
+                                  gradient, moment)
         return wall_tables(self.const.kid, self.const.support)
 
     def _rigid_work(self, own: bool) -> np.ndarray:
@@ -608,7 +620,7 @@ class Simulation:
         gamma_a (``flux``; :data:`rbcsph.equations.WALL_CONTINUITY`), so the term is that of the velocity
         relative to each wall, to the particles that got the wall terms (not those whose kernel gradient was
         corrected), and its share of dh/dt with a variable h."""
-        extra = np.where(out.corrected == 0, WALL_CONTINUITY * rho * flux / walls.gamma, 0.0)
+        extra = np.where(out.corrected == 0, self.params.grad_scale * WALL_CONTINUITY * rho * flux / walls.gamma, 0.0)
         drho, dh = out.drho, out.dh  # (in place: out is a named tuple)
         drho += extra
         if self.case.solver.variable_h:

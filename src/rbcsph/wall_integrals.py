@@ -94,6 +94,11 @@ WallTables = namedtuple("WallTables", [
                     # exact integral; lattice_tables, solver.wall_gradient)
     "g1s",          # (N_1D + 1,) its plane sums G_1^s(t) on the nodes of g1 (empty when lattice = 0)
     "g2s",          # (N_2D + 1, N_2D + 1) its half-plane sums G_2^s(t; e) on the nodes of g2 (empty: off)
+    "moment_s",     # the particle spacing in units of h0 for the lattice-consistent hydrostatic wall moment
+                    # (0: the exact moment; lattice_wall_moment, solver.wall_moment)
+    "m1s",          # the lattice's first moment M_1^s at that spacing (lattice_first_moment)
+    "mom1",         # (2, N_1D + 1) its half-space moment sums A^s(t), B^s(t) (lattice_moment_sums; empty: off)
+    "mom2",         # (3, N_2D + 1, N_2D + 1) its quarter-space sums C^s, D^s, E^s (empty when off)
 ])
 
 
@@ -308,7 +313,8 @@ def wall_tables(kid: int, support: float) -> WallTables:
     rx, rw = _gauss(GL_RUN)
     return WallTables(kappa=float(support), breaks=breaks, a1=a1, g1=g1, m=m, g2=g2, a2=a2, n=nm, glx=rx,
                       glw=rw, kid=int(kid), lattice=0.0, g1s=np.zeros(0),
-                      g2s=np.zeros((0, 0)))
+                      g2s=np.zeros((0, 0)), moment_s=0.0, m1s=0.0,
+                      mom1=np.zeros((0, 0)), mom2=np.zeros((0, 0, 0)))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -613,14 +619,253 @@ def lattice_plane_sums(kid, kappa, s, out, out2):
 
 
 @lru_cache(maxsize=16)
-def lattice_tables(kid: int, support: float, spacing_over_h: float) -> WallTables:
-    """The wall tables of kernel ``kid`` with the lattice-consistent wall gradient for a particle spacing of
-    ``spacing_over_h`` smoothing lengths (:func:`face_gradient_integral`)."""
+def lattice_tables(kid: int, support: float, spacing_over_h: float, gradient: bool = True,
+                   moment: bool = False) -> WallTables:
+    """The wall tables of kernel ``kid`` with the lattice-consistent wall gradient (``gradient``,
+    :func:`face_gradient_integral`) and hydrostatic wall moment (``moment``, :func:`lattice_wall_moment`)
+    for a particle spacing of ``spacing_over_h`` smoothing lengths."""
     tab = wall_tables(kid, support)
-    g1s = np.empty(N_1D + 1)
-    g2s = np.empty((N_2D + 1, N_2D + 1))
-    lattice_plane_sums(kid, float(support), float(spacing_over_h), g1s, g2s)
-    return tab._replace(lattice=float(spacing_over_h), g1s=g1s, g2s=g2s)
+    if gradient:
+        g1s = np.empty(N_1D + 1)
+        g2s = np.empty((N_2D + 1, N_2D + 1))
+        lattice_plane_sums(kid, float(support), float(spacing_over_h), g1s, g2s)
+        tab = tab._replace(lattice=float(spacing_over_h), g1s=g1s, g2s=g2s)
+    if moment:
+        mom1 = np.empty((2, N_1D + 1))
+        mom2 = np.empty((3, N_2D + 1, N_2D + 1))
+        lattice_moment_sums(kid, float(support), float(spacing_over_h), mom1, mom2)
+        tab = tab._replace(moment_s=float(spacing_over_h),
+                           m1s=lattice_first_moment(kid, float(support), float(spacing_over_h)),
+                           mom1=mom1, mom2=mom2)
+    return tab
+
+
+# --------------------------------------------------------------------------------------------------
+# The lattice-consistent hydrostatic wall moment
+# --------------------------------------------------------------------------------------------------
+@njit(inline="always")
+def _interval_tails(lo, hi, kappa):
+    """:func:`_interval_terms` with the side of each tail: 1_{lo < u < hi} within |u| < kappa as
+    sum_i coef[i] x (the whole line if dist[i] < 0, else the tail of the points beyond dist[i] on side
+    side[i] = +1 (u > dist) or -1 (u < -dist)). Scalars only (no allocation in the loops)."""
+    whole = 0.0
+    c_lo = 0.0
+    d_lo = -1.0
+    s_lo = 1.0
+    if lo <= -kappa:
+        whole += 1.0
+    elif lo < 0.0:          # 1_{u > lo} = 1 - 1_{u < lo}
+        whole += 1.0
+        c_lo = -1.0
+        d_lo = -lo
+        s_lo = -1.0
+    elif lo < kappa:
+        c_lo = 1.0
+        d_lo = lo
+    c_hi = 0.0
+    d_hi = -1.0
+    s_hi = 1.0
+    if hi <= -kappa:
+        whole -= 1.0
+    elif hi < 0.0:          # -1_{u > hi} = -1 + 1_{u < hi}
+        whole -= 1.0
+        c_hi = 1.0
+        d_hi = -hi
+        s_hi = -1.0
+    elif hi < kappa:
+        c_hi = -1.0
+        d_hi = hi
+    return (c_lo, c_hi, whole), (d_lo, d_hi, -1.0), (s_lo, s_hi, 1.0)
+
+
+@njit(inline="always")
+def _lattice_range(dist, s, reach):
+    """The row indices of one axis of a lattice orthant: beyond ``dist`` >= 0 the rows i >= 0 at
+    dist + (i + 1/2) s, the whole line (dist < 0) the rows |i| <= reach at i s."""
+    if dist < 0.0:
+        return -reach, reach + 1
+    return 0, reach + 1
+
+
+@njit(inline="always")
+def _lattice_coord(i, dist, side, s):
+    """Offset (units of h) of row ``i`` of one axis (:func:`_lattice_range`)."""
+    if dist < 0.0:
+        return i * s
+    return side * (dist + (i + 0.5) * s)
+
+
+@njit
+def lattice_orthant_moment(kid, kappa, s, d0, s0, d1, s1, d2, s2, g0, g1, g2):
+    r"""The lattice's first-moment sum over one orthant, applied to g:
+    :math:`\sum_b s^3\,\sigma\,(-w'(q_b)/q_b)\,\mathbf{d}_b\,(\mathbf{d}_b\cdot\mathbf{g})` over the lattice
+    sites :math:`\mathbf{d}_b` (units of h) of the orthant: along axis k the rows beyond ``d_k`` >= 0 on side
+    ``s_k`` (:func:`_lattice_coord`), or the whole line (``d_k`` < 0), rows i s through the particle.
+    On a lattice site this is :math:`\sum_b V_b\,\mathbf{g}\cdot(\mathbf{x}_b-\mathbf{x}_a)
+abla_aW_{ab}`
+    over those sites (:func:`lattice_wall_moment`). Returns the three components."""
+    reach = int(kappa / s) + 1
+    sig = kernel_sigma(kid)
+    lo0, hi0 = _lattice_range(d0, s, reach)
+    lo1, hi1 = _lattice_range(d1, s, reach)
+    lo2, hi2 = _lattice_range(d2, s, reach)
+    k2 = kappa * kappa
+    r0 = 0.0
+    r1 = 0.0
+    r2 = 0.0
+    for i in range(lo0, hi0):
+        u = _lattice_coord(i, d0, s0, s)
+        if u * u >= k2:
+            continue
+        for j in range(lo1, hi1):
+            v = _lattice_coord(j, d1, s1, s)
+            uv = u * u + v * v
+            if uv >= k2:
+                continue
+            for k in range(lo2, hi2):
+                w = _lattice_coord(k, d2, s2, s)
+                q2 = uv + w * w
+                if q2 >= k2 or q2 == 0.0:
+                    continue
+                q = math.sqrt(q2)
+                c = -s * s * s * sig * kernel_shape_derivative(kid, q) / q * (u * g0 + v * g1 + w * g2)
+                r0 += c * u
+                r1 += c * v
+                r2 += c * w
+    return r0, r1, r2
+
+
+@pnjit
+def lattice_moment_sums(kid, kappa, s, mom1, mom2):
+    r"""The tables of :func:`lattice_orthant_moment` (``c_b`` = :math:`s^3\sigma(-w'(q_b)/q_b)`):
+    beyond one plane at distance t (rows :math:`u = t + (i+rac12)s`) the normal and in-plane sums
+    :math:`A^s(t) = \sum c_b u^2`, :math:`B^s(t) = \sum c_b v^2` into ``mom1`` on t = kappa i / N; beyond two
+    planes at distances (a, b) (rows u, v beyond them, w free) :math:`C^s(a, b) = \sum c_b u^2`,
+    :math:`D^s(a, b) = \sum c_b w^2`, :math:`E^s(a, b) = \sum c_b u v` into ``mom2`` on kappa (i, j) / M.
+    The mixed sums of a free axis vanish by its symmetry."""
+    n = mom1.shape[1] - 1
+    for i in prange(n + 1):
+        t = kappa * i / n
+        mom1[0, i] = lattice_orthant_moment(kid, kappa, s, t, 1.0, -1.0, 1.0, -1.0, 1.0, 1.0, 0.0, 0.0)[0]
+        mom1[1, i] = lattice_orthant_moment(kid, kappa, s, t, 1.0, -1.0, 1.0, -1.0, 1.0, 0.0, 1.0, 0.0)[1]
+    m = mom2.shape[1] - 1
+    for i in prange(m + 1):
+        a = kappa * i / m
+        for j in range(m + 1):
+            b = kappa * j / m
+            c, e, _ = lattice_orthant_moment(kid, kappa, s, a, 1.0, b, 1.0, -1.0, 1.0, 1.0, 0.0, 0.0)
+            mom2[0, i, j] = c
+            mom2[2, i, j] = e
+            mom2[1, i, j] = lattice_orthant_moment(kid, kappa, s, a, 1.0, b, 1.0, -1.0, 1.0, 0.0, 0.0, 1.0)[2]
+
+
+@njit(inline="always")
+def _orthant_moment(tab, e0, f0, e1, f1, e2, f2, g0, g1, g2):
+    """:func:`lattice_orthant_moment` from the tables (one or two tail axes) or summed (three, corners)."""
+    kappa = tab.kappa
+    n_tails = (e0 >= 0.0) + (e1 >= 0.0) + (e2 >= 0.0)
+    if n_tails == 1:
+        t = e0 if e0 >= 0.0 else (e1 if e1 >= 0.0 else e2)
+        a = _lookup_1d(tab.mom1[0], kappa, t)
+        b = _lookup_1d(tab.mom1[1], kappa, t)
+        return (a if e0 >= 0.0 else b) * g0, (a if e1 >= 0.0 else b) * g1, (a if e2 >= 0.0 else b) * g2
+    if n_tails == 2:
+        if e2 < 0.0:        # tails along 0, 1; 2 free
+            c01 = _lookup_2d(tab.mom2[0], kappa, e0, e1)
+            c10 = _lookup_2d(tab.mom2[0], kappa, e1, e0)
+            e = _lookup_2d(tab.mom2[2], kappa, e0, e1) * f0 * f1
+            return c01 * g0 + e * g1, c10 * g1 + e * g0, _lookup_2d(tab.mom2[1], kappa, e0, e1) * g2
+        if e1 < 0.0:        # tails along 0, 2; 1 free
+            c02 = _lookup_2d(tab.mom2[0], kappa, e0, e2)
+            c20 = _lookup_2d(tab.mom2[0], kappa, e2, e0)
+            e = _lookup_2d(tab.mom2[2], kappa, e0, e2) * f0 * f2
+            return c02 * g0 + e * g2, _lookup_2d(tab.mom2[1], kappa, e0, e2) * g1, c20 * g2 + e * g0
+        c12 = _lookup_2d(tab.mom2[0], kappa, e1, e2)    # tails along 1, 2; 0 free
+        c21 = _lookup_2d(tab.mom2[0], kappa, e2, e1)
+        e = _lookup_2d(tab.mom2[2], kappa, e1, e2) * f1 * f2
+        return _lookup_2d(tab.mom2[1], kappa, e1, e2) * g0, c12 * g1 + e * g2, c21 * g2 + e * g1
+    return lattice_orthant_moment(tab.kid, kappa, tab.moment_s, e0, f0, e1, f1, e2, f2, g0, g1, g2)
+
+
+def lattice_first_moment(kid: int, support: float, spacing_over_h: float) -> float:
+    r""":math:`M_1^s = \sum_b s^3\sigma(-w'(q_b)/q_b)\,z_b^2` over the whole cubic lattice of spacing s
+    (units of h) about a site: the SPH gradient of a linear field on that lattice is :math:`M_1^s` times
+    the true one (exact: 1; cubic at h = 1.2 dx: 0.982)."""
+    return float(lattice_orthant_moment(kid, float(support), float(spacing_over_h), -1.0, 1.0, -1.0, 1.0,
+                                        -1.0, 1.0, 0.0, 0.0, 1.0)[2])
+
+
+@njit
+def lattice_box_moment(tab, lo0, lo1, lo2, hi0, hi1, hi2, g0, g1, g2):
+    """:func:`lattice_orthant_moment` over the box [lo, hi] (relative to the particle, units of h) as a
+    signed sum of orthants (:func:`_interval_tails`), the lattice anchored at each face (rows at
+    (i + 1/2) s beyond it) and through the particle along a whole line. Returns the three components."""
+    kappa = tab.kappa
+    c0, e0, f0 = _interval_tails(lo0, hi0, kappa)
+    c1, e1, f1 = _interval_tails(lo1, hi1, kappa)
+    c2, e2, f2 = _interval_tails(lo2, hi2, kappa)
+    r0 = 0.0
+    r1 = 0.0
+    r2 = 0.0
+    for i in range(3):
+        if c0[i] == 0.0:
+            continue
+        for j in range(3):
+            if c1[j] == 0.0:
+                continue
+            for k in range(3):
+                if c2[k] == 0.0:
+                    continue
+                coef = c0[i] * c1[j] * c2[k]
+                if e0[i] < 0.0 and e1[j] < 0.0 and e2[k] < 0.0:   # the whole lattice: M_1^s g
+                    r0 += coef * tab.m1s * g0
+                    r1 += coef * tab.m1s * g1
+                    r2 += coef * tab.m1s * g2
+                    continue
+                t0, t1, t2 = _orthant_moment(tab, e0[i], f0[i], e1[j], f1[j], e2[k], f2[k], g0, g1, g2)
+                r0 += coef * t0
+                r1 += coef * t1
+                r2 += coef * t2
+    return r0, r1, r2
+
+
+@njit
+def lattice_wall_moment(tab, x, inv_h, lo_t, hi_t, boxes, signs, reach, gamma_a, gvec, hydro):
+    r"""The lattice-consistent hydrostatic wall moment into ``hydro`` (3,) [m/s^2] (``solver.wall_moment =
+    "lattice"``): :math:`\mathbf{H}^s_a = \mathbf{T}^s_a\mathbf{g} - \gamma_a M_1^s\mathbf{g}`, with
+    :math:`\mathbf{T}^s_a\mathbf{g} = \sum_{b\in\Omega} V_b\,\mathbf{g}\cdot(\mathbf{x}_b-\mathbf{x}_a)\,
+    
+abla_aW_{ab}` summed over the lattice sites of the fluid region (the tank less the obstacles,
+    :func:`lattice_box_moment`) and :math:`M_1^s` the whole lattice's first moment.
+
+    Why: for a fluid at rest, :math:`P_b = P_a + 
+ho\,\mathbf{g}\cdot(\mathbf{x}_b - \mathbf{x}_a)`, the
+    symmetric pressure sum of an interior particle is :math:`-M_1^s\mathbf{g}` (0.982 g for the cubic kernel at
+    h = 1.2 dx), not -g. The exact moment (:func:`_box_faces`) completes a wall particle's sum to
+    :math:`-\gamma_a\mathbf{g}` instead, so that after the division by gamma the wall layers are balanced
+    and the interior is not: the difference, (1 - M_1^s) g = 0.18 m/s^2 up along the walls, drives a
+    circulation (docs/validation.md, section 22). With :math:`\mathbf{H}^s` every particle of the initial
+    lattice feels the interior's :math:`-M_1^s\mathbf{g}`, and the remaining uniform deficit is taken up by a
+    uniform compression. As :math:`s	o0`, :math:`\mathbf{H}^s` tends to the exact moment."""
+    m0, m1, m2 = lattice_box_moment(tab, (lo_t[0] - x[0]) * inv_h, (lo_t[1] - x[1]) * inv_h,
+                                    (lo_t[2] - x[2]) * inv_h, (hi_t[0] - x[0]) * inv_h,
+                                    (hi_t[1] - x[1]) * inv_h, (hi_t[2] - x[2]) * inv_h,
+                                    gvec[0], gvec[1], gvec[2])
+    for j in range(boxes.shape[0]):
+        if box_distance(x[0], x[1], x[2], boxes, j) >= reach:
+            continue
+        lo = boxes[j, 0:3]
+        hi = boxes[j, 3:6]
+        b0, b1, b2 = lattice_box_moment(tab, (lo[0] - x[0]) * inv_h, (lo[1] - x[1]) * inv_h,
+                                        (lo[2] - x[2]) * inv_h, (hi[0] - x[0]) * inv_h,
+                                        (hi[1] - x[1]) * inv_h, (hi[2] - x[2]) * inv_h,
+                                        gvec[0], gvec[1], gvec[2])
+        m0 -= signs[j] * b0
+        m1 -= signs[j] * b1
+        m2 -= signs[j] * b2
+    hydro[0] = m0 - gamma_a * tab.m1s * gvec[0]
+    hydro[1] = m1 - gamma_a * tab.m1s * gvec[1]
+    hydro[2] = m2 - gamma_a * tab.m1s * gvec[2]
 
 
 # --------------------------------------------------------------------------------------------------
@@ -718,7 +963,47 @@ def wall_fields(pos, h, tank, boxes, signs, tab, gvec, gamma, grad, hydro):
             g -= sj * box_integral(tab, (lo[0] - x[0]) * inv_h, (lo[1] - x[1]) * inv_h, (lo[2] - x[2]) * inv_h,
                                    (hi[0] - x[0]) * inv_h, (hi[1] - x[1]) * inv_h, (hi[2] - x[2]) * inv_h)
             _box_faces(tab, x, h_a, lo, hi, -sj, gvec, ga, hyd)
+            near = True
         gamma[a] = g
+        if tab.moment_s > 0.0 and near:
+            lattice_wall_moment(tab, x, inv_h, lo_t, hi_t, boxes, signs, reach, g, gvec, hyd)
+
+
+@pnjit
+def lattice_moment_correction(pos, h, tank, boxes, signs, tab, gvec, gamma, hydro):
+    r"""Make the hydrostatic moment of walls that move lattice-consistent (``solver.wall_moment =
+    "lattice"`` with :func:`wall_fields_moving`): the moment is linear in each face's effective gravity
+    :math:`\mathbf{g}_w = \mathbf{g} - \mathbf{a}_w`, so :math:`\mathbf{H} = \mathbf{H}(\mathbf{g}_w) +
+    [\mathbf{H}^s(\mathbf{g}) - \mathbf{H}(\mathbf{g})]` takes the lattice sum (:func:`lattice_wall_moment`) for
+    the effective gravity ``gvec`` of the tank, which its walls and the obstacles moving with it share (so a
+    tank moving with its contents gets the moment of its own frame), and the exact integral for each face's
+    acceleration relative to it (a piston, a towed box). Adds the bracket to ``hydro`` (N, 3) [m/s^2];
+    ``gamma`` the particles' fluid fractions (from the same call)."""
+    kappa = tab.kappa
+    lo_t = tank[0:3]
+    hi_t = tank[3:6]
+    for a in prange(pos.shape[0]):
+        x = pos[a]
+        reach = kappa * h[a]
+        near = False
+        for k in range(3):
+            if x[k] - lo_t[k] < reach or hi_t[k] - x[k] < reach:
+                near = True
+        for j in range(boxes.shape[0]):
+            if box_distance(x[0], x[1], x[2], boxes, j) < reach:
+                near = True
+        if not near:
+            continue
+        grad = np.zeros(3)
+        exact = np.zeros(3)
+        _box_faces(tab, x, h[a], lo_t, hi_t, 1.0, gvec, grad, exact)
+        for j in range(boxes.shape[0]):
+            if box_distance(x[0], x[1], x[2], boxes, j) < reach:
+                _box_faces(tab, x, h[a], boxes[j, 0:3], boxes[j, 3:6], -signs[j], gvec, grad, exact)
+        lattice = np.zeros(3)
+        lattice_wall_moment(tab, x, 1.0 / h[a], lo_t, hi_t, boxes, signs, reach, gamma[a], gvec, lattice)
+        for k in range(3):
+            hydro[a, k] += lattice[k] - exact[k]
 
 
 @njit
@@ -855,7 +1140,10 @@ def rigid_body_fields(pos, h, tank, boxes, signs, origin, centre, rot, v0, omega
     by its planes; all :data:`FAR` for none) less the union of ``boxes`` (signed boxes, ``signs``:
     :func:`union_terms`), at rest in the body's frame, the body at the pose x = origin + R (x0 - centre)
     (``rot`` R, :class:`rbcsph.motion.Pose`) with the velocity ``v0`` and acceleration ``a0`` of the point
-    ``origin``, the angular velocity ``omega`` and acceleration ``alpha`` (lab vectors).
+    ``origin``, the angular velocity ``omega`` and acceleration ``alpha`` (lab vectors). With the lattice
+    moment (``tab.moment_s`` > 0) the moment is :func:`lattice_wall_moment` in the body's frame with the
+    particle's effective gravity (linear in the fluid's indicator, so an obstacle's part, ``add`` = 1, is
+    its share of it).
 
     Per particle (``pos`` in the lab): x' = centre + R^T (x - origin); the effective gravity
     g - a_w(x), a_w(x) = a0 + alpha x r + omega x (omega x r), r = x - origin, turned in (R^T); gamma, grad
@@ -937,6 +1225,8 @@ def rigid_body_fields(pos, h, tank, boxes, signs, origin, centre, rot, v0, omega
                                        (lo[2] - xb[2]) * inv_h, (hi[0] - xb[0]) * inv_h, (hi[1] - xb[1]) * inv_h,
                                        (hi[2] - xb[2]) * inv_h)
                 _box_faces_rigid(tab, xb, h_a, lo, hi, -sj, gb, ga, hyd)
+        if tab.moment_s > 0.0 and (near_tank or near_box):  # one effective gravity per particle here
+            lattice_wall_moment(tab, xb, inv_h, lo_t, hi_t, boxes, signs, reach, g, gb, hyd)
         # back to the lab: R grad', R H'; the flux v_w(x) . grad gamma
         d0 = rot[0, 0] * ga[0] + rot[0, 1] * ga[1] + rot[0, 2] * ga[2]
         d1 = rot[1, 0] * ga[0] + rot[1, 1] * ga[1] + rot[1, 2] * ga[2]
