@@ -1,6 +1,7 @@
 """CPU time of a step with the lattice-consistent wall gradient against the exact one, in one process
 (``solver.wall_gradient``, docs/validation.md section 21; any other key of two values with ``--key``,
-``--values``: ``--key solver.wall_moment`` for section 22).
+``--values``, several keys as comma-separated lists: ``--key solver.wall_moment,solver.gradient_normalisation
+--values exact,off lattice,lattice`` for section 22).
 
 The built-in ``dam-break`` at 8,788 particles (spacing a/13) and the paper's still water at 20^3, each
 built twice (``exact``, ``lattice``); after 5 untimed steps each, blocks of 10 steps of each in turn,
@@ -25,7 +26,8 @@ CASES = {"dam-break, 8,788 particles": ("dam-break", 0.114 / 13),
 
 
 def _sim(name: str, spacing: float, key: str, value: str) -> Simulation:
-    overrides = [f"{key}={value}"]
+    """The case with ``key=value``; several keys and their values as comma-separated lists."""
+    overrides = [f"{k}={v}" for k, v in zip(key.split(","), value.split(","), strict=True)]
     if name == "hydrostatic":
         overrides.append("solver.formulation=standard")
     sim = Simulation.from_case(with_spacing(load_case(name, overrides), spacing))

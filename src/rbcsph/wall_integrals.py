@@ -412,34 +412,48 @@ def tail_face(tab, t, count, e1, e2):
 # Intervals as sums of tails; boxes as sums of orthants
 # --------------------------------------------------------------------------------------------------
 @njit(inline="always")
-def _interval_terms(lo, hi, kappa):
-    """1_{lo < u < hi} restricted to |u| < kappa as sum_i coef[i] x (1 if dist[i] < 0 else 1_{u > dist[i]}):
-    the tuples ``(coef, dist)`` of the three terms (from lo, from hi, the whole line; coef 0: no term).
-    Scalars only, so that the per-particle loops allocate nothing."""
+def _interval_tails(lo, hi, kappa):
+    """:func:`_interval_terms` with the side of each tail: 1_{lo < u < hi} within |u| < kappa as
+    sum_i coef[i] x (the whole line if dist[i] < 0, else the tail of the points beyond dist[i] on side
+    side[i] = +1 (u > dist) or -1 (u < -dist)). Scalars only (no allocation in the loops)."""
     whole = 0.0
     c_lo = 0.0
     d_lo = -1.0
-    if lo <= -kappa:        # + 1_{u > lo}
+    s_lo = 1.0
+    if lo <= -kappa:
         whole += 1.0
-    elif lo < 0.0:
+    elif lo < 0.0:          # 1_{u > lo} = 1 - 1_{u < lo}
         whole += 1.0
         c_lo = -1.0
         d_lo = -lo
+        s_lo = -1.0
     elif lo < kappa:
         c_lo = 1.0
         d_lo = lo
     c_hi = 0.0
     d_hi = -1.0
-    if hi <= -kappa:        # - 1_{u > hi}
+    s_hi = 1.0
+    if hi <= -kappa:
         whole -= 1.0
-    elif hi < 0.0:
+    elif hi < 0.0:          # -1_{u > hi} = -1 + 1_{u < hi}
         whole -= 1.0
         c_hi = 1.0
         d_hi = -hi
+        s_hi = -1.0
     elif hi < kappa:
         c_hi = -1.0
         d_hi = hi
-    return (c_lo, c_hi, whole), (d_lo, d_hi, -1.0)
+    return (c_lo, c_hi, whole), (d_lo, d_hi, -1.0), (s_lo, s_hi, 1.0)
+
+
+@njit(inline="always")
+def _interval_terms(lo, hi, kappa):
+    """1_{lo < u < hi} restricted to |u| < kappa as sum_i coef[i] x (1 if dist[i] < 0 else 1_{u > dist[i]}):
+    the tuples ``(coef, dist)`` of the three terms (from lo, from hi, the whole line; coef 0: no term), by
+    the reflection symmetry of W each tail on whichever side (:func:`_interval_tails`, which keeps the side).
+    Scalars only, so that the per-particle loops allocate nothing."""
+    coef, dist, _ = _interval_tails(lo, hi, kappa)
+    return coef, dist
 
 
 @njit
@@ -643,41 +657,6 @@ def lattice_tables(kid: int, support: float, spacing_over_h: float, gradient: bo
 # --------------------------------------------------------------------------------------------------
 # The lattice-consistent hydrostatic wall moment
 # --------------------------------------------------------------------------------------------------
-@njit(inline="always")
-def _interval_tails(lo, hi, kappa):
-    """:func:`_interval_terms` with the side of each tail: 1_{lo < u < hi} within |u| < kappa as
-    sum_i coef[i] x (the whole line if dist[i] < 0, else the tail of the points beyond dist[i] on side
-    side[i] = +1 (u > dist) or -1 (u < -dist)). Scalars only (no allocation in the loops)."""
-    whole = 0.0
-    c_lo = 0.0
-    d_lo = -1.0
-    s_lo = 1.0
-    if lo <= -kappa:
-        whole += 1.0
-    elif lo < 0.0:          # 1_{u > lo} = 1 - 1_{u < lo}
-        whole += 1.0
-        c_lo = -1.0
-        d_lo = -lo
-        s_lo = -1.0
-    elif lo < kappa:
-        c_lo = 1.0
-        d_lo = lo
-    c_hi = 0.0
-    d_hi = -1.0
-    s_hi = 1.0
-    if hi <= -kappa:
-        whole -= 1.0
-    elif hi < 0.0:          # -1_{u > hi} = -1 + 1_{u < hi}
-        whole -= 1.0
-        c_hi = 1.0
-        d_hi = -hi
-        s_hi = -1.0
-    elif hi < kappa:
-        c_hi = -1.0
-        d_hi = hi
-    return (c_lo, c_hi, whole), (d_lo, d_hi, -1.0), (s_lo, s_hi, 1.0)
-
-
 @njit(inline="always")
 def _lattice_range(dist, s, reach):
     """The row indices of one axis of a lattice orthant: beyond ``dist`` >= 0 the rows i >= 0 at
