@@ -141,10 +141,32 @@ def test_moving_walls_that_do_not_accelerate_give_the_moment_of_walls_at_rest():
                                 np.zeros((1, 3)), tuple(GRAVITY))
     gamma, grad, hydro, flux = np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
     wall_fields_moving(pos, np.full(n, h), *arrays, tab, gamma, grad, hydro, flux)
-    lattice_moment_correction(pos, np.full(n, h), arrays[0], arrays[3], arrays[4], tab, GRAVITY, gamma, hydro)
+    lattice_moment_correction(pos, np.full(n, h), arrays[0], arrays[3], arrays[4], tab, GRAVITY, gamma,
+                              np.empty((n, 9)), hydro)
     np.testing.assert_allclose(gamma, rest[0], atol=1e-12)
     np.testing.assert_allclose(hydro, rest[2], atol=1e-9)
 
 
-def test_the_lattice_moment_is_an_option_of_the_wall_integrals():
-    assert load_case("hydrostatic").solver.wall_moment in ("exact", "lattice")
+def test_the_recipes_choose_the_moment_and_the_normalisation():
+    rbcsph, paper = load_case("dam-break").solver, load_case("dam-break-paper").solver
+    assert (rbcsph.wall_moment, rbcsph.gradient_normalisation) == ("lattice", "lattice")
+    assert (paper.wall_moment, paper.gradient_normalisation) == ("exact", "off")
+    with pytest.raises(Exception, match="wall_moment"):  # a term of the wall integrals: not with collisions
+        load_case("hydrostatic", ["solver.recipe=paper", "solver.wall_moment=lattice"])
+
+
+def test_the_normalisation_divides_the_pressure_force_by_the_first_moment():
+    """A particle of 10^3 still water away from the walls: with the normalisation its pressure force is
+    1 / M_1^s times that without (the pair sums' gradient), so that the interior is in balance."""
+    forces = {}
+    for norm in ("off", "lattice"):
+        case = with_spacing(load_case("hydrostatic", ["solver.formulation=standard",
+                                                      f"solver.gradient_normalisation={norm}"]), 0.1)
+        sim = Simulation.from_case(case)
+        rates = sim.rates()
+        centre = np.argmin(np.linalg.norm(rates.position - [0.45, 0.45, 0.45], axis=1))
+        forces[norm] = rates.acceleration[centre, 2] - case.physics.gravity[2]
+        m1 = sim.params.grad_scale
+    assert forces["lattice"] == pytest.approx(m1 * forces["off"], rel=1e-9)
+    assert m1 == pytest.approx(1.0 / 0.98169, rel=1e-4)
+    assert abs(forces["lattice"] + case.physics.gravity[2]) < 0.5 * abs(forces["off"] + case.physics.gravity[2])

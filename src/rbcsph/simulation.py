@@ -478,7 +478,9 @@ class Simulation:
                 wall_fields_moving(st.pos, st.h if h is None else h, *arrays, tab, *fields, flux)
                 if tab.moment_s > 0.0:  # the lattice moment for the gravity all faces share
                     lattice_moment_correction(st.pos, st.h if h is None else h, arrays[0], arrays[3], arrays[4],
-                                              tab, self._per_wall_gravity, fields[0], fields[2])
+                                              tab, self._per_wall_gravity, fields[0],
+                                              np.empty((st.n, 9)) if own else
+                                              st.scratch("wall_moment_work", st.acc, shape=(st.n, 9)), fields[2])
                 self._add_rotating_obstacles(st.h if h is None else h, fields, flux, own)
                 self._wall_flux = flux
             elif self.tank_frame is None:

@@ -914,6 +914,8 @@ def wall_fields(pos, h, tank, boxes, signs, tab, gvec, gamma, grad, hydro):
     kappa = tab.kappa
     lo_t = tank[0:3]
     hi_t = tank[3:6]
+    # with the lattice moment the faces' exact moment is not needed: a zero gravity skips it
+    g_faces = gvec if tab.moment_s == 0.0 else np.zeros(3)
     for a in prange(pos.shape[0]):
         x = pos[a]
         h_a = h[a]
@@ -932,7 +934,7 @@ def wall_fields(pos, h, tank, boxes, signs, tab, gvec, gamma, grad, hydro):
         if near:
             g = box_integral(tab, (lo_t[0] - x[0]) * inv_h, (lo_t[1] - x[1]) * inv_h, (lo_t[2] - x[2]) * inv_h,
                              (hi_t[0] - x[0]) * inv_h, (hi_t[1] - x[1]) * inv_h, (hi_t[2] - x[2]) * inv_h)
-            _box_faces(tab, x, h_a, lo_t, hi_t, 1.0, gvec, ga, hyd)
+            _box_faces(tab, x, h_a, lo_t, hi_t, 1.0, g_faces, ga, hyd)
         for j in range(boxes.shape[0]):
             lo = boxes[j, 0:3]
             hi = boxes[j, 3:6]
@@ -941,7 +943,7 @@ def wall_fields(pos, h, tank, boxes, signs, tab, gvec, gamma, grad, hydro):
             sj = signs[j]
             g -= sj * box_integral(tab, (lo[0] - x[0]) * inv_h, (lo[1] - x[1]) * inv_h, (lo[2] - x[2]) * inv_h,
                                    (hi[0] - x[0]) * inv_h, (hi[1] - x[1]) * inv_h, (hi[2] - x[2]) * inv_h)
-            _box_faces(tab, x, h_a, lo, hi, -sj, gvec, ga, hyd)
+            _box_faces(tab, x, h_a, lo, hi, -sj, g_faces, ga, hyd)
             near = True
         gamma[a] = g
         if tab.moment_s > 0.0 and near:
@@ -949,7 +951,7 @@ def wall_fields(pos, h, tank, boxes, signs, tab, gvec, gamma, grad, hydro):
 
 
 @pnjit
-def lattice_moment_correction(pos, h, tank, boxes, signs, tab, gvec, gamma, hydro):
+def lattice_moment_correction(pos, h, tank, boxes, signs, tab, gvec, gamma, work, hydro):
     r"""Make the hydrostatic moment of walls that move lattice-consistent (``solver.wall_moment =
     "lattice"`` with :func:`wall_fields_moving`): the moment is linear in each face's effective gravity
     :math:`\mathbf{g}_w = \mathbf{g} - \mathbf{a}_w`, so :math:`\mathbf{H} = \mathbf{H}(\mathbf{g}_w) +
@@ -957,7 +959,7 @@ def lattice_moment_correction(pos, h, tank, boxes, signs, tab, gvec, gamma, hydr
     the effective gravity ``gvec`` of the tank, which its walls and the obstacles moving with it share (so a
     tank moving with its contents gets the moment of its own frame), and the exact integral for each face's
     acceleration relative to it (a piston, a towed box). Adds the bracket to ``hydro`` (N, 3) [m/s^2];
-    ``gamma`` the particles' fluid fractions (from the same call)."""
+    ``gamma`` the particles' fluid fractions (from the same call); ``work`` (N, 9) scratch."""
     kappa = tab.kappa
     lo_t = tank[0:3]
     hi_t = tank[3:6]
@@ -973,13 +975,16 @@ def lattice_moment_correction(pos, h, tank, boxes, signs, tab, gvec, gamma, hydr
                 near = True
         if not near:
             continue
-        grad = np.zeros(3)
-        exact = np.zeros(3)
+        row = work[a]
+        grad = row[0:3]
+        exact = row[3:6]
+        lattice = row[6:9]
+        for k in range(6):
+            row[k] = 0.0
         _box_faces(tab, x, h[a], lo_t, hi_t, 1.0, gvec, grad, exact)
         for j in range(boxes.shape[0]):
             if box_distance(x[0], x[1], x[2], boxes, j) < reach:
                 _box_faces(tab, x, h[a], boxes[j, 0:3], boxes[j, 3:6], -signs[j], gvec, grad, exact)
-        lattice = np.zeros(3)
         lattice_wall_moment(tab, x, 1.0 / h[a], lo_t, hi_t, boxes, signs, reach, gamma[a], gvec, lattice)
         for k in range(3):
             hydro[a, k] += lattice[k] - exact[k]
