@@ -562,7 +562,8 @@ class Simulation:
 
     def _wall_tables(self):
         """The kernel's wall tables (:func:`rbcsph.wall_integrals.wall_tables`), with the particle spacing
-        where the wall gradient is the lattice-consistent one (``solver.wall_gradient = "lattice"``)."""
+        and the lattice sums where the wall gradient or the hydrostatic wall moment is the lattice-consistent
+        one (``solver.wall_gradient``, ``solver.wall_moment`` = "lattice")."""
         gradient = self.case.solver.wall_gradient == "lattice"
         moment = self.case.solver.wall_moment == "lattice"
         if gradient or moment:

@@ -766,6 +766,7 @@ def _orthant_moment(tab, e0, f0, e1, f1, e2, f2, g0, g1, g2):
     return lattice_orthant_moment(tab.kid, kappa, tab.moment_s, e0, f0, e1, f1, e2, f2, g0, g1, g2)
 
 
+@lru_cache(maxsize=64)
 def lattice_first_moment(kid: int, support: float, spacing_over_h: float) -> float:
     r""":math:`M_1^s = \sum_b s^3\sigma(-w'(q_b)/q_b)\,z_b^2` over the whole cubic lattice of spacing s
     (units of h) about a site: the SPH gradient of a linear field on that lattice is :math:`M_1^s` times
