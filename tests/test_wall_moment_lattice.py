@@ -170,3 +170,4 @@ def test_the_normalisation_divides_the_pressure_force_by_the_first_moment():
     assert forces["lattice"] == pytest.approx(m1 * forces["off"], rel=1e-9)
     assert m1 == pytest.approx(1.0 / 0.98169, rel=1e-4)
     assert abs(forces["lattice"] + case.physics.gravity[2]) < 0.5 * abs(forces["off"] + case.physics.gravity[2])
+

@@ -2,7 +2,7 @@
 
 - ``rbcsph validate collisions [--out DIR]``: Tables I-IX and Figures 1-9 (section 2), the collision
   engine against the printed results; exit status 0 if every value and collision count matches.
-- ``rbcsph validate galilean [--out DIR]``: moving walls, still water in a tank at constant velocity against
+- ``rbcsph validate galilean [--set KEY=VALUE] [--out DIR]``: moving walls, still water in a tank at constant velocity against
   the tank at rest.
 - ``rbcsph validate uniform-acceleration [--spacing DX] [--set KEY=VALUE] [--out DIR]``: moving walls, a tank accelerated
   horizontally at 0.2 g; the tilt of the free surface against tan(theta) = a/g.
@@ -118,6 +118,8 @@ def galilean(
     t_end: Annotated[float | None, typer.Option("--t-end", help="End time in s (default: the case's, 1 s).")] = None,
     spacing: Annotated[float | None, typer.Option("--spacing", help="Particle spacing in m (default: the case's).")] = None,
     formulation: Annotated[str | None, typer.Option("--formulation", help="'modified' (the case's) or 'standard'.")] = None,
+    set_: Annotated[list[str], typer.Option("--set", help="KEY=VALUE override of the case, repeatable (e.g. --set "
+                                            "solver.wall_moment=exact).")] = [],
 ) -> None:
     """Moving walls, the Galilean check: still water in a tank moving at constant velocity (case galilean-tank)
     against the same tank at rest; exit status 1 if the largest speed relative to the tank reaches 0.01 m/s."""
@@ -125,7 +127,7 @@ def galilean(
     from rbcsph.config import with_spacing
     from rbcsph.validation.galilean import run_check, write_outputs
 
-    case = load_case("galilean-tank", [f"solver.formulation={formulation}"] if formulation else [])
+    case = load_case("galilean-tank", ([f"solver.formulation={formulation}"] if formulation else []) + list(set_))
     if spacing is not None:
         case = with_spacing(case, spacing)
     result = run_check(case, t_end=t_end)

@@ -119,7 +119,9 @@ def run_check(case: Case | None = None, t_end: float | None = None, sample_every
         "series": {r.label: {"t": r.times, "max_relative_speed": r.rel_speed, "pressure_error": r.p_error}
                    for r in runs},
     }
-    result["step_cost_ratio"] = result["step_ms"]["moving"] / result["step_ms"]["at rest"]
+    # a run of one chunk times nothing (its steps compile): no ratio then
+    at_rest = result["step_ms"]["at rest"]
+    result["step_cost_ratio"] = result["step_ms"]["moving"] / at_rest if at_rest > 0 else None
     result["speed_target_met"] = result["max_relative_speed_m_s"]["moving"] < SPEED_TARGET
     return result
 
@@ -162,7 +164,10 @@ def markdown(result: dict) -> str:
                            ("step_ms", "step cost [ms]", ".3f"),
                            ("collisions_ms", "of which the drift with the collisions [ms]", ".3f")):
         rows.append(f"| {what} | {result[key]['at rest']:{fmt}} | {result[key]['moving']:{fmt}} |")
+    ratio = result["step_cost_ratio"]
+    cost = (f"{ratio:.3f} ({result['timed_steps']} steps each, interleaved)" if ratio is not None
+            else "not measured (the run is shorter than the steps that compile)")
     rows.append(f"\nLargest distance between the positions relative to the tank, moving vs at rest, at "
                 f"t = {result['t_end_s']:g} s: {result['max_position_difference_m']:.3g} m. Step cost ratio moving / "
-                f"at rest: {result['step_cost_ratio']:.3f} ({result['timed_steps']} steps each, interleaved).")
+                f"at rest: {cost}.")
     return "\n".join(rows) + "\n"
