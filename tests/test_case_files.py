@@ -86,7 +86,8 @@ BUILTIN_RECIPES = {
     "hydrostatic": ("rbcsph", {}),  # its tension limit is inactive on still water (a run is bit-identical)
     "dam-break-paper": ("paper", {}),
     # the paper's walls with a tension limit, and the Molteni diffusion
-    "dam-break-modern": ("paper", {"tension_limit": 1.0, "delta_sph.delta": 0.1}),
+    "dam-break-modern": ("paper", {"tension_limit": 1.0, "kernel": "wendland-c2", "h_factor": 1.3,
+                                   "delta_sph.delta": 0.1}),
     "galilean-tank": ("rbcsph", {}),  # a translating tank: the wall integrals in the tank's frame
     "uniform-acceleration": ("rbcsph", {}),  # a translating tank: the wall integrals in the tank's frame
     "piston-wavemaker": ("rbcsph", {}),  # measured with both wall models (validation.md, section 14)
@@ -521,6 +522,8 @@ def test_command_line_prints_a_warning_as_one_line(tmp_path):
         "solver.gradient_normalisation": {"value": "lattice", "from": 'recipe "rbcsph"'},
         "solver.kernel_correction": {"value": "off", "from": "case", "recipe_value": "free-surface"},
         "solver.tension_limit": {"value": None, "from": "case", "recipe_value": 1.0},
+        "solver.kernel": {"value": "wendland-c2", "from": 'recipe "rbcsph"'},
+        "solver.h_factor": {"value": 1.4, "from": 'recipe "rbcsph"'},
         "solver.delta_sph.form": {"value": "fourtakas", "from": 'recipe "rbcsph"'},
         "solver.delta_sph.delta": {"value": 0.1, "from": 'recipe "rbcsph"'}}}
 

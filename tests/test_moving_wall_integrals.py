@@ -490,6 +490,8 @@ def _paddle_case(tmp_path, degrees=90.0, box="lo=[0.26, 0.17, 0.13], hi=[0.34, 0
         "tank.size=[0.6, 0.4, 0.4]", "tank.motion={kind='linear'}", "fluid[0].hi=[0.6, 0.4, 0.12]",
         "fluid[0].spacing=0.02", "solver.dt=4e-4", "solver.recipe=rbcsph", "solver.formulation=standard",
         "solver.artificial_pressure.enabled=true", "solver.delta_sph.delta=0",
+        # the boxes and the distances checked (2 kappa h0 + a spacing = 0.116 m) are for the cubic at 1.2 dx
+        "solver.kernel=cubic", "solver.h_factor=1.2",
         f"obstacles=[{{{box}, motion={motion}}}]", *more])
 
 
@@ -541,7 +543,7 @@ def test_a_box_rotating_on_its_own_too_close_to_another_wall_is_refused(tmp_path
         load_case("galilean-tank", [
             "tank.size=[0.6, 0.4, 0.4]", "tank.motion={kind='linear'}", "fluid[0].hi=[0.6, 0.4, 0.12]",
             "fluid[0].spacing=0.02", "solver.dt=4e-4", "solver.formulation=standard",
-            "solver.artificial_pressure.enabled=true",
+            "solver.artificial_pressure.enabled=true", "solver.kernel=cubic", "solver.h_factor=1.2",
             "obstacles=[{lo=[0.2, 0.17, 0.13], hi=[0.4, 0.23, 0.17], motion={kind='linear', angular_velocity=90.0, "
             "centre=[0.3, 0.2, 0.15], axis=[0, 0, 1]}}, " + still + "]"])
 

@@ -72,9 +72,9 @@ def still():
 
 
 def probe(still, point, values=None):
-    _, f, volume, _ = still
+    sim, f, volume, _ = still
     return pressure_at(point, f["position"], f["pressure"] if values is None else values, volume,
-                       f["smoothing_length"], "cubic")
+                       f["smoothing_length"], sim.case.solver.kernel)
 
 
 def test_lattice_is_hydrostatic(still):
@@ -100,8 +100,8 @@ def test_pressure_on_the_floor_is_read_at_the_weighted_mean_height(still):
 
 
 def hydrostatic_probe(still, point, gravity=(0.0, 0.0, -G)):
-    _, f, volume, _ = still
-    return pressure_at(point, f["position"], f["pressure"], volume, f["smoothing_length"], "cubic",
+    sim, f, volume, _ = still
+    return pressure_at(point, f["position"], f["pressure"], volume, f["smoothing_length"], sim.case.solver.kernel,
                        density=f["density"], gravity=np.array(gravity))
 
 
@@ -283,8 +283,9 @@ def _block(lo, hi, dx=DX):
 
 @pytest.mark.parametrize("x, y", [(0.5, 0.5), (0.37, 0.55), (0.62, 0.41)])
 def test_fluid_fraction_gauge_reads_the_depth_of_still_water(still, x, y):
-    _, f, volume, _ = still
-    height = fluid_fraction_height(f["position"], volume, f["smoothing_length"], x, y, DX, 0.0, 1.5)
+    sim, f, volume, _ = still
+    height = fluid_fraction_height(f["position"], volume, f["smoothing_length"], x, y, DX, 0.0, 1.5,
+                                   sim.case.solver.kernel)
     assert height == pytest.approx(1.0, abs=0.05 * DX)
 
 
@@ -356,7 +357,8 @@ def test_sampler_applies_the_gauge_rule(still, rule):
         "gauge_rule": rule, "gauges": (GaugePoint(name="h", x=0.5, y=0.5),)})})
     reading = ProbeSampler(case).sample(sim)["h"]
     expected = (gauge_height(f["position"], 0.5, 0.5, DX) if rule == "column" else
-                fluid_fraction_height(f["position"], volume, f["smoothing_length"], 0.5, 0.5, DX, 0.0, 1.5))
+                fluid_fraction_height(f["position"], volume, f["smoothing_length"], 0.5, 0.5, DX, 0.0, 1.5,
+                                      sim.case.solver.kernel))
     assert reading == pytest.approx(expected, rel=1e-12)
 
 

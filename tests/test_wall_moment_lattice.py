@@ -13,7 +13,7 @@ import pytest
 
 from rbcsph.case_files import load_case
 from rbcsph.config import with_spacing
-from rbcsph.kernels import KERNELS, kernel_f
+from rbcsph.kernels import KERNELS, kernel_f, kernel_info
 from rbcsph.simulation import Simulation
 from rbcsph.wall_integrals import (WallGeometry, _orthant_moment, lattice_moment_correction,
                                    lattice_orthant_moment, lattice_tables, moving_wall_arrays, wall_fields_moving,
@@ -168,6 +168,12 @@ def test_the_normalisation_divides_the_pressure_force_by_the_first_moment():
         forces[norm] = rates.acceleration[centre, 2] - case.physics.gravity[2]
         m1 = sim.params.grad_scale
     assert forces["lattice"] == pytest.approx(m1 * forces["off"], rel=1e-9)
-    assert m1 == pytest.approx(1.0 / 0.98169, rel=1e-4)
+    # M_1^s by brute force over the lattice, for the recipe's kernel and h: -sum_b V z_b^2 F(r_b), dx = 1
+    info = kernel_info(case.solver.kernel)
+    grid = np.arange(-4, 5, dtype=float)
+    sites = np.array(np.meshgrid(grid, grid, grid, indexing="ij")).reshape(3, -1).T
+    brute = -sum(z * z * kernel_f(info.kid, float(np.linalg.norm(x)), case.solver.h_factor)
+                 for x, z in zip(sites, sites[:, 2]) if np.any(x != 0))
+    assert m1 == pytest.approx(1.0 / brute, rel=1e-6)
     assert abs(forces["lattice"] + case.physics.gravity[2]) < 0.5 * abs(forces["off"] + case.physics.gravity[2])
 

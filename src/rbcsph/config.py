@@ -41,14 +41,18 @@ Vec3 = Annotated[tuple[float, float, float], Strict(False)]
 #: :data:`rbcsph.case_files.WALL_RECIPES`, the case-file reference prints it.
 #: The density diffusion is a recipe key too, by its two keys of ``[solver.delta_sph]`` (named with a dot:
 #: each left out of the case's table takes its recipe's value): the Fourtakas form with delta = 0.1 in
-#: "rbcsph" (docs/validation.md, last section), off in "paper".
+#: "rbcsph" (docs/validation.md, last section), off in "paper". So are the kernel and h/dx: the paper's cubic
+#: spline at h = 1.2 dx in "paper"; in "rbcsph" the Wendland C2 at 1.4 dx, on which the initial cubic lattice
+#: under pressure is a stable equilibrium (at 1.2 dx of the cubic spline its shear modes grow: section 23).
 RECIPES: dict[str, dict[str, Any]] = {
     "rbcsph": {"wall_model": "boundary-integral", "wall_gradient": "lattice", "wall_moment": "lattice",
                "gradient_normalisation": "lattice", "kernel_correction": "free-surface",
-               "tension_limit": 1.0, "delta_sph.form": "fourtakas", "delta_sph.delta": 0.1},
+               "tension_limit": 1.0, "kernel": "wendland-c2", "h_factor": 1.4,
+               "delta_sph.form": "fourtakas", "delta_sph.delta": 0.1},
     "paper": {"wall_model": "collisions", "wall_gradient": "exact", "wall_moment": "exact",
               "gradient_normalisation": "off", "kernel_correction": "off",
-              "tension_limit": None, "delta_sph.form": "molteni", "delta_sph.delta": 0.0},
+              "tension_limit": None, "kernel": "cubic", "h_factor": 1.2,
+              "delta_sph.form": "molteni", "delta_sph.delta": 0.0},
 }
 #: The recipe of a case that does not name one: this project's.
 DEFAULT_RECIPE = "rbcsph"
@@ -406,8 +410,8 @@ class Solver(_Frozen):
     the recipe (``solver.recipe``, by default this project's: see :data:`RECIPES`)."""
 
     recipe: Literal[tuple(RECIPES)] = Field(
-        DEFAULT_RECIPE, description="the measured set of the six keys below, which only work together, and of the "
-        f"density diffusion: {_recipes_text()}. Each of these keys not given takes its recipe's value; one given overrides it "
+        DEFAULT_RECIPE, description="the measured set of the keys that only work together (the walls' keys "
+        f"below, the kernel and h/dx, the density diffusion): {_recipes_text()}. Each of these keys not given takes its recipe's value; one given overrides it "
         "(a combination measured to fail is allowed, with a warning)")
     wall_model: Literal["collisions", "boundary-integral"] = Field(
         None, json_schema_extra={"from_recipe": True}, description="what the SPH sums know of the walls: "
@@ -454,8 +458,13 @@ class Solver(_Frozen):
         "also where the recipe has one. Beyond about rho0 U^2 a tension is not made by the flow but by "
         "particles that lost their neighbours, and droplets then collapse and blow up; 1 is argued in "
         "docs/formulation.md")
-    kernel: Literal["cubic", "wendland-c2", "quintic"] = Field("cubic", description="interpolation function")
-    h_factor: float = Field(1.2, gt=0.5, le=3.0, description="initial smoothing length h = h_factor x spacing")
+    kernel: Literal["cubic", "wendland-c2", "quintic"] = Field(
+        None, json_schema_extra={"from_recipe": True}, description="interpolation function (rbcsph.kernels); "
+        "with h_factor a recipe key: the paper's cubic spline at h = 1.2 spacings, or this project's Wendland C2 "
+        "at 1.4, the cheapest support on which the initial cubic lattice under pressure is a stable equilibrium "
+        "(docs/validation.md section 23; `python tools/lattice_stability.py KERNEL H`)")
+    h_factor: float = Field(None, gt=0.5, le=3.0, json_schema_extra={"from_recipe": True},
+                            description="initial smoothing length h = h_factor x spacing")
     formulation: Literal["standard", "modified"] = Field(
         "standard", description="momentum equation: 'standard' eq. (4) or 'modified' pressure eq. (3)")
     pressure_gradient: Literal["symmetric", "difference"] = Field(
