@@ -440,7 +440,7 @@ class Solver(_Frozen):
     gradient_normalisation: Literal["off", "lattice"] = Field(
         None, json_schema_extra={"from_recipe": True}, description="'lattice': the kernel gradient in the pair sums and the wall terms divided by the "
         "initial lattice's first moment M_1 = sum_b V_b (z_b - z_a) dW_ab/dz_a (0.982 for the cubic kernel at "
-        "h = 1.2 dx), so that the SPH gradient of a linear field on that lattice is exact (the constant part of "
+        "h = 1.2 dx, 0.991 for the Wendland C2 at 1.4 dx), so that the SPH gradient of a linear field on that lattice is exact (the constant part of "
         "the kernel-gradient correction, derived from the kernel and the spacing; not where L^-1 corrects "
         "it); 'off': the kernel's gradient (docs/validation.md section 22)")
     kernel_correction: Literal["walls", "all", "free-surface", "off"] = Field(
