@@ -1,25 +1,12 @@
 """Linear stability of the initial cubic lattice under pressure, for a kernel and h/dx (docs/validation.md
-section 23).
+section 23; the analysis and its formulas are rbcsph.lattice_stability).
 
-In the standard (symmetric) momentum equation a particle at uniform pressure P feels
-a_a = -sum_b m (2 P / rho^2) grad_a W_ab: the particles interact by the pair potential
-U = sum_pairs m^2 (2 P / rho^2) W(r_ab), a repulsion. Whether the simple cubic lattice (the initial state of
-every built-in case) is a stable equilibrium of it is a property of the kernel and h/dx alone: a
-displacement u exp(i k.x) obeys  d2u/dt2 = -(2 P / rho) V D(k) u  with the dynamical matrix
-
-    D(k) = sum_b (1 - cos k.x_b) Hess W(x_b)        (the sum over the lattice sites x_b != 0),
-
-so a mode grows at the rate sigma = sqrt(-(2 P / rho) V lambda) where an eigenvalue lambda of D(k) is
-negative. (A change of density adds to the compressive modes only, and only stabilises them; the shear
-modes, in which columns or layers slide past each other, have none.) The script scans k over the Brillouin
-zone and prints, for each h/dx, the most negative lambda (times V h^2: dimensionless), its k
-and polarisation, and the growth rate it gives at the bottom of a 1 m deep still water at 25^3
-(P / rho = g H).
+Scans k over the Brillouin zone and prints, for each h/dx, the most negative eigenvalue lambda of the
+lattice's dynamical matrix (times V h^2: dimensionless), its k and polarisation, and the growth rate it
+gives at the bottom of 1 m of still water (P / rho = g H) at --n particles per metre.
 
     python tools/lattice_stability.py cubic 1.2 1.3
     python tools/lattice_stability.py wendland-c2 1.3 1.4 1.45 1.5 --nk 17
-
-The analysis is rbcsph.lattice_stability.
 """
 
 from __future__ import annotations
