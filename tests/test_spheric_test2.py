@@ -83,6 +83,8 @@ def test_the_experiment_against_itself_has_no_error(tmp_path, experiment):
     assert result["p1_rms_kPa"] < 1e-12
     assert result["p1_first_peak"]["relative_error"] == 0.0 and result["p1_first_peak"]["time_error_s"] == 0.0
     assert result["lowest_raw_kPa"]["P1"] == pytest.approx(np.min(columns["P1"]) / 1e3)
+    big = result["p1_largest_average"]
+    assert big["simulation_kPa"] == big["experiment_kPa"] and big["simulation_time_s"] == big["experiment_time_s"]
     assert all(c["pass"] for c in result["checks"].values())
     for name in ("spheric_test2_heights.png", "spheric_test2_pressures.png", "spheric_test2.json"):
         assert (tmp_path / "out" / name).stat().st_size > 1000
@@ -98,6 +100,9 @@ def test_a_known_shift_and_scale_are_measured(tmp_path, experiment):
     assert all(rms == pytest.approx(0.03, rel=1e-9) for rms in result["gauge_rms_m"].values())
     assert result["p1_first_peak"]["relative_error"] == pytest.approx(0.2, rel=1e-9)
     assert result["p1_first_peak"]["time_error_s"] == 0.0
+    big = result["p1_largest_average"]
+    assert big["simulation_kPa"] == pytest.approx(1.2 * big["experiment_kPa"], rel=1e-9)
+    assert big["simulation_time_s"] == big["experiment_time_s"]
     from rbcsph.analysis.probes import moving_average
     avg = moving_average(t, columns["P1"] / 1.2, 0.005)
     assert result["p1_rms_kPa"] == pytest.approx(0.2 * np.sqrt(np.mean(avg ** 2)) / 1e3, rel=1e-9)
@@ -147,3 +152,17 @@ def test_validate_runs_the_case_at_a_tiny_spacing(tmp_path):
     missing = CliRunner().invoke(app, ["validate", "spheric-test2", "--from-run", str(tmp_path / "none"),
                                        "--out", str(out)])
     assert missing.exit_code == 2 and "no probes.csv" in missing.output
+
+
+def test_a_thin_surge_before_the_bulk_is_the_first_peak_and_the_bulk_the_largest(tmp_path, experiment):
+    """P1 reads a 1 kPa surge from 0.42 s, then the bulk's 8 kPa from 0.60 s: the first peak (the 0.1 s
+    after the arrival) is the surge's, the largest average the bulk's, and the report prints both."""
+    t, columns = _experiment_as_run(experiment)
+    columns["P1"] = np.where(t >= 0.60, 8000.0, np.where(t >= 0.42, 1000.0, 0.0))
+    _write_run(tmp_path, t, columns)
+    result = st2.validate(tmp_path / "out", from_run=tmp_path)
+    peak, big = result["p1_first_peak"], result["p1_largest_average"]
+    assert peak["simulation_kPa"] == pytest.approx(1.0) and peak["simulation_arrival_s"] == pytest.approx(0.42, abs=0.003)
+    assert big["simulation_kPa"] == pytest.approx(8.0) and big["simulation_time_s"] >= 0.60
+    text = "\n".join(st2.report_lines(result))
+    assert "P1 arrival" in text and "P1 largest 5 ms average: 8.00 kPa" in text

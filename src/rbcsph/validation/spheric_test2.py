@@ -19,6 +19,8 @@ The errors, every one over the time both series cover within 0-2 s:
   rho0 g H (540 Pa), and its time; the experiment's own numbers come from its series by the same code (the
   CSV's header: 10.6 kPa at 0.415 s after a 5-ms average); targets: within 15 % of the experiment's value
   and within 10 ms of its time;
+- beside it, reported and not a target: the time of that first arrival, and the largest 5-ms average over
+  the run with its time (where the first water to arrive is a thin surge, the bulk's impact comes later);
 - **P1 RMS** [kPa] of the 5-ms averages: the simulated average interpolated onto the experiment's times,
   RMS of the difference with the experiment's average; target <= 1.0 kPa;
 - **lowest raw reading** of P1-P4 (wet samples): target >= -1 kPa.
@@ -116,6 +118,20 @@ def first_peak(t, p, rho_g_h: float) -> tuple[float, float, float]:
     return float(avg[k]), float(t[k]), float(t0)
 
 
+def largest_average(t_sim, avg_sim, t_exp, avg_exp, t_end: float) -> dict:
+    """The largest 5-ms average of P1 over 0-``t_end`` and its time, simulated and measured [kPa, s]:
+    beside the first peak, it shows where the bulk's impact lies when the first water to arrive is a thin
+    surge (docs/validation.md, section 24)."""
+    def largest(t, avg):
+        inside = np.flatnonzero(np.asarray(t) <= t_end)
+        k = inside[np.argmax(avg[inside])]
+        return float(avg[k]) / 1e3, float(t[k])
+    sim_kpa, sim_t = largest(t_sim, avg_sim)
+    exp_kpa, exp_t = largest(t_exp, avg_exp)
+    return {"simulation_kPa": sim_kpa, "simulation_time_s": sim_t, "experiment_kPa": exp_kpa,
+            "experiment_time_s": exp_t}
+
+
 def _on(t_exp, t_sim, v_sim):
     """The simulated series interpolated onto the experiment's times (NaN: dry, read as 0)."""
     return np.interp(t_exp, t_sim, np.nan_to_num(v_sim, nan=0.0))
@@ -148,6 +164,7 @@ def compare(sim: dict, experiment: dict, rho0: float = 1000.0, g: float = 9.81, 
                             "relative_error": (peak_s - peak_e) / peak_e, "time_error_s": t_peak_s - t_peak_e}
     avg_sim = moving_average(t_sim, np.nan_to_num(sim["P1"], nan=0.0), WINDOW)
     avg_exp = moving_average(te, p1_exp, WINDOW)
+    out["p1_largest_average"] = largest_average(t_sim, avg_sim, te, avg_exp, t_end)
     out["p1_rms_kPa"] = float(np.sqrt(np.mean((np.interp(te, t_sim, avg_sim) - avg_exp) ** 2))) / 1e3
     lowest = {}
     for name in FACE_SENSORS:
@@ -276,6 +293,12 @@ def report_lines(result: dict) -> list[str]:
     lines.append(f"P1 first peak (5 ms avg): {pk['simulation_kPa']:.2f} kPa at {pk['simulation_time_s']:.4f} s; "
                  f"experiment {pk['experiment_kPa']:.2f} kPa at {pk['experiment_time_s']:.4f} s "
                  f"({100 * pk['relative_error']:+.1f} %, {1e3 * pk['time_error_s']:+.1f} ms)")
+    lines.append(f"P1 arrival (5 ms avg above {ARRIVAL:g} rho0 g H): {pk['simulation_arrival_s']:.4f} s; "
+                 f"experiment {pk['experiment_arrival_s']:.4f} s")
+    big = result.get("p1_largest_average")
+    if big is not None:
+        lines.append(f"P1 largest 5 ms average: {big['simulation_kPa']:.2f} kPa at {big['simulation_time_s']:.4f} s; "
+                     f"experiment {big['experiment_kPa']:.2f} kPa at {big['experiment_time_s']:.4f} s")
     lines.append(f"P1 RMS of the 5 ms averages: {result['p1_rms_kPa']:.3f} kPa")
     lines.append("lowest raw reading: " + ", ".join(f"{k} {v:.2f} kPa" for k, v in result["lowest_raw_kPa"].items())
                  + " (experiment: " + ", ".join(f"{v:.2f}" for v in result["experiment_lowest_raw_kPa"].values())
