@@ -295,10 +295,9 @@ def report_lines(result: dict) -> list[str]:
                  f"({100 * pk['relative_error']:+.1f} %, {1e3 * pk['time_error_s']:+.1f} ms)")
     lines.append(f"P1 arrival (5 ms avg above {ARRIVAL:g} rho0 g H): {pk['simulation_arrival_s']:.4f} s; "
                  f"experiment {pk['experiment_arrival_s']:.4f} s")
-    big = result.get("p1_largest_average")
-    if big is not None:
-        lines.append(f"P1 largest 5 ms average: {big['simulation_kPa']:.2f} kPa at {big['simulation_time_s']:.4f} s; "
-                     f"experiment {big['experiment_kPa']:.2f} kPa at {big['experiment_time_s']:.4f} s")
+    big = result["p1_largest_average"]
+    lines.append(f"P1 largest 5 ms average: {big['simulation_kPa']:.2f} kPa at {big['simulation_time_s']:.4f} s; "
+                 f"experiment {big['experiment_kPa']:.2f} kPa at {big['experiment_time_s']:.4f} s")
     lines.append(f"P1 RMS of the 5 ms averages: {result['p1_rms_kPa']:.3f} kPa")
     lines.append("lowest raw reading: " + ", ".join(f"{k} {v:.2f} kPa" for k, v in result["lowest_raw_kPa"].items())
                  + " (experiment: " + ", ".join(f"{v:.2f}" for v in result["experiment_lowest_raw_kPa"].values())
