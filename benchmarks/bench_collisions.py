@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from rbcsph.jit import set_threads
-from rbcsph.walls import MAX_PASSES, collide_particles, tank_planes
+from rbcsph.walls.collisions import MAX_PASSES, collide_particles, tank_planes
 
 
 def setup(n: int, seed: int = 12345, radius: float = 0.005, dt: float = 0.0125):

@@ -1,4 +1,4 @@
-"""Benchmark of the neighbour search (``rbcsph.neighbours``).
+"""Benchmark of the neighbour search (``rbcsph.solver.neighbours``).
 
 Times, on a cubic lattice of spacing 1 with the list radius 2.6 + skin 0.2 = 2.8 (80 neighbours per interior
 particle, as for SPH with h ~ 1.3 spacing and support 2h):
@@ -27,7 +27,7 @@ import time
 import numba
 import numpy as np
 
-from rbcsph.neighbours import NeighbourBuffers, VerletList, build_neighbour_list, cell_order
+from rbcsph.solver.neighbours import NeighbourBuffers, VerletList, build_neighbour_list, cell_order
 
 CUTOFF = 2.6
 SKIN = 0.2

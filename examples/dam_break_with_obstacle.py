@@ -4,7 +4,7 @@ The built-in case ``dam-break-obstacle`` is the 3-D dam break of Fraga Filho et 
 (a 0.114 x 0.228 x 0.228 m water column against the back wall of a 0.420 x 0.228 x 0.440 m tank), with
 a 0.04 x 0.048 x 0.05 m box on the floor whose front face is at x = 0.24 m, a water-height gauge 4 cm in
 front of it (``h_x0.20``) and a pressure probe at the centre of its front face (``p_front``); the probe
-rules are in ``rbcsph.probes``. This script:
+rules are in ``rbcsph.diagnostics.probes``. This script:
 
 1. loads the case and coarsens it (default 19 mm spacing, 864 particles, to t = 0.4 s: under a minute on
    two cores; ``--spacing 0.0114 --t-end 0.6`` is the case as shipped, a few minutes);

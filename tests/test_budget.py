@@ -1,4 +1,4 @@
-"""The force budget (rbcsph.budget) against the rate loop and the collision engine.
+"""The force budget (rbcsph.diagnostics.budget) against the rate loop and the collision engine.
 
 Theory checked:
 
@@ -17,10 +17,10 @@ Theory checked:
 import numpy as np
 import pytest
 
-from rbcsph.budget import (COLLISIONS, N_SPH_TERMS, PRESSURE_OWN, TERMS, back_wall_layer, box_selection,
+from rbcsph.diagnostics.budget import (COLLISIONS, N_SPH_TERMS, PRESSURE_OWN, TERMS, back_wall_layer, box_selection,
                            force_budget)
-from rbcsph.config import Case, FluidBlock, Solver, Tank
-from rbcsph.simulation import Simulation
+from rbcsph.config.models import Case, FluidBlock, Solver, Tank
+from rbcsph.solver.simulation import Simulation
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 
@@ -169,7 +169,7 @@ def test_a_recorded_run_is_the_same_run():
     where the same run without one ends; the recorder's sph_sum equals the solver's acceleration (float32
     pair cache: 1e-5 relative); over a window, the mean of the total (SPH terms + collisions) times the
     window's length is the change of the selection's mean velocity (Euler: v_n+1 = v_n + dt (a + coll))."""
-    from rbcsph.budget_recorder import BudgetRecorder, resolve_selection
+    from rbcsph.diagnostics.budget_recorder import BudgetRecorder, resolve_selection
 
     plain = Simulation.from_case(column())
     plain.run(t_end=120 * plain.dt)
@@ -191,7 +191,7 @@ def test_a_recorded_run_is_the_same_run():
 
 def test_record_reads_back(tmp_path):
     """BudgetRecord.write then .read gives the same arrays (floats written with repr)."""
-    from rbcsph.budget_recorder import BudgetRecord, BudgetRecorder, resolve_selection
+    from rbcsph.diagnostics.budget_recorder import BudgetRecord, BudgetRecorder, resolve_selection
 
     sim = Simulation.from_case(column())
     rec = BudgetRecorder({"wall": resolve_selection(sim, "back-wall-layer")}, every=5).attach(sim)

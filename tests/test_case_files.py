@@ -7,11 +7,11 @@ import tomllib
 
 import pytest
 
-from rbcsph.case_files import builtin_cases, case_from_dict, case_to_toml, load_case, particle_count
+from rbcsph.config.case_files import builtin_cases, case_from_dict, case_to_toml, load_case, particle_count
 from rbcsph.cli.main import app
-from rbcsph.config import DEFAULT_RECIPE, RECIPE_KEYS, RECIPES, Case, DeltaSPH, recipe_value, recipe_values
+from rbcsph.config.models import DEFAULT_RECIPE, RECIPE_KEYS, RECIPES, Case, DeltaSPH, recipe_value, recipe_values
 from rbcsph.errors import InputError
-from rbcsph.setup import lattice
+from rbcsph.solver.setup import lattice
 
 
 def _particles(case: Case) -> int:
@@ -46,8 +46,8 @@ def test_paper_particle_counts():
 def test_paper_case_is_the_dam_break_with_the_papers_recipe():
     """dam-break-paper differs from dam-break only in the recipe key (and its name): the three departures
     from the paper (wall model, free-surface correction, tension limit) are the recipe "rbcsph", the paper's
-    are the recipe "paper", and the wall recipes of rbcsph.bench and the tools turn each case into the other."""
-    from rbcsph.case_files import WALL_RECIPES, wall_recipe
+    are the recipe "paper", and the wall recipes of rbcsph.solver.bench and the tools turn each case into the other."""
+    from rbcsph.config.case_files import WALL_RECIPES, wall_recipe
 
     raw = {name: tomllib.loads(builtin_cases()[name].read_text()) for name in ("dam-break", "dam-break-paper")}
     for data in raw.values():
@@ -133,7 +133,7 @@ def test_builtin_case_resolves_to_its_recipe(name):
 def test_one_recipe_by_default():
     """A case that names no recipe, in a file, with --set or built in Python, runs this project's recipe;
     single keys override it; "off" unsets the recipe's tension limit; dumps, copies and respacing keep it."""
-    from rbcsph.config import FluidBlock, Solver, Tank, with_spacing
+    from rbcsph.config.models import FluidBlock, Solver, Tank, with_spacing
 
     assert recipe_values(Solver()) == RECIPES[DEFAULT_RECIPE] == RECIPES["rbcsph"]
     assert Solver().from_recipe == RECIPE_KEYS and Solver().overridden == ()
@@ -370,7 +370,7 @@ def test_python_api_is_strict(tmp_path):
     import pydantic
 
     import rbcsph
-    from rbcsph.config import ArtificialPressure, FluidBlock, Solver, Tank
+    from rbcsph.config.models import ArtificialPressure, FluidBlock, Solver, Tank
 
     for build in (lambda: Solver(cf=True), lambda: Solver(dt="1e-4"), lambda: Solver(shepard_every=True),
                   lambda: ArtificialPressure(n=True), lambda: Tank(size=(1.0, 1.0, float("nan"))),
@@ -429,7 +429,7 @@ def test_particles_that_cannot_fit_are_refused_at_once():
     is refused before any array is made (so in well under a second, not after filling the memory)."""
     import time
 
-    from rbcsph.case_files import MIN_BYTES_PER_PAIR, MIN_BYTES_PER_PARTICLE, machine_memory
+    from rbcsph.config.case_files import MIN_BYTES_PER_PAIR, MIN_BYTES_PER_PARTICLE, machine_memory
 
     for spacing in (1e-6, 1e-300):
         start = time.perf_counter()
@@ -549,7 +549,7 @@ def test_show_resolved_prints_every_key_and_its_recipe():
 def test_resume_compares_the_resolved_values_not_the_recipe_name(tmp_path):
     """A run stored before solver.recipe existed (the three keys spelt, no recipe) resumes with the case
     that now names the paper's recipe: the values are the same; a changed value is still refused."""
-    from rbcsph.runner import check_resume_case
+    from rbcsph.solver.runner import check_resume_case
 
     paper = load_case("dam-break-paper")
     old = paper.model_dump(mode="json")

@@ -21,7 +21,7 @@ From each built-in case file the test makes, deterministically (a fixed seed):
   nu and c0 too large for any time step), each refused in one line naming the key and the value, and at
   values that run but are far from any fluid (rho0 = 1e-12, 1e30 kg/m^3), accepted with one warning.
 
-Each is decided by :func:`rbcsph.case_files.load_case`, the code ``rbcsph run`` calls before it writes
+Each is decided by :func:`rbcsph.config.case_files.load_case`, the code ``rbcsph run`` calls before it writes
 anything: every one must be refused with a one-line :class:`InputError` naming the key (or the line of the
 TOML error), or, where the mutation is in fact valid (an integer for a float, an optional key deleted, a
 plane clear of the fluid), accepted with the value the mutation implies; any other exception fails the
@@ -46,8 +46,8 @@ import pytest
 import tomli_w
 from typer.testing import CliRunner
 
-from rbcsph import config
-from rbcsph.case_files import builtin_cases, case_from_dict, load_case
+from rbcsph.config import models as config
+from rbcsph.config.case_files import builtin_cases, case_from_dict, load_case
 from rbcsph.cli.main import app
 from rbcsph.errors import CaseWarning, InputError
 

@@ -1,4 +1,4 @@
-"""``docs/case-files.md`` is generated from the models of ``rbcsph.config``: regenerating it in memory must
+"""``docs/case-files.md`` is generated from the models of ``rbcsph.config.models``: regenerating it in memory must
 give the committed file (run ``python tools/gen_case_reference.py`` after changing a model or a case)."""
 
 import importlib.util
@@ -20,7 +20,7 @@ def test_case_reference_is_up_to_date():
 
 
 def test_case_reference_lists_every_key():
-    from rbcsph.config import Case
+    from rbcsph.config.models import Case
 
     text = (ROOT / "docs" / "case-files.md").read_text(encoding="utf-8")
     for name in Case.model_fields:
@@ -32,7 +32,7 @@ def test_case_reference_lists_every_key():
 def test_case_reference_documents_the_recipes():
     """The recipe key, its table and that the three keys default to it (so a minimal case, docs and code
     agree: a case that leaves them out runs this project's recipe)."""
-    from rbcsph.config import DEFAULT_RECIPE, RECIPE_KEYS, RECIPES
+    from rbcsph.config.models import DEFAULT_RECIPE, RECIPE_KEYS, RECIPES
 
     text = (ROOT / "docs" / "case-files.md").read_text(encoding="utf-8")
     assert "`solver.recipe`" in text and "## Recipes" in text and "examples/minimal_case.toml" in text

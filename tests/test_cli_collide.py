@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from rbcsph.cli.main import app
-from rbcsph.walls import step_particle, tank_planes
+from rbcsph.walls.collisions import step_particle, tank_planes
 
 runner = CliRunner()
 

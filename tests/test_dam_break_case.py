@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 from rbcsph.analysis.dam_break import load_reference
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
 from rbcsph.io import SnapshotFile, read_pvd, read_timeseries
-from rbcsph.runner import run_case
+from rbcsph.solver.runner import run_case
 
 COARSE = 0.0114
 

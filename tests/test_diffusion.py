@@ -1,4 +1,4 @@
-"""Density diffusion (rbcsph.terms.fourtakas_diffusion, molteni_diffusion) in the rate loop.
+"""Density diffusion (rbcsph.physics.terms.fourtakas_diffusion, molteni_diffusion) in the rate loop.
 
 Theory checked:
 
@@ -17,9 +17,9 @@ Theory checked:
 import numpy as np
 import pytest
 
-from rbcsph.config import Case, DeltaSPH, FluidBlock, Solver, Tank
-from rbcsph.equations import CONTINUITY, DIFFUSION_BIT, RateArrays, compute_rates
-from rbcsph.simulation import Simulation
+from rbcsph.config.models import Case, DeltaSPH, FluidBlock, Solver, Tank
+from rbcsph.physics.rates import CONTINUITY, DIFFUSION_BIT, RateArrays, compute_rates
+from rbcsph.solver.simulation import Simulation
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 

@@ -1,4 +1,4 @@
-"""The energy budget (rbcsph.energy).
+"""The energy budget (rbcsph.diagnostics.energy).
 
 Theory checked:
 
@@ -15,10 +15,10 @@ Theory checked:
 import numpy as np
 import pytest
 
-from rbcsph.config import Case, FluidBlock, Solver, Tank
-from rbcsph.energy import EnergyBudget, energy_columns, tait_internal_energy
-from rbcsph.simulation import Simulation
-from rbcsph.tension import tension_floor
+from rbcsph.config.models import Case, FluidBlock, Solver, Tank
+from rbcsph.diagnostics.energy import EnergyBudget, energy_columns, tait_internal_energy
+from rbcsph.solver.simulation import Simulation
+from rbcsph.physics.tension import tension_floor
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 

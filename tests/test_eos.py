@@ -1,4 +1,4 @@
-"""Tait equation of state (rbcsph.eos).
+"""Tait equation of state (rbcsph.physics.eos).
 
 Theory checked: P - P0 = B[(rho/rho0)^gamma - 1] with B = rho0 c0^2 / gamma (Monaghan 1994), so
 
@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from rbcsph.eos import (hydrostatic_density, local_sound_speed, max_speed_estimate, sound_speed_for,
+from rbcsph.physics.eos import (hydrostatic_density, local_sound_speed, max_speed_estimate, sound_speed_for,
                         tait_coefficient, tait_density, tait_pressure)
 
 RHO0 = 1000.0

@@ -47,7 +47,7 @@ def test_minimal_case(tmp_path):
     Case built in Python does), and runs (20 steps, through the command line as a user runs it), with no
     warning."""
     import rbcsph
-    from rbcsph.config import RECIPE_KEYS, RECIPES, recipe_values
+    from rbcsph.config.models import RECIPE_KEYS, RECIPES, recipe_values
 
     case = rbcsph.load_case(EXAMPLES / "minimal_case.toml")
     assert case.solver.recipe == "rbcsph" and case.solver.from_recipe == RECIPE_KEYS

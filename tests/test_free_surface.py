@@ -1,4 +1,4 @@
-"""Marking of the free-surface particles at t = 0 (rbcsph.free_surface.mark_free_surface).
+"""Marking of the free-surface particles at t = 0 (rbcsph.physics.free_surface.mark_free_surface).
 
 Theory checked: for fluid on a cubic lattice of spacing dx, a particle is on the free surface when one of
 its 26 lattice neighbour sites is empty *and inside the domain* (at least one radius from every wall,
@@ -10,8 +10,8 @@ the outer layers on the exposed faces are marked, nothing else (no interior part
 import numpy as np
 import pytest
 
-from rbcsph.free_surface import mark_free_surface
-from rbcsph.walls import make_boxes, tank_planes
+from rbcsph.physics.free_surface import mark_free_surface
+from rbcsph.walls.collisions import make_boxes, tank_planes
 
 DX = 0.1
 RADIUS = 0.5 * DX

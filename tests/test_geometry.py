@@ -1,4 +1,4 @@
-"""The wall shapes (rbcsph.geometry) against brute force with NumPy, at random points.
+"""The wall shapes (rbcsph.walls.geometry) against brute force with NumPy, at random points.
 
 Theory checked:
 
@@ -12,14 +12,14 @@ Theory checked:
   closer than r to a plane or inside an expanded box;
 - the fraction of a segment inside a box or behind a plane is the fraction of 4,001 points along it that
   are there; the floor under a vertical line is the highest solid met walking down it;
-- the builders check their input, and rbcsph.walls re-exports them.
+- the builders check their input, and rbcsph.walls.collisions re-exports them.
 """
 
 import numpy as np
 import pytest
 
-from rbcsph import geometry as g
-from rbcsph import walls
+from rbcsph.walls import geometry as g
+from rbcsph.walls import collisions as walls
 from rbcsph.errors import InputError
 
 rng = np.random.default_rng(2026)

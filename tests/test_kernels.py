@@ -1,4 +1,4 @@
-"""SPH kernels W(r, h) in 3-D and their radial derivatives (rbcsph.kernels).
+"""SPH kernels W(r, h) in 3-D and their radial derivatives (rbcsph.physics.kernels).
 
 Theory checked, for every kernel of ``KERNELS`` (cubic B-spline, Wendland C2, quintic spline):
 
@@ -22,7 +22,7 @@ import pytest
 from scipy.integrate import quad
 
 from rbcsph.errors import InputError
-from rbcsph.kernels import KERNELS, kernel_dw, kernel_f, kernel_info, kernel_w
+from rbcsph.physics.kernels import KERNELS, kernel_dw, kernel_f, kernel_info, kernel_w
 
 NAMES = list(KERNELS)
 # int r^2 W dV / h^2, exact (pieces of f(q) times 4 pi sigma q^4 integrated as polynomials)

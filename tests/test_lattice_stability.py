@@ -1,4 +1,4 @@
-"""The stability of the initial cubic lattice under pressure (rbcsph.lattice_stability; docs/formulation.md,
+"""The stability of the initial cubic lattice under pressure (rbcsph.physics.lattice_stability; docs/formulation.md,
 "Which kernel keeps the initial lattice still"; docs/validation.md section 23): the dynamical matrix
 against the kernel's own pair forces, the recipes' kernels, and the solver's response to a shifted column."""
 
@@ -7,11 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rbcsph.case_files import load_case
-from rbcsph.config import RECIPES, with_spacing
-from rbcsph.kernels import kernel_dw, kernel_info
-from rbcsph.lattice_stability import dynamical_matrix, kernel_hessians, lattice_sites, least_stable_mode
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import RECIPES, with_spacing
+from rbcsph.physics.kernels import kernel_dw, kernel_info
+from rbcsph.physics.lattice_stability import dynamical_matrix, kernel_hessians, lattice_sites, least_stable_mode
+from rbcsph.solver.simulation import Simulation
 
 
 def _pair_force_sum(kid, sites, h, u, k):

@@ -1,4 +1,4 @@
-"""Prescribed rigid motion (rbcsph.motion): velocity and acceleration against finite differences of the
+"""Prescribed rigid motion (rbcsph.walls.motion): velocity and acceleration against finite differences of the
 position for every kind of motion, the smooth ramp, the case-file keys and their one-line errors."""
 
 from __future__ import annotations
@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from rbcsph.case_files import load_case
-from rbcsph.config import Motion
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import Motion
 from rbcsph.errors import InputError
-from rbcsph.motion import (AccelerationProfile, LinearProfile, RigidMotion, SineProfile, TableProfile, WallMotion, ZeroProfile,
+from rbcsph.walls.motion import (AccelerationProfile, LinearProfile, RigidMotion, SineProfile, TableProfile, WallMotion, ZeroProfile,
                            motion_from_config, rotation_matrix, smooth_ramp)
 
 AXIS = np.array([1.0, 2.0, 2.0]) / 3.0
@@ -127,7 +127,7 @@ def test_wall_arrays_of_a_case_move_with_their_motion():
     """Tank planes carry the tank's motion (points translated, normals turned), a box its own."""
     case = load_case("dam-break-obstacle", ["solver.recipe=paper",
                                             "obstacles[0].motion={kind='linear', velocity=[0.1, 0, 0]}"])
-    from rbcsph.setup import wall_arrays
+    from rbcsph.solver.setup import wall_arrays
 
     planes0, boxes0 = wall_arrays(case)
     motion = WallMotion.from_case(case, planes0, boxes0)
@@ -140,7 +140,7 @@ def test_wall_arrays_of_a_case_move_with_their_motion():
 def test_rotating_tank_walls_turn_about_the_axis():
     case = load_case("hydrostatic", ["solver.recipe=paper", "tank.motion={kind='linear', angular_velocity=90.0, "
                                      "axis=[0, 1, 0], centre=[0.5, 0.5, 0.5]}"])
-    from rbcsph.setup import wall_arrays
+    from rbcsph.solver.setup import wall_arrays
 
     planes0, boxes0 = wall_arrays(case)
     motion = WallMotion.from_case(case, planes0, boxes0)
@@ -207,7 +207,7 @@ def test_a_turned_box_and_plane_at_any_time():
     """WallMotion of a box turning about z through its centre and a plane turning about a hinge: the plane's
     point and normal turned, the box's corners turned about its centre, its bounding box in walls_at, and a
     point carried into the box's frame is where the reference box has it."""
-    from rbcsph.setup import wall_arrays
+    from rbcsph.solver.setup import wall_arrays
 
     still = load_case("dam-break-obstacle", ["solver.wall_model=collisions"])
     box0 = np.array(still.obstacles[0].lo + still.obstacles[0].hi, dtype=float)

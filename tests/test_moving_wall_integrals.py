@@ -1,4 +1,4 @@
-"""The wall integrals with a moving tank (solver.wall_model = "boundary-integral"; rbcsph.simulation takes
+"""The wall integrals with a moving tank (solver.wall_model = "boundary-integral"; rbcsph.solver.simulation takes
 the rates in the tank's frame): a tank at constant velocity gives the fields of the tank at rest, relative to
 the tank, to round-off; a uniformly accelerated tank gives the rates of the tank at rest under the effective
 gravity g - a (the equivalence principle) to round-off, and its steps follow that tank's to the step's
@@ -9,10 +9,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rbcsph.case_files import load_case
-from rbcsph.config import Case
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import Case
 from rbcsph.errors import InputError
-from rbcsph.simulation import Simulation, rate_params
+from rbcsph.solver.simulation import Simulation, rate_params
 
 ACC = (1.962, 0.4, 0.0)  # 0.2 g along x, a little along y [m/s^2]
 SMALL = ["tank.size=[0.4, 0.2, 0.3]", "fluid[0].hi=[0.4, 0.2, 0.15]", "fluid[0].spacing=0.05", "solver.dt=5e-4",
@@ -97,7 +97,7 @@ def test_an_accelerated_tank_steps_as_the_tank_at_rest_under_g_minus_a():
 
 
 def test_a_rotating_tank_is_taken_alone_and_in_the_standard_form():
-    from rbcsph.motion import wall_integral_mode
+    from rbcsph.walls.motion import wall_integral_mode
 
     turn = "tank.motion={kind='sine', angle_amplitude=5.0, period=1.0}"
     assert wall_integral_mode(load_case("dam-break-obstacle", [turn, "obstacles=[]"])) == "per-wall"
@@ -116,7 +116,7 @@ def test_a_rotating_tank_is_taken_alone_and_in_the_standard_form():
      "tank-frame"),
 ])
 def test_how_the_wall_integrals_take_the_moving_walls(settings, mode):
-    from rbcsph.motion import wall_integral_mode
+    from rbcsph.walls.motion import wall_integral_mode
 
     case = load_case("dam-break-obstacle", settings)
     assert case.solver.wall_model == "boundary-integral" and wall_integral_mode(case) == mode
@@ -146,7 +146,7 @@ def test_the_surface_fit_of_the_uniform_acceleration_check_finds_a_tilted_plane(
 
 
 # ------------------------------------------------------------------------------------------------------
-# Walls that move relative to each other (rbcsph.motion.PER_WALL): each face with its own wall's motion
+# Walls that move relative to each other (rbcsph.walls.motion.PER_WALL): each face with its own wall's motion
 # ------------------------------------------------------------------------------------------------------
 def test_the_per_wall_fields_of_a_tank_moving_with_its_box_are_those_of_its_frame():
     """A tank and its obstacle accelerating together: the per-wall path (the lab frame, each face with the
@@ -171,8 +171,8 @@ def test_the_per_wall_fields_of_a_tank_moving_with_its_box_are_those_of_its_fram
 
 
 def _fields(pos, h, arrays):
-    from rbcsph.kernels import kernel_info
-    from rbcsph.wall_integrals import wall_fields_moving, wall_tables
+    from rbcsph.physics.kernels import kernel_info
+    from rbcsph.walls.integrals import wall_fields_moving, wall_tables
 
     info = kernel_info("cubic")
     n = len(pos)
@@ -186,8 +186,8 @@ def test_the_wall_flux_is_minus_the_rate_of_gamma_as_the_walls_move():
     region loses W (v_w . n) dS at each wall): checked by central differences for a piston plane, a box
     towed through a tank at rest, and a second box overlapping it at rest (the inclusion-exclusion terms:
     each face takes the motion of the box it lies on), at points near all of them."""
-    from rbcsph.geometry import make_planes
-    from rbcsph.wall_integrals import moving_wall_arrays
+    from rbcsph.walls.geometry import make_planes
+    from rbcsph.walls.integrals import moving_wall_arrays
 
     lo, hi = np.zeros(3), np.array([0.6, 0.3, 0.4])
     v_piston, v_box = np.array([0.3, 0.0, 0.0]), np.array([-0.2, 0.1, 0.05])
@@ -231,7 +231,7 @@ def test_a_piston_and_a_towed_box_with_the_wall_integrals():
     box, and the piston sends a compression wave into the water in front of it, its mean pressure rising to
     more than half the water hammer rho0 c0 U (about 0.7 of it, measured; without the wall flux of the moving
     piston in the continuity wall term, 0.11: the particles' rates then see a wall at rest)."""
-    from rbcsph.walls import clearance_violations
+    from rbcsph.walls.collisions import clearance_violations
 
     sim = Simulation.from_case(_piston_and_box())
     assert sim.per_wall and sim.wall_motion.tank is None
@@ -282,7 +282,7 @@ def test_a_rocking_tank_with_the_wall_integrals_keeps_its_water_inside_and_with_
     steps: every centre inside the tank where it then is, and the speed relative to the tank's rigid motion
     bounded: below half the largest wall speed (measured 0.071 against 0.255 m/s; water without viscosity
     does not turn rigidly with its tank, so it is not 0; the paper's recipe, collisions only, gives 0.57)."""
-    from rbcsph.walls import clearance_violations
+    from rbcsph.walls.collisions import clearance_violations
 
     motion = "{kind='sine', angle_amplitude=5.0, period=0.5, centre=[0.2, 0.1, 0.15], axis=[0, 1, 0]}"
     sim = Simulation.from_case(load_case("galilean-tank", SMALL + ["fluid[0].spacing=0.025", f"tank.motion={motion}"]))
@@ -299,7 +299,7 @@ def test_a_rocking_tank_with_the_wall_integrals_keeps_its_water_inside_and_with_
 
 # ------------------------------------------------------------------------------------------------------
 # Rotating walls with obstacles (issue 17, item 3): a rotating tank with its box and plane, and a box that
-# rotates on its own (rbcsph.wall_integrals.rigid_body_fields)
+# rotates on its own (rbcsph.walls.integrals.rigid_body_fields)
 # ------------------------------------------------------------------------------------------------------
 def _turn_table(tmp_path, degrees, name="turn.csv"):
     """A table turning by ``degrees`` over 0.5 s (smoothly, from rest), then held."""
@@ -403,7 +403,7 @@ def _brute_force_box(x, h, box0, pose, g_eff, cells=16, order=3):
 
 
 def _turning_box(omega_deg=40.0, velocity=(0.3, -0.1, 0.05), axis=(1.0, 2.0, 0.5)):
-    from rbcsph.motion import LinearProfile, RigidMotion
+    from rbcsph.walls.motion import LinearProfile, RigidMotion
 
     axis = np.asarray(axis) / np.linalg.norm(axis)
     return RigidMotion(translation=LinearProfile(np.asarray(velocity, dtype=float)),
@@ -413,8 +413,8 @@ def _turning_box(omega_deg=40.0, velocity=(0.3, -0.1, 0.05), axis=(1.0, 2.0, 0.5
 
 def _box_part(pos, h, box0, pose, gravity=(0.0, 0.0, -9.81)):
     """The rotating box's fields alone (no other wall): gamma, grad, hydro, flux."""
-    from rbcsph.kernels import kernel_info
-    from rbcsph.wall_integrals import FAR, rigid_body_fields, wall_tables
+    from rbcsph.physics.kernels import kernel_info
+    from rbcsph.walls.integrals import FAR, rigid_body_fields, wall_tables
 
     info = kernel_info("cubic")
     n = len(pos)
@@ -525,7 +525,7 @@ def test_a_box_rotating_on_its_own_too_close_to_another_wall_is_refused(tmp_path
     """The superposition of a rotating box's fields on the other walls' is exact only where no particle's
     support meets both: refused at load, one line naming the obstacle, the wall and the distance, when the
     box comes closer than 2 kappa h0 + a spacing (0.116 m here) over its motion; a box far enough is taken."""
-    from rbcsph.motion import PER_WALL, wall_integral_mode
+    from rbcsph.walls.motion import PER_WALL, wall_integral_mode
 
     assert wall_integral_mode(_paddle_case(tmp_path)) == PER_WALL
     with pytest.raises(InputError) as error:   # 0.1 m from the lid
@@ -576,7 +576,7 @@ def test_a_rocking_tank_with_its_box_keeps_its_water_inside_and_out_of_the_box()
     wall speed (measured: 1.081 against 1.079 m/s, the wall speed 0.255 m/s). (The collisions take the step
     in the tank's frame, where the box is at rest; the wall fields are the tank's and the box's in that
     frame.)"""
-    from rbcsph.walls import clearance_violations
+    from rbcsph.walls.collisions import clearance_violations
 
     motion = "{kind='sine', angle_amplitude=5.0, period=0.5, centre=[0.2, 0.1, 0.15], axis=[0, 1, 0]}"
     case = load_case("galilean-tank", SMALL + [
@@ -601,12 +601,12 @@ def test_a_rocking_tank_with_its_box_keeps_its_water_inside_and_out_of_the_box()
 
 
 def test_the_distance_between_two_turned_boxes_is_that_of_their_closest_points():
-    """rbcsph.wall_integrals.oriented_box_distance (corners to boxes and the 144 edge pairs, the clearance of
+    """rbcsph.walls.integrals.oriented_box_distance (corners to boxes and the 144 edge pairs, the clearance of
     a rotating obstacle) against the least distance between dense samples of the two boxes' surfaces, for
     random pairs of turned boxes: never above it, and within the samples' spacing of it; 0 for boxes that
     overlap."""
-    from rbcsph.motion import rotation_matrix
-    from rbcsph.wall_integrals import box_corners, oriented_box_distance
+    from rbcsph.walls.motion import rotation_matrix
+    from rbcsph.walls.integrals import box_corners, oriented_box_distance
 
     rng = np.random.default_rng(7)
 
@@ -655,7 +655,7 @@ def test_a_box_turning_in_the_water_with_the_wall_integrals_runs():
     the vertical (90 deg/s, ramped in over 0.05 s): its wall fields in its own frame (rigid_body_fields) and
     its collisions in its own frame (walls.collide_rotating) together keep every centre out of the turned box
     and in front of every wall at every step, the box stirs the water, and the density stays near rho0."""
-    from rbcsph.simulation import Simulation
+    from rbcsph.solver.simulation import Simulation
 
     block = "{{lo = {}, hi = {}, spacing = 0.05}}".format
     fluid = "fluid=[" + ", ".join([

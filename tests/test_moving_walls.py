@@ -1,4 +1,4 @@
-"""The collision engine with moving walls (rbcsph.walls.collide_moving_walls): contact and response in the
+"""The collision engine with moving walls (rbcsph.walls.collisions.collide_moving_walls): contact and response in the
 wall's frame. Laws for all inputs (hypothesis): no centre behind a wall or inside a box at the end of any
 step, for translating planes and boxes and a rotating tank; the speed relative to the walls does not grow
 (CR = 1, CF = 0 keeps it); with walls at rest the moving engine is the engine at rest, bit for bit.
@@ -13,9 +13,9 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from rbcsph.geometry import make_boxes, tank_planes
-from rbcsph.motion import LinearProfile, RigidMotion, SineProfile, ZeroProfile
-from rbcsph.walls import clearance_violations, collide_moving_walls, collide_particles
+from rbcsph.walls.geometry import make_boxes, tank_planes
+from rbcsph.walls.motion import LinearProfile, RigidMotion, SineProfile, ZeroProfile
+from rbcsph.walls.collisions import clearance_violations, collide_moving_walls, collide_particles
 
 R = 0.01
 DT = 0.05
@@ -226,9 +226,9 @@ def test_a_run_with_a_moving_tank_writes_its_walls_at_every_snapshot(tmp_path):
     read back with meshio, the tank's corners displaced by 0.5 t; the water moves with the tank."""
     import meshio
 
-    from rbcsph.case_files import load_case
+    from rbcsph.config.case_files import load_case
     from rbcsph.io import read_pvd
-    from rbcsph.runner import run_case
+    from rbcsph.solver.runner import run_case
 
     case = load_case("hydrostatic", ["solver.recipe=paper", "fluid[0].spacing=0.2", "solver.dt=1e-3",
                                      "solver.t_end=0.01", "output.snapshot_every=0.005", "output.hdf5=false",
@@ -245,7 +245,7 @@ def test_a_run_with_a_moving_tank_writes_its_walls_at_every_snapshot(tmp_path):
 
 
 def _tiny(motion: str, *more):
-    from rbcsph.case_files import load_case
+    from rbcsph.config.case_files import load_case
 
     return load_case("hydrostatic", ["solver.recipe=paper", "fluid[0].spacing=0.2", "solver.dt=1e-3",
                                      "solver.formulation=standard", "output.hdf5=true", "output.vtk=false",
@@ -256,7 +256,7 @@ def test_a_resumed_run_with_moving_walls_ends_where_the_whole_run_ends(tmp_path)
     """The walls are put back where they are at the snapshot's time (Simulation.from_snapshot): a run
     stopped at 0.01 s and resumed to 0.02 s ends bit for bit as the run to 0.02 s, in a sloshing tank."""
     from rbcsph.io import SnapshotFile
-    from rbcsph.runner import run_case
+    from rbcsph.solver.runner import run_case
 
     motion = "{kind='sine', amplitude=[0.05, 0.02, 0], period=0.05}"
     whole, part = tmp_path / "whole", tmp_path / "part"
@@ -275,7 +275,7 @@ def test_a_resumed_run_with_moving_walls_ends_where_the_whole_run_ends(tmp_path)
 def test_a_rotating_tank_keeps_its_water_inside():
     """A closed tank rocking about y through its centre (+-20 deg, period 0.1 s): the water starts with the
     tank's velocity omega x r, and after 60 steps every centre is inside the tank where it then is."""
-    from rbcsph.simulation import Simulation
+    from rbcsph.solver.simulation import Simulation
 
     case = _tiny("{kind='sine', angle_amplitude=20.0, period=0.1, centre=[0.5, 0.5, 0.5], "
                  "axis=[0, 1, 0]}", "solver.t_end=0.06", "tank.open_top=false")
@@ -294,8 +294,8 @@ def test_a_piston_and_a_towed_box_never_have_a_centre_behind_or_inside():
     """A run with a piston plane pushed into the water (ramped in to 1 m/s) and a box driven into it from the
     dry end of the tank at 2 m/s the other way: at every step, every centre is in front of the piston and outside the box (with
     the clearance r), where they then are."""
-    from rbcsph.case_files import load_case
-    from rbcsph.simulation import Simulation
+    from rbcsph.config.case_files import load_case
+    from rbcsph.solver.simulation import Simulation
 
     case = load_case("hydrostatic", [
         "solver.recipe=paper", "fluid[0].spacing=0.1", "fluid[0].lo=[0.2, 0, 0]", "fluid[0].hi=[0.7, 1, 0.5]",

@@ -1,4 +1,4 @@
-"""Tests of the neighbour search (``rbcsph.neighbours``).
+"""Tests of the neighbour search (``rbcsph.solver.neighbours``).
 
 The reference is an independent search: ``scipy.spatial.cKDTree`` (pairs with ``d <= r``, so the inputs
 avoid distances exactly equal to the cutoff) or a brute-force numpy evaluation of the same float64 test
@@ -14,9 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
-from rbcsph import neighbours
+from rbcsph.solver import neighbours
 from rbcsph.errors import InputError
-from rbcsph.neighbours import (
+from rbcsph.solver.neighbours import (
     NeighbourBuffers,
     VerletList,
     build_neighbour_list,
@@ -130,7 +130,7 @@ def test_all_particles_in_one_cell():
 @pytest.mark.parametrize("m, shuffle", [(0, 0), (1, 0), (90, 0), (90, 3), (90, 90), (2000, 2000)])
 def test_row_sort_paths(m, shuffle):
     """The in-place row sort: sorted (a check), nearly sorted (insertion), shuffled (quicksort fallback)."""
-    from rbcsph.neighbours import _sort_row
+    from rbcsph.solver.neighbours import _sort_row
 
     rng = np.random.default_rng(m + shuffle)
     row = np.sort(rng.choice(10**6, m, replace=False)).astype(np.int32)

@@ -1,14 +1,14 @@
-"""The force on a moving box obstacle and the particles inside it (rbcsph.obstacle_force), and the towed-box
+"""The force on a moving box obstacle and the particles inside it (rbcsph.diagnostics.obstacle_force), and the towed-box
 case's time series: momentum balance of one collision, the wall a collision is counted for, the counter."""
 
 import numpy as np
 import pytest
 
-from rbcsph import walls
-from rbcsph.case_files import load_case
+from rbcsph.walls import collisions as walls
+from rbcsph.config.case_files import load_case
 from rbcsph.cases.analysis import GenericAnalysis
-from rbcsph.config import with_spacing
-from rbcsph.obstacle_force import ObstacleForce, collision_impulse, inside_counts
+from rbcsph.config.models import with_spacing
+from rbcsph.diagnostics.obstacle_force import ObstacleForce, collision_impulse, inside_counts
 from rbcsph.validation.towed_box import drag_from_series, tow_parameters
 
 BOX0 = np.array([[0.4, 0.4, 0.4, 0.6, 0.6, 0.6]])
@@ -75,7 +75,7 @@ def test_inside_counter():
 def test_towed_box_run_counts_every_step_and_writes_the_force():
     """A short run of the built-in towed-box at 30 mm: the time series has the force columns, no centre is
     ever inside the box; a centre planted inside it is counted."""
-    from rbcsph.simulation import Simulation
+    from rbcsph.solver.simulation import Simulation
 
     case = with_spacing(load_case("towed-box"), 0.03)
     case = case.model_copy(update={"solver": case.solver.model_copy(update={"dt": 6e-4})})

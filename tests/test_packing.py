@@ -1,15 +1,15 @@
 """Still water in the standard form: the packing of the initial lattice against the wall integrals
-(rbcsph.packing) and the Shepard filter of the dynamic density (corrections.shepard_filter_dynamic)."""
+(rbcsph.solver.packing) and the Shepard filter of the dynamic density (corrections.shepard_filter_dynamic)."""
 
 import numpy as np
 import pytest
 
-from rbcsph import walls
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.corrections import shepard_density, shepard_filter_dynamic
-from rbcsph.packing import own_pressure_residual
-from rbcsph.simulation import Simulation
+from rbcsph.walls import collisions as walls
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.physics.corrections import shepard_density, shepard_filter_dynamic
+from rbcsph.solver.packing import own_pressure_residual
+from rbcsph.solver.simulation import Simulation
 
 
 def still_water(n, *overrides):

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from rbcsph.validation.collisions import MATCH_TOL, load_paper_tables, run_all
-from rbcsph.walls import MAX_PASSES, collide_particles, tank_planes
+from rbcsph.walls.collisions import MAX_PASSES, collide_particles, tank_planes
 
 TABLES = load_paper_tables()
 

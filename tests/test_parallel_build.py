@@ -3,7 +3,7 @@
 Every parallel loop is gather-style, so compiling it without threads must give the same numbers. Numba's
 parfor lowering has miscompiled loops of this project that were right in serial (writes through a named
 tuple's field inside a prange body were lost; a prange over the particle index of the rate loop gave wrong
-rates: rbcsph.equations.rate_sums), so this guards against that class of error directly: the coarse dam
+rates: rbcsph.physics.rates.rate_sums), so this guards against that class of error directly: the coarse dam
 break, 25 steps, with this project's recipe and with the paper's, run once in this process (parallel
 build, cached) and once in a subprocess with RBCSPH_SERIAL=1 (serial build, no cache), compared exactly.
 """
@@ -20,9 +20,9 @@ STEPS = 25
 SCRIPT = """
 import json, sys
 import numpy as np
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.solver.simulation import Simulation
 out = {}
 for name in json.loads(sys.argv[1]):
     sim = Simulation.from_case(with_spacing(load_case(name), 0.0228))

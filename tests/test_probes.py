@@ -1,4 +1,4 @@
-"""Probes (rbcsph.probes): gauges and pressure probes against still water, and probes.csv of a run.
+"""Probes (rbcsph.diagnostics.probes): gauges and pressure probes against still water, and probes.csv of a run.
 
 Theory checked:
 
@@ -40,18 +40,18 @@ import math
 import numpy as np
 import pytest
 
-from rbcsph.case_files import load_case
-from rbcsph.config import Case, FluidBlock, Solver, Tank, with_spacing
-from rbcsph.config import GaugeProbe as GaugePoint
-from rbcsph.config import PressureProbe as PressurePoint
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import Case, FluidBlock, Solver, Tank, with_spacing
+from rbcsph.config.models import GaugeProbe as GaugePoint
+from rbcsph.config.models import PressureProbe as PressurePoint
 from rbcsph.errors import InputError
 from rbcsph.io import read_timeseries
-from rbcsph.probes import (ProbeSampler, floor_under, fluid_fraction_height, fluid_fraction_profile,
+from rbcsph.diagnostics.probes import (ProbeSampler, floor_under, fluid_fraction_height, fluid_fraction_profile,
                            gauge_height, pressure_at)
-from rbcsph.runner import run_case
-from rbcsph.setup import free_surface_height
-from rbcsph.simulation import Simulation
-from rbcsph.walls import make_planes
+from rbcsph.solver.runner import run_case
+from rbcsph.solver.setup import free_surface_height
+from rbcsph.solver.simulation import Simulation
+from rbcsph.walls.collisions import make_planes
 
 RHO0, G, DX = 1000.0, 9.81, 0.1
 
@@ -219,7 +219,7 @@ def test_probe_behind_a_plane_does_not_read_through_it():
 
 def test_sampler_gives_the_pressure_probes_the_planes(monkeypatch):
     """ProbeSampler passes the run's planes (tank walls and extra planes) to the pressure probes."""
-    import rbcsph.probes as probes
+    import rbcsph.diagnostics.probes as probes
 
     seen = {}
 

@@ -5,10 +5,10 @@ from every wall and outside every obstacle expanded by r; the SPH loop must keep
 integrator, formulation, correction and wall model. Each case here is drawn at random (tank size,
 origin and open top; one or two fluid blocks; an obstacle; sometimes a tilted plane; gravity with a
 random tilt; the solver's options, CR, CF and a time step below the stability limit; often the fluid
-thrown at the walls as a whole), built as a :class:`rbcsph.config.Case`, checked with
+thrown at the walls as a whole), built as a :class:`rbcsph.config.models.Case`, checked with
 :func:`rbcsph.validate_case`, and run for STEPS steps with :class:`rbcsph.Simulation` (no output
 files; tens to a few hundred particles). After every step the particle count and the set of ids are
-unchanged and :func:`rbcsph.walls.clearance_violations` finds no centre outside, within the round-off
+unchanged and :func:`rbcsph.walls.collisions.clearance_violations` finds no centre outside, within the round-off
 tolerance stated below; or the run stops with a clean :class:`rbcsph.RbcsphError` (a one-line
 message), never with an exception of another type.
 
@@ -24,11 +24,11 @@ import numpy as np
 import pytest
 
 import rbcsph
-from rbcsph.config import (ArtificialPressure, BoxObstacle, Case, DeltaSPH, FluidBlock, Physics, Plane, Solver,
+from rbcsph.config.models import (ArtificialPressure, BoxObstacle, Case, DeltaSPH, FluidBlock, Physics, Plane, Solver,
                            Tank)
 from rbcsph.errors import CollisionError, RbcsphError
-from rbcsph.setup import derived_constants, lattice
-from rbcsph.walls import DIST_RTOL, clearance_violations
+from rbcsph.solver.setup import derived_constants, lattice
+from rbcsph.walls.collisions import DIST_RTOL, clearance_violations
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 

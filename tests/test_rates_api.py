@@ -13,8 +13,8 @@ Theory checked:
 import numpy as np
 import pytest
 
-from rbcsph.config import Case, FluidBlock, Solver, Tank
-from rbcsph.simulation import Simulation
+from rbcsph.config.models import Case, FluidBlock, Solver, Tank
+from rbcsph.solver.simulation import Simulation
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 

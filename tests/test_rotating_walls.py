@@ -1,4 +1,4 @@
-"""The collision engine with rotating walls (rbcsph.walls.collide_rotating: every plane, box and the tank's
+"""The collision engine with rotating walls (rbcsph.walls.collisions.collide_rotating: every plane, box and the tank's
 planes with its own translation and rotation over the step, contact and response in each wall's frame).
 
 Laws for all inputs (hypothesis): no centre behind a plane or inside a box at the end of any step, where the
@@ -17,9 +17,9 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from rbcsph.geometry import make_boxes, tank_planes
-from rbcsph.motion import LinearProfile, RigidMotion, SineProfile, ZeroProfile, rotation_matrix
-from rbcsph.walls import (clearance_violations, collide_moving_walls, collide_rotating_walls, still_frames,
+from rbcsph.walls.geometry import make_boxes, tank_planes
+from rbcsph.walls.motion import LinearProfile, RigidMotion, SineProfile, ZeroProfile, rotation_matrix
+from rbcsph.walls.collisions import (clearance_violations, collide_moving_walls, collide_rotating_walls, still_frames,
                           trace_rotating_step)
 
 R = 0.01
@@ -341,7 +341,7 @@ def _paddle_case(*more):
     """A closed 1 m tank with a 0.3 m column of water 0.5 m deep (spacing 0.1), beside it a box paddle 0.3 x 0.3 x 0.1 m turning at 10 rad/s
     about the vertical axis through its centre (its corners sweep into the water), and a flap plane hinged at the floor of the
     dry end rocking by 20 deg (the paper's walls)."""
-    from rbcsph.case_files import load_case
+    from rbcsph.config.case_files import load_case
 
     return load_case("hydrostatic", [
         "solver.recipe=paper", "fluid[0].spacing=0.1", "fluid[0].hi=[0.3, 1, 0.5]", "solver.dt=1e-3",
@@ -353,11 +353,11 @@ def _paddle_case(*more):
 
 
 def test_a_turning_paddle_and_a_flap_in_a_run():
-    """A run with a turning box and a rocking flap (rbcsph.simulation through walls.collide_rotating_walls):
+    """A run with a turning box and a rocking flap (rbcsph.solver.simulation through walls.collide_rotating_walls):
     at every step no centre within the radius of a wall where the walls then are (the box in its own frame),
     the obstacle's inside counts 0, and the water is stirred."""
-    from rbcsph.obstacle_force import ObstacleForce
-    from rbcsph.simulation import Simulation
+    from rbcsph.diagnostics.obstacle_force import ObstacleForce
+    from rbcsph.solver.simulation import Simulation
 
     sim = Simulation.from_case(_paddle_case("solver.t_end=0.06"))
     force = ObstacleForce(1).attach(sim)
@@ -377,7 +377,7 @@ def test_a_turned_box_is_drawn_turned(tmp_path):
     import meshio
 
     from rbcsph.io import read_pvd
-    from rbcsph.runner import run_case
+    from rbcsph.solver.runner import run_case
 
     run_case(_paddle_case("solver.t_end=0.01", "output.snapshot_every=0.01"), tmp_path, progress=False,
              figures=False)
@@ -396,7 +396,7 @@ import sys
 import numpy as np
 sys.path.insert(0, sys.argv[2])
 from test_rotating_walls import _spin_inputs
-from rbcsph.walls import collide_rotating_walls
+from rbcsph.walls.collisions import collide_rotating_walls
 args = _spin_inputs()
 collide_rotating_walls(*args)
 np.savez(sys.argv[1], pos=args[0], vel=args[1], ncoll=args[-1])

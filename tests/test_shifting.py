@@ -1,5 +1,5 @@
-"""Particle shifting (rbcsph.shifting) and the free surface detected as it moves
-(rbcsph.free_surface.detect_free_surface).
+"""Particle shifting (rbcsph.physics.shifting) and the free surface detected as it moves
+(rbcsph.physics.free_surface.detect_free_surface).
 
 Laws tested: a uniform lattice is not shifted (inside: exactly, by symmetry; by the walls of the
 boundary-integral model: by less than 15 % of what a free-surface particle gets, 9 % measured, against
@@ -16,14 +16,14 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from rbcsph.case_files import load_case, respace
-from rbcsph.equations import WallFields
-from rbcsph.free_surface import INTERIOR, NEAR_SURFACE, SURFACE, detect_free_surface
-from rbcsph.geometry import clearance_mask, tank_planes
-from rbcsph.kernels import kernel_info
-from rbcsph.neighbours import VerletList
-from rbcsph.shifting import compute_shifts, keep_clear
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case, respace
+from rbcsph.physics.rates import WallFields
+from rbcsph.physics.free_surface import INTERIOR, NEAR_SURFACE, SURFACE, detect_free_surface
+from rbcsph.walls.geometry import clearance_mask, tank_planes
+from rbcsph.physics.kernels import kernel_info
+from rbcsph.solver.neighbours import VerletList
+from rbcsph.physics.shifting import compute_shifts, keep_clear
+from rbcsph.solver.simulation import Simulation
 
 CUBIC = kernel_info("cubic")
 
@@ -230,7 +230,7 @@ def test_shift_of_a_random_cloud_keeps_clearance():
 
 
 def test_shifting_off_by_default_and_needs_the_wall_integrals():
-    from rbcsph.config import Solver
+    from rbcsph.config.models import Solver
     from pydantic import ValidationError
 
     assert not Solver().shifting.enabled

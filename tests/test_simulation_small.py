@@ -1,4 +1,4 @@
-"""Whole small runs of rbcsph.simulation.Simulation against theory (each a few hundred steps, ~1000 particles).
+"""Whole small runs of rbcsph.solver.simulation.Simulation against theory (each a few hundred steps, ~1000 particles).
 
 Theory checked:
 
@@ -23,11 +23,11 @@ import numba
 import numpy as np
 import pytest
 
-from rbcsph import walls
-from rbcsph.config import Case, FluidBlock, Solver, Tank
+from rbcsph.walls import collisions as walls
+from rbcsph.config.models import Case, FluidBlock, Solver, Tank
 from rbcsph.errors import InputError, SimulationError
-from rbcsph.setup import derived_constants, hydrostatic_reference
-from rbcsph.simulation import Simulation
+from rbcsph.solver.setup import derived_constants, hydrostatic_reference
+from rbcsph.solver.simulation import Simulation
 
 G = 9.81
 

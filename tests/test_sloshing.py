@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from rbcsph.case_files import case_from_dict, load_case
+from rbcsph.config.case_files import case_from_dict, load_case
 from rbcsph.errors import InputError
 
 
@@ -56,9 +56,9 @@ def test_surface_lattice_and_hydrostatic_start(surface):
     """Each column is stretched to its surface: the bottom centre dx/2 above the floor, the top one dx/2 below
     the surface; the columns hold the block's volume; the marked free surface is the top layer; the initial
     pressure is rho0 g (top - dx/2 - z) (the top layer at P = 0)."""
-    from rbcsph.eos import tait_pressure
-    from rbcsph.setup import block_lattice, surface_elevation
-    from rbcsph.simulation import Simulation
+    from rbcsph.physics.eos import tait_pressure
+    from rbcsph.solver.setup import block_lattice, surface_elevation
+    from rbcsph.solver.simulation import Simulation
 
     case = case_from_dict(_tank(surface))
     block = case.fluid[0]
@@ -87,7 +87,7 @@ def test_surface_lattice_and_hydrostatic_start(surface):
 
 def test_flat_block_unchanged():
     """Without a surface the lattice, masses and density are those of before (the paper's cases bit for bit)."""
-    from rbcsph.setup import block_lattice
+    from rbcsph.solver.setup import block_lattice
 
     case = load_case("dam-break")
     pos, tops, volumes = block_lattice(case.fluid[0])
@@ -110,7 +110,7 @@ def _probe_case(motion, frame="tank"):
 def _displaced(case, t):
     """A simulation of ``case`` at time ``t`` whose particles are those of t = 0 carried rigidly with the
     tank (the state of the tank at rest, seen in the moving tank)."""
-    from rbcsph.simulation import Simulation
+    from rbcsph.solver.simulation import Simulation
 
     sim = Simulation.from_case(case)
     sim.step_count = int(round(t / case.solver.dt))
@@ -122,8 +122,8 @@ def _displaced(case, t):
 
 @pytest.mark.parametrize("rule", ["fluid-fraction", "column"])
 def test_probe_in_a_translating_tank_reads_as_at_rest(rule):
-    from rbcsph.probes import ProbeSampler
-    from rbcsph.simulation import Simulation
+    from rbcsph.diagnostics.probes import ProbeSampler
+    from rbcsph.solver.simulation import Simulation
 
     moving = _probe_case({"kind": "linear", "velocity": [0.3, 0.1, 0.0]})
     moving = moving.model_copy(update={"probes": moving.probes.model_copy(update={"gauge_rule": rule})})
@@ -142,8 +142,8 @@ def test_probe_in_a_translating_tank_reads_as_at_rest(rule):
 
 def test_probe_in_a_rotated_tank_reads_as_at_rest():
     """A turned tank: the gauges' lines turn with it (the particles carried rigidly read the same heights)."""
-    from rbcsph.probes import ProbeSampler
-    from rbcsph.simulation import Simulation
+    from rbcsph.diagnostics.probes import ProbeSampler
+    from rbcsph.solver.simulation import Simulation
 
     moving = _probe_case({"kind": "sine", "angle_amplitude": 5.0, "period": 2.0, "centre": [0.3, 0.03, 0.0]})
     rest = moving.model_copy(update={"tank": moving.tank.model_copy(update={"motion": None})})
@@ -156,8 +156,8 @@ def test_probe_in_a_rotated_tank_reads_as_at_rest():
 
 
 def test_effective_gravity_in_an_accelerating_tank():
-    from rbcsph.motion import motion_from_config
-    from rbcsph.probes import effective_gravity
+    from rbcsph.walls.motion import motion_from_config
+    from rbcsph.diagnostics.probes import effective_gravity
 
     case = _probe_case({"kind": "sine", "amplitude": [0.01, 0.0, 0.0], "period": 1.0})
     pose = motion_from_config(case.tank.motion, "tank.motion").pose(0.25)  # at the largest displacement
@@ -168,7 +168,7 @@ def test_effective_gravity_in_an_accelerating_tank():
 
 def test_views_in_either_frame():
     from rbcsph.analysis.views import view_frames
-    from rbcsph.motion import motion_from_config
+    from rbcsph.walls.motion import motion_from_config
 
     case = _probe_case({"kind": "linear", "velocity": [0.2, 0.0, 0.0]})
     pos0 = np.array([[0.1, 0.03, 0.1], [0.5, 0.03, 0.2]])
@@ -213,7 +213,7 @@ def test_first_period_of_the_builtin_tank():
 def test_forced_theory_quasi_static_and_steady_limits():
     """A constant acceleration reached slowly tilts the surface to the plane -(a/g)(x - L/2); a damped sine
     forcing settles to the steady amplitude of the closed form."""
-    from rbcsph.motion import smooth_ramp
+    from rbcsph.walls.motion import smooth_ramp
     from rbcsph.validation.sloshing import forced_elevation, natural_frequency, steady_amplitude
 
     L, d, g, a = 0.6, 0.3, 9.81, 0.5
@@ -258,7 +258,7 @@ def test_the_centre_of_mass_reads_the_first_mode_of_the_initial_water():
     """The built-in decay's particles at t = 0 (each column stretched to eta = A cos(pi x / L), its masses with
     it) have their centre of mass where the first mode of amplitude A puts it; a third mode enters at 1/9 and
     a second (even) mode not at all."""
-    from rbcsph.setup import derived_constants, initial_particles, wall_arrays
+    from rbcsph.solver.setup import derived_constants, initial_particles, wall_arrays
     from rbcsph.validation.sloshing import centre_of_mass_mode
 
     for mode, expected in ((1, 1.0), (2, 0.0), (3, 1.0 / 9.0)):

@@ -1,4 +1,4 @@
-"""The SPH rates of rbcsph.equations.compute_rates (and the Shepard filter) on a cubic lattice.
+"""The SPH rates of rbcsph.physics.rates.compute_rates (and the Shepard filter) on a cubic lattice.
 
 Setup: 12^3 particles on a cubic lattice of spacing dx (first centre dx/2 from the faces x = 0, x = 12 dx,
 ...), mass rho0 dx^3, h = 1.2 dx, neighbours within the support from ``VerletList(skin=0)``. The faces of
@@ -33,11 +33,11 @@ import functools
 import numpy as np
 import pytest
 
-from rbcsph.corrections import monaghan_viscosity, shepard_density
-from rbcsph.equations import (MODIFIED, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC, Neighbours, PairCache, Particles,
+from rbcsph.physics.corrections import monaghan_viscosity, shepard_density
+from rbcsph.physics.rates import (MODIFIED, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC, Neighbours, PairCache, Particles,
                               RateArrays, RateParams, compute_rates)
-from rbcsph.kernels import KERNELS, kernel_f
-from rbcsph.neighbours import VerletList, build_neighbour_list
+from rbcsph.physics.kernels import KERNELS, kernel_f
+from rbcsph.solver.neighbours import VerletList, build_neighbour_list
 
 N_SIDE = 12
 DX = 0.01
@@ -77,7 +77,7 @@ def n_faces_touched(pos):
 
 
 def params(name, form, g=(0.0, 0.0, 0.0), nu=0.0, alpha=0.0, beta=0.0, delta=0.0):
-    """RateParams with the same field types as rbcsph.simulation.rate_params (one Numba compilation)."""
+    """RateParams with the same field types as rbcsph.solver.simulation.rate_params (one Numba compilation)."""
     info = KERNELS[name]
     return RateParams(kid=info.kid, support=float(info.support), form=int(form), rho0=RHO0, c0=20.0,
                       gamma=7.0, nu=float(nu), gx=float(g[0]), gy=float(g[1]), gz=float(g[2]),
@@ -439,7 +439,7 @@ def test_pair_cache_gives_the_same_forces(name, form, correct):
     """With float64 pair arrays, STORE then REUSE gives the forces of a fresh evaluation bit for bit (a
     disordered lattice, every term on: artificial viscosity and pressure, laminar viscosity, the
     correction); with float32 arrays to within 1e-6 of the largest force."""
-    from rbcsph.equations import CONTINUITY, MOMENTUM, REUSE, STORE
+    from rbcsph.physics.rates import CONTINUITY, MOMENTUM, REUSE, STORE
 
     pos0, h, mass, offsets, indices, _, _ = lattice(name)
     rng = np.random.default_rng(53)
@@ -473,7 +473,7 @@ def test_pair_cache_gives_the_same_forces(name, form, correct):
 
 
 def test_pair_cache_misuse_is_refused():
-    from rbcsph.equations import BOTH, CONTINUITY, MOMENTUM, REUSE, STORE
+    from rbcsph.physics.rates import BOTH, CONTINUITY, MOMENTUM, REUSE, STORE
 
     pos, h, mass, offsets, indices, _, _ = lattice("cubic")
     n = len(pos)

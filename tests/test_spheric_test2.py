@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from rbcsph.case_files import load_case, particle_count
+from rbcsph.config.case_files import load_case, particle_count
 from rbcsph.io import TimeSeriesWriter
 from rbcsph.validation import spheric_test2 as st2
 

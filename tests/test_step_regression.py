@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import tracemalloc
 
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.simulation import REORDER_EVERY, Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.solver.simulation import REORDER_EVERY, Simulation
 
 
 def coarse_sim(skin: float | None = None) -> Simulation:
@@ -61,7 +61,7 @@ def test_results_do_not_depend_on_the_skin(monkeypatch):
     (SKIN_LOOKAHEAD = 0), through rebuilds at different steps and a re-sort."""
     import numpy as np
 
-    from rbcsph import simulation
+    from rbcsph.solver import simulation
 
     steps = 130
     speed_skin = coarse_sim(skin=0.01)  # a thin smallest skin, so that the lists are rebuilt often

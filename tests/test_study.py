@@ -4,7 +4,7 @@ The runs are the paper's dam break at 22.8 mm (5 x 10 x 10 = 500 particles) for 
 steps, on a :class:`distributed.LocalCluster` of two worker processes shared by the tests. What must hold:
 
 - a 4-run grid gives 4 rows with their parameters and metrics, and a run inside the study equals the same
-  case run alone (:func:`rbcsph.runner.run_case` in this process) bit for bit;
+  case run alone (:func:`rbcsph.solver.runner.run_case` in this process) bit for bit;
 - the same study run again submits nothing and touches no run;
 - a worker killed mid-run: the scheduler gives the run to another worker, which resumes it from its last
   snapshot, and the result is still bit for bit the run alone;
@@ -28,11 +28,11 @@ import pytest
 from distributed import Client, LocalCluster
 from typer.testing import CliRunner
 
-from rbcsph.case_files import load_case
+from rbcsph.config.case_files import load_case
 from rbcsph.cli.main import app
 from rbcsph.errors import InputError
 from rbcsph.io import SnapshotFile, read_timeseries
-from rbcsph.runner import run_case
+from rbcsph.solver.runner import run_case
 from rbcsph.study import plan_study, read_table, run_study, study_from_dict
 from rbcsph.study.metrics import probe_error
 

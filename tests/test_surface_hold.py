@@ -1,4 +1,4 @@
-"""The free-surface hold as the surface moves (``[solver.surface_hold]``, rbcsph.free_surface).
+"""The free-surface hold as the surface moves (``[solver.surface_hold]``, rbcsph.physics.free_surface).
 
 Theory checked: the paper's rule (marked at t = 0, P = 0) is the default in both recipes; with "released"
 a marked particle is let go, at its held pressure 0 (density rho0), once its renormalisation matrix
@@ -13,12 +13,12 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from pydantic import ValidationError
 
-from rbcsph.case_files import load_case
-from rbcsph.config import Solver
-from rbcsph.eos import tait_pressure
-from rbcsph.free_surface import detect_free_surface, follow_surface, hold_surface_floor
-from rbcsph.modifiers import update_pressure
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import Solver
+from rbcsph.physics.eos import tait_pressure
+from rbcsph.physics.free_surface import detect_free_surface, follow_surface, hold_surface_floor
+from rbcsph.physics.modifiers import update_pressure
+from rbcsph.solver.simulation import Simulation
 
 RHO0, B, GAMMA = 1000.0, 1.0e5, 7.0
 
@@ -138,7 +138,7 @@ def test_probe_above_the_water_reads_the_air():
     particle's own hydrostatic surface (P_b + rho g.(x - x_b) < 0 with P_b >= 0) it reads the air, 0, not a
     tension: a probe just above still water reads 0, one below the top still reads the hydrostatic value,
     and a particle in tension keeps its own (negative) pressure."""
-    from rbcsph.probes import pressure_at
+    from rbcsph.diagnostics.probes import pressure_at
     dx, g, rho0 = 0.1, 9.81, 1000.0
     idx = np.stack(np.meshgrid(*[np.arange(6)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
     pos = dx * (idx + 0.5)

@@ -19,13 +19,13 @@ import math
 import numpy as np
 import pytest
 
-from rbcsph.config import (ArtificialPressure, ArtificialViscosity, Case, DeltaSPH, FluidBlock, Solver,
+from rbcsph.config.models import (ArtificialPressure, ArtificialViscosity, Case, DeltaSPH, FluidBlock, Solver,
                            Tank)
-from rbcsph.eos import tait_density, tait_pressure
+from rbcsph.physics.eos import tait_density, tait_pressure
 from rbcsph.errors import SimulationError
-from rbcsph.setup import derived_constants
-from rbcsph.simulation import Simulation
-from rbcsph.tension import hold_at_tension_limit, limit_tension
+from rbcsph.solver.setup import derived_constants
+from rbcsph.solver.simulation import Simulation
+from rbcsph.physics.tension import hold_at_tension_limit, limit_tension
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 
@@ -84,7 +84,7 @@ def test_derived_floor():
 def test_off_unsets_the_limit_from_a_case_that_sets_it():
     """``--set solver.tension_limit=off`` gives a case without a limit (TOML has no null); any other string is
     refused with a message that names the key and the choice."""
-    from rbcsph.case_files import load_case
+    from rbcsph.config.case_files import load_case
     from rbcsph.errors import InputError
 
     assert load_case("dam-break-modern").solver.tension_limit == 1.0

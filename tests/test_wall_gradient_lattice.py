@@ -1,5 +1,5 @@
 """The lattice-consistent wall gradient (``solver.wall_gradient = "lattice"``,
-:func:`rbcsph.wall_integrals.face_gradient_integral`): on the initial lattice it equals the fluid's own
+:func:`rbcsph.walls.integrals.face_gradient_integral`): on the initial lattice it equals the fluid's own
 sum sum_b V_b grad W_ab at planes, edges and corners, so the symmetric pressure term's own-pressure
 residual 2 P_a/rho_a (sum_b V_b grad W_ab - grad gamma_a) vanishes there; and still water starts in balance.
 """
@@ -9,11 +9,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.kernels import KERNELS, kernel_f
-from rbcsph.simulation import Simulation
-from rbcsph.wall_integrals import WallGeometry, lattice_tables, wall_tables
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.physics.kernels import KERNELS, kernel_f
+from rbcsph.solver.simulation import Simulation
+from rbcsph.walls.integrals import WallGeometry, lattice_tables, wall_tables
 
 DX = 0.01
 SIDE = 9  # lattice sites per side in the corner x, y, z > 0

@@ -1,4 +1,4 @@
-"""The analytic wall integrals gamma and grad gamma (rbcsph.wall_integrals) against brute-force quadrature.
+"""The analytic wall integrals gamma and grad gamma (rbcsph.walls.integrals) against brute-force quadrature.
 
 The reference integrates W and grad W over the fluid region (tank box less obstacle boxes, relative to the
 particle, clipped to the support cube) with tensor Gauss-Legendre rules split at the particle, so that it
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from rbcsph.jit import njit
-from rbcsph.kernels import KERNELS, kernel_shape, kernel_shape_derivative, kernel_sigma
-from rbcsph.wall_integrals import WallGeometry, box_integral, wall_tables
+from rbcsph.physics.kernels import KERNELS, kernel_shape, kernel_shape_derivative, kernel_sigma
+from rbcsph.walls.integrals import WallGeometry, box_integral, wall_tables
 
 GL_X, GL_W = np.polynomial.legendre.leggauss(48)
 #: bound on |gamma - reference| and on max |grad gamma - reference| / G_1(0) (measured largest 8.0e-6, 7.7e-6)

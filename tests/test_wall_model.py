@@ -1,7 +1,7 @@
 """The boundary-integral wall model (solver.wall_model = "boundary-integral") in the SPH sums.
 
 - Pressure near a plane, an edge and a corner, on a lattice filling the corner of a large tank: the sums
-  over the cut support miss the wall's share; gamma and grad gamma of rbcsph.wall_integrals complete them.
+  over the cut support miss the wall's share; gamma and grad gamma of rbcsph.walls.integrals complete them.
   For a constant and for a hydrostatic pressure the wall-completed acceleration is compared with the exact
   one (0), and its error with that of the truncated sums alone (collisions only). The residual is the
   lattice quadrature error of the sums near the wall (first layer at dx/2 from it; the integrals themselves
@@ -42,13 +42,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.equations import STANDARD_SYMMETRIC, Particles, RateArrays, RateParams, WallFields, compute_rates
-from rbcsph.kernels import KERNELS
-from rbcsph.neighbours import VerletList
-from rbcsph.simulation import Simulation, _settling_walls
-from rbcsph.wall_integrals import WallGeometry, wall_tables
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.physics.rates import STANDARD_SYMMETRIC, Particles, RateArrays, RateParams, WallFields, compute_rates
+from rbcsph.physics.kernels import KERNELS
+from rbcsph.solver.neighbours import VerletList
+from rbcsph.solver.simulation import Simulation, _settling_walls
+from rbcsph.walls.integrals import WallGeometry, wall_tables
 
 RHO0 = 1000.0
 DX = 0.01
@@ -158,7 +158,7 @@ def test_rigid_motion_into_a_wall_compresses():
     """v uniform (0.1 m/s) towards the floor: no relative motion, so only the wall term changes the density,
     drho_a/dt = -2 rho_a (d gamma_a/dt) / gamma_a with the energy-consistent factor 2, where d gamma_a/dt is
     taken here independently of the solver's grad gamma: a central difference of gamma itself
-    (rbcsph.wall_integrals) at x_a -+ v_a s, s = 1 ms (0.1 mm = h/300, 7 cells of the 1-D table). Measured
+    (rbcsph.walls.integrals) at x_a -+ v_a s, s = 1 ms (0.1 mm = h/300, 7 cells of the 1-D table). Measured
     agreement: 3.9e-6 relative at the plane, 2.6e-4 at the edges, 3.1e-4 at the corner (the bilinear 2-D
     tables); bound 1e-3, so the kinematic factor 1 (50 % off) fails. Far from the walls (gamma = 1) it is
     0 exactly, and without the wall model it is 0 everywhere (round-off)."""
@@ -224,7 +224,7 @@ def _hydro_rms(overrides, t_end, n=10):
     for _ in range(int(round(t_end / sim.dt))):
         sim.step()
     f = sim.fields()
-    from rbcsph.setup import free_surface_height
+    from rbcsph.solver.setup import free_surface_height
 
     err = f["pressure"] - RHO0 * G * (free_surface_height(case) - f["position"][:, 2])
     return float(np.sqrt(np.mean(err ** 2))) / (RHO0 * G * 1.0)

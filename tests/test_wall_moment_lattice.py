@@ -1,5 +1,5 @@
 """The lattice-consistent hydrostatic wall moment (``solver.wall_moment = "lattice"``,
-:func:`rbcsph.wall_integrals.lattice_wall_moment`): on the initial lattice a wall particle's pressure sum
+:func:`rbcsph.walls.integrals.lattice_wall_moment`): on the initial lattice a wall particle's pressure sum
 completed by it is gamma_a M_1^s g, the interior's M_1^s g times gamma_a, at planes, edges, corners and
 beside an obstacle; the tables equal the direct sums; it tends to the exact moment as the spacing falls;
 still water starts with no vertical force that differs between the wall columns and the interior; and the
@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.kernels import KERNELS, kernel_f, kernel_info
-from rbcsph.simulation import Simulation
-from rbcsph.wall_integrals import (WallGeometry, _orthant_moment, lattice_moment_correction,
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.physics.kernels import KERNELS, kernel_f, kernel_info
+from rbcsph.solver.simulation import Simulation
+from rbcsph.walls.integrals import (WallGeometry, _orthant_moment, lattice_moment_correction,
                                    lattice_orthant_moment, lattice_tables, moving_wall_arrays, wall_fields_moving,
                                    wall_tables)
 

@@ -1,4 +1,4 @@
-"""Unit tests of the collision engine (rbcsph.walls): the rules on cases worked by hand.
+"""Unit tests of the collision engine (rbcsph.walls.collisions): the rules on cases worked by hand.
 
 Each case states its hand calculation; r is the radius, "contact plane" the wall plane shifted by r.
 """
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from rbcsph.errors import CollisionError, InputError
-from rbcsph.walls import (
+from rbcsph.walls.collisions import (
     MAX_PASSES,
     clearance_violations,
     collide_particles,

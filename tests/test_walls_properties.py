@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 from rbcsph.errors import CollisionError
 from rbcsph.jit import njit
-from rbcsph.walls import (DIST_RTOL, MAX_PASSES, clearance_violations, collide_particles, make_boxes,
+from rbcsph.walls.collisions import (DIST_RTOL, MAX_PASSES, clearance_violations, collide_particles, make_boxes,
                           make_planes, particle_step, step_particle, tank_planes)
 
 N = 200

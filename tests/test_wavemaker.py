@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rbcsph.case_files import load_case
+from rbcsph.config.case_files import load_case
 from rbcsph.validation.wavemaker import (analyse_gauge, case_at_spacing, evanescent_wavenumber, fit_frequency,
                                          flap_transfer, flume_parameters,
                                          group_velocity, harmonic_fit, measurement_window, piston_transfer,

@@ -13,8 +13,8 @@ import argparse
 import math
 
 from rbcsph.api import load_case
-from rbcsph.eos import tait_density, tait_pressure
-from rbcsph.setup import COURANT_MAX, FORCE_MAX, VISCOUS_MAX, derived_constants
+from rbcsph.physics.eos import tait_density, tait_pressure
+from rbcsph.solver.setup import COURANT_MAX, FORCE_MAX, VISCOUS_MAX, derived_constants
 
 P_ATM = 101325.0  # [Pa]
 

@@ -17,9 +17,9 @@ import argparse
 
 import numpy as np
 
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.solver.simulation import Simulation
 
 COLUMNS = [(0, 0), (0, 1), (1, 1), (2, 2), (1, 5), (5, 5)]
 

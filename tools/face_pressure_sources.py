@@ -8,10 +8,10 @@ detection), distance to the face, height, velocity and density. Seconds to a min
 """
 import sys, numpy as np
 from rbcsph.api import Results
-from rbcsph.probes import ProbeSampler, pressure_at
-from rbcsph.state import ParticleState
-from rbcsph.kernels import kernel_info, kernel_w
-from rbcsph.free_surface import detect_free_surface
+from rbcsph.diagnostics.probes import ProbeSampler, pressure_at
+from rbcsph.solver.state import ParticleState
+from rbcsph.physics.kernels import kernel_info, kernel_w
+from rbcsph.physics.free_surface import detect_free_surface
 run = Results(sys.argv[1])
 pr = run.probes()
 t = pr["t"]
@@ -44,7 +44,7 @@ with run._snapshots() as f:
         lam,_,_ = detect_free_surface(st.pos, st.mass, st.rho, st.h, nb.offsets, nb.indices, sim.const.kid,
                                       sim.const.support, sim.wall_terms(st.h, own=True), sim.planes, sim.boxes)
         p = np.empty_like(st.rho)
-        from rbcsph.modifiers import update_pressure
+        from rbcsph.physics.modifiers import update_pressure
         update_pressure(st.rho, st.p_fixed, case.physics.rho0, sim.const.b, case.solver.gamma, sim.const.p_min, p)
         for n in low:
             x = probes[n]

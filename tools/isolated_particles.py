@@ -21,7 +21,7 @@ from scipy.spatial import cKDTree
 
 from rbcsph.api import Results
 from rbcsph.io.hdf5 import read_series
-from rbcsph.kernels import kernel_info
+from rbcsph.physics.kernels import kernel_info
 
 
 def neighbour_counts(pos: np.ndarray, h: np.ndarray, support: float) -> np.ndarray:

@@ -19,8 +19,8 @@ import time
 
 import numpy as np
 
-from rbcsph.kernels import KERNELS, kernel_f, kernel_w
-from rbcsph.wall_integrals import WallGeometry, wall_tables
+from rbcsph.physics.kernels import KERNELS, kernel_f, kernel_w
+from rbcsph.walls.integrals import WallGeometry, wall_tables
 
 DX = 1.0
 

@@ -1,5 +1,5 @@
 """Linear stability of the initial cubic lattice under pressure, for a kernel and h/dx (docs/validation.md
-section 23; the analysis and its formulas are rbcsph.lattice_stability).
+section 23; the analysis and its formulas are rbcsph.physics.lattice_stability).
 
 Scans k over the Brillouin zone and prints, for each h/dx, the most negative eigenvalue lambda of the
 lattice's dynamical matrix (times V h^2: dimensionless), its k and polarisation, and the growth rate it
@@ -15,7 +15,7 @@ import argparse
 
 import numpy as np
 
-from rbcsph.lattice_stability import least_stable_mode
+from rbcsph.physics.lattice_stability import least_stable_mode
 
 
 def main() -> None:

@@ -7,9 +7,9 @@ change is a comparison of two runs on one machine: this script at the old and th
 np.array_equal. Usage: python tools/make_collisions_reference.py OUT.npz
 """
 import sys, numpy as np
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.solver.simulation import Simulation
 sim = Simulation.from_case(with_spacing(load_case("dam-break-paper"), 0.0228))
 for _ in range(300):
     sim.step()

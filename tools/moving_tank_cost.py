@@ -18,9 +18,9 @@ import time
 
 import numpy as np
 
-from rbcsph.case_files import load_case
-from rbcsph.config import Case, with_spacing
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import Case, with_spacing
+from rbcsph.solver.simulation import Simulation
 
 
 def main() -> None:

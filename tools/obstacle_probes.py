@@ -3,7 +3,7 @@
 Runs the built-in case once per wall model (``collisions``, the paper's recipe: no tension limit, no kernel
 correction; ``boundary-integral`` with the free-surface correction and the tension limit 1, as the case is
 shipped), samples the probe ``p_front`` (the centre of the
-box's front face) at every step with both probe rules of :mod:`rbcsph.probes` ("hydrostatic", the default,
+box's front face) at every step with both probe rules of :mod:`rbcsph.diagnostics.probes` ("hydrostatic", the default,
 and the plain "shepard"), and reports per model and rule, from the first wet sample on
 (:func:`rbcsph.analysis.probes.probe_statistics`): the lowest reading over rho0 g a, and the noise, the RMS of
 the raw series about its 5 ms moving average. Writes ``probe_series.csv`` (every step, every model and rule),
@@ -23,7 +23,7 @@ import numpy as np
 
 import rbcsph
 from rbcsph.analysis.probes import probe_statistics
-from rbcsph.case_files import WALL_RECIPES
+from rbcsph.config.case_files import WALL_RECIPES
 
 MODELS = WALL_RECIPES
 RULES = ("hydrostatic", "shepard")

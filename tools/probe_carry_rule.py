@@ -1,14 +1,14 @@
 """The lowest P1-P4 of a spheric-test2 run at its snapshots, read by the hydrostatic probe rule with the
-carried pressure stopped at 0 above the particle's hydrostatic surface (rbcsph.probes.pressure_at, the rule
+carried pressure stopped at 0 above the particle's hydrostatic surface (rbcsph.diagnostics.probes.pressure_at, the rule
 now) and without that stop (the rule before; docs/validation.md, section 16).
 
     python tools/probe_carry_rule.py RUN
 """
 import sys, numpy as np
 from rbcsph.api import Results
-from rbcsph.probes import pressure_at
-from rbcsph.modifiers import update_pressure
-from rbcsph.state import ParticleState
+from rbcsph.diagnostics.probes import pressure_at
+from rbcsph.physics.modifiers import update_pressure
+from rbcsph.solver.state import ParticleState
 run = Results(sys.argv[1]); sim = run._simulation(); case = run.case
 g = np.asarray(case.physics.gravity, float)
 low = {"clamped": {}, "old": {}}

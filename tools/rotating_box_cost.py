@@ -1,7 +1,7 @@
 """CPU time of a step with a box that rotates on its own against the same box translating, in one process
 (issue 17, item 3: within 1.2 times), the default recipe (the wall integrals: the rotating box's part of
-the wall fields in its own frame, :func:`rbcsph.wall_integrals.rigid_body_fields`, added to the other
-walls'; the translating box among them, :func:`rbcsph.wall_integrals.wall_fields_moving`).
+the wall fields in its own frame, :func:`rbcsph.walls.integrals.rigid_body_fields`, added to the other
+walls'; the translating box among them, :func:`rbcsph.walls.integrals.wall_fields_moving`).
 
 The tank of ``galilean-tank`` made 0.6 x 0.4 x 0.4 m, at rest, water 0.12 m deep, a box 0.08 x 0.06 x 0.04 m
 just above the water (z from 0.13 m: the top layers of the water have it in their support) turning about
@@ -21,8 +21,8 @@ import time
 
 import numpy as np
 
-from rbcsph.case_files import load_case
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.solver.simulation import Simulation
 
 BOX = "lo=[0.26, 0.17, 0.13], hi=[0.34, 0.23, 0.17]"
 #: --submerged: a box 0.06 m wide in a slot between two water blocks 0.3 m deep, its faces 0.015 m from them

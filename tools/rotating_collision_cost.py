@@ -1,5 +1,5 @@
 """CPU time of a step with a rotating box against the same box translating, in one process (issue 17: the
-cost of rotating walls in the collision engine, rbcsph.walls.collide_rotating against collide_moving).
+cost of rotating walls in the collision engine, rbcsph.walls.collisions.collide_rotating against collide_moving).
 
 The built-in ``towed-box`` (the paper's walls), its box towed along x as in the case (``translating``), and
 the same box towed *and* turning about the vertical axis through its centre at ``--omega`` deg/s
@@ -18,9 +18,9 @@ import time
 
 import numpy as np
 
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.solver.simulation import Simulation
 
 
 def main() -> None:

@@ -13,12 +13,12 @@ import statistics
 import sys
 import time
 
-from rbcsph.bench import spacing_for
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
+from rbcsph.solver.bench import spacing_for
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
 from rbcsph.jit import set_threads
-from rbcsph.setup import derived_constants
-from rbcsph.simulation import Simulation
+from rbcsph.solver.setup import derived_constants
+from rbcsph.solver.simulation import Simulation
 
 
 def simulation(n: int, shifting: bool) -> Simulation:

@@ -22,10 +22,10 @@ import sys
 
 import numpy as np
 
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.equations import PRESSURE_OWN_BIT, WALL_PRESSURE_BIT, RateArrays, WallFields, compute_rates
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.physics.rates import PRESSURE_OWN_BIT, WALL_PRESSURE_BIT, RateArrays, WallFields, compute_rates
+from rbcsph.solver.simulation import Simulation
 
 
 def classify(position: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -95,7 +95,7 @@ def at_start(n: int, overrides: list[str]) -> None:
 
 def of_run(folder: str) -> None:
     from rbcsph.api import Results
-    from rbcsph.setup import free_surface_height
+    from rbcsph.solver.setup import free_surface_height
     r = Results(folder)
     case = r.case
     n = int(round(case.tank.size[0] / case.spacing))

@@ -16,9 +16,9 @@ import sys
 
 import numpy as np
 
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.solver.simulation import Simulation
 
 
 def main(argv: list[str]) -> None:

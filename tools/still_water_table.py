@@ -18,7 +18,7 @@ import sys
 import numpy as np
 
 from rbcsph.api import Results
-from rbcsph.setup import free_surface_height
+from rbcsph.solver.setup import free_surface_height
 
 
 def row(folder: str) -> str:

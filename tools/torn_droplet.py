@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from test_tension_limit import droplet_case, tear  # noqa: E402
 
 from rbcsph.errors import SimulationError  # noqa: E402
-from rbcsph.setup import derived_constants  # noqa: E402
+from rbcsph.solver.setup import derived_constants  # noqa: E402
 
 
 def main() -> None:

@@ -1,7 +1,7 @@
 """The edge instability of the kinematic factor 1 in the continuity wall term (docs/formulation.md, "The edge
 instability that the factor 2 cures"; docs/validation.md section 5): the dam break with the wall
 integrals, run with d rho_a/dt = (sum_b m_b v_ab . grad W_ab - F rho_a v_a . grad gamma_a) / gamma_a for
-F = 1 (the kinematic factor) or F = 2 (the code's rbcsph.terms.WALL_CONTINUITY, energy-consistent).
+F = 1 (the kinematic factor) or F = 2 (the code's rbcsph.physics.terms.WALL_CONTINUITY, energy-consistent).
 
 F is a module constant that Numba compiles in, so for F != 2 this sets RBCSPH_SERIAL=1 (Numba's on-disk
 cache off, serial loops: the patched constant cannot leak into the cache, and costs a fresh compile) and
@@ -36,10 +36,10 @@ def main(argv=None) -> None:
         os.environ["RBCSPH_SERIAL"] = "1"
     import numpy as np
 
-    import rbcsph.terms as terms
+    import rbcsph.physics.terms as terms
     terms.WALL_CONTINUITY = float(args.factor)
     from rbcsph.api import load_case
-    from rbcsph.simulation import Simulation
+    from rbcsph.solver.simulation import Simulation
 
     case = load_case("dam-break", ["solver.wall_model=boundary-integral", *args.overrides], spacing=args.spacing)
     sim = Simulation.from_case(case)

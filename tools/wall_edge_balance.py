@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import test_wall_edges as ref  # noqa: E402  (the quadrature reference)
 
 import rbcsph  # noqa: E402
-from rbcsph.kernels import KERNELS  # noqa: E402
+from rbcsph.physics.kernels import KERNELS  # noqa: E402
 
 BIG = 20.0
 d = 0.5 / 1.2  # first lattice layer, in units of h

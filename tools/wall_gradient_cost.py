@@ -17,9 +17,9 @@ import argparse
 import statistics
 import time
 
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.solver.simulation import Simulation
 
 CASES = {"dam-break, 8,788 particles": ("dam-break", 0.114 / 13),
          "still water 20^3, standard form": ("hydrostatic", 0.05)}

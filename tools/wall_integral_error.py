@@ -1,4 +1,4 @@
-"""The largest error of the analytic wall integrals (rbcsph.wall_integrals) against brute-force quadrature.
+"""The largest error of the analytic wall integrals (rbcsph.walls.integrals) against brute-force quadrature.
 
 Uses the points and the quadrature reference of tests/test_wall_integrals.py (a plane, a tank edge and
 corner, a narrow channel, an obstacle's face, edge and corner, a box on the floor, a plate thinner than the
@@ -18,8 +18,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import test_wall_integrals as ref  # noqa: E402  (the test's points and quadrature)
 
-from rbcsph.kernels import KERNELS  # noqa: E402
-from rbcsph.wall_integrals import wall_tables  # noqa: E402
+from rbcsph.physics.kernels import KERNELS  # noqa: E402
+from rbcsph.walls.integrals import wall_tables  # noqa: E402
 
 
 def errors(nodes: int) -> dict[str, dict[str, tuple[float, str]]]:

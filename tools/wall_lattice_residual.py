@@ -17,10 +17,10 @@ import math
 
 import numpy as np
 
-from rbcsph.equations import STANDARD_SYMMETRIC, Particles, RateArrays, RateParams, WallFields, compute_rates
-from rbcsph.kernels import KERNELS
-from rbcsph.neighbours import VerletList
-from rbcsph.wall_integrals import WallGeometry, wall_tables
+from rbcsph.physics.rates import STANDARD_SYMMETRIC, Particles, RateArrays, RateParams, WallFields, compute_rates
+from rbcsph.physics.kernels import KERNELS
+from rbcsph.solver.neighbours import VerletList
+from rbcsph.walls.integrals import WallGeometry, wall_tables
 
 RHO0 = 1000.0
 DX = 0.01

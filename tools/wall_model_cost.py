@@ -7,8 +7,8 @@ import time
 
 import numpy as np
 
-from rbcsph.case_files import WALL_RECIPES, load_case
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import WALL_RECIPES, load_case
+from rbcsph.solver.simulation import Simulation
 
 CONFIGS = {"collisions": WALL_RECIPES["collisions"],
            "integrals": (*WALL_RECIPES["boundary-integral"], "solver.kernel_correction=off"),

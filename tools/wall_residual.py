@@ -6,9 +6,9 @@ Usage: python tools/wall_residual.py 0.0057 solver.wall_model=boundary-integral 
                                              (the paper's walls; any case override KEY=VALUE may follow)
 """
 import sys, numpy as np
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.solver.simulation import Simulation
 dx = float(sys.argv[1])
 case = with_spacing(load_case("dam-break", sys.argv[2:]), dx)
 sim = Simulation.from_case(case)

@@ -14,9 +14,9 @@ import time
 import numpy as np
 
 import rbcsph
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
-from rbcsph.simulation import Simulation
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
+from rbcsph.solver.simulation import Simulation
 
 
 def main() -> None:

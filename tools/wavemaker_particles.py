@@ -5,7 +5,7 @@
 ``RUN`` is a run folder (``OUT/run-<mm>mm`` of ``rbcsph validate``). For every ``N``-th snapshot of
 ``snapshots.h5`` it prints:
 
-- the wave maker's angle [deg] as the case prescribes it (``rbcsph.motion``) and as the plane written in
+- the wave maker's angle [deg] as the case prescribes it (``rbcsph.walls.motion``) and as the plane written in
   ``walls_*.vtu`` has it (0 for a piston);
 - the centres behind the wave-maker plane (signed distance < 0), closer to it than the radius, below the
   floor and beyond the far wall (all must be 0), and the nearest centre above mid-depth to the plane [mm]
@@ -29,8 +29,8 @@ from scipy.spatial import cKDTree
 
 from rbcsph.io.hdf5 import SnapshotFile
 from rbcsph.io.vtk import read_pvd
-from rbcsph.motion import motion_from_config
-from rbcsph.runner import SNAPSHOTS, stored_case
+from rbcsph.walls.motion import motion_from_config
+from rbcsph.solver.runner import SNAPSHOTS, stored_case
 
 
 def vtu_points(path: Path) -> np.ndarray:

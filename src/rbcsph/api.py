@@ -13,7 +13,7 @@ Everything here is also importable from ``rbcsph`` itself::
 Force budget of a set of particles (which term of the momentum equation moves them, and what the
 collisions take out): ``rbcsph.force_budget(sim, ids)`` at one instant, or
 ``rbcsph.record_budget(case, out_dir, {"wall": "back-wall-layer"}, t_end=0.25)`` over a run
-(``rbcsph budget`` on the command line; :mod:`rbcsph.budget`).
+(``rbcsph budget`` on the command line; :mod:`rbcsph.diagnostics.budget`).
 
 A case can also be built in Python from the configuration classes (:class:`Case`, :class:`Tank`,
 :class:`FluidBlock`, :class:`BoxObstacle`, :class:`Plane`, :class:`Solver`, ...; the keys are those of a
@@ -31,17 +31,17 @@ from pathlib import Path
 
 import numpy as np
 
-from rbcsph.case_files import builtin_cases, case_to_toml, respace, validate_case
-from rbcsph.case_files import load_case as _load_case
-from rbcsph.config import (ArtificialPressure, ArtificialViscosity, BoxObstacle, Case, DeltaSPH, FluidBlock,
+from rbcsph.config.case_files import builtin_cases, case_to_toml, respace, validate_case
+from rbcsph.config.case_files import load_case as _load_case
+from rbcsph.config.models import (ArtificialPressure, ArtificialViscosity, BoxObstacle, Case, DeltaSPH, FluidBlock,
                            GaugeProbe, Output, Physics, Plane, PressureProbe, Probes, Solver, Tank, with_spacing)
-from rbcsph.budget import TERMS as BUDGET_TERMS
-from rbcsph.budget import ForceBudget, force_budget
-from rbcsph.budget_recorder import BudgetRecord, record_budget
-from rbcsph.budget_recorder import Box as BudgetBox
+from rbcsph.diagnostics.budget import TERMS as BUDGET_TERMS
+from rbcsph.diagnostics.budget import ForceBudget, force_budget
+from rbcsph.diagnostics.budget_recorder import BudgetRecord, record_budget
+from rbcsph.diagnostics.budget_recorder import Box as BudgetBox
 from rbcsph.errors import CollisionError, InputError, RbcsphError, SimulationError
-from rbcsph.probes import ProbeSampler
-from rbcsph.simulation import Simulation
+from rbcsph.diagnostics.probes import ProbeSampler
+from rbcsph.solver.simulation import Simulation
 
 __all__ = [
     "load_case", "run", "Results", "Simulation", "ProbeSampler",
@@ -84,7 +84,7 @@ def run(case: Case | str | os.PathLike, out_dir: str | os.PathLike,
     ``figures`` overrides ``output.figures``. A run that fails (NaN, blow-up) raises
     :class:`SimulationError` after writing ``summary.json`` and keeping its last good snapshot.
     """
-    from rbcsph.runner import run_case  # the runner pulls in the figures' modules: only when running
+    from rbcsph.solver.runner import run_case  # the runner pulls in the figures' modules: only when running
 
     if not isinstance(case, Case):
         case = load_case(case)
@@ -133,7 +133,7 @@ class Results:
             if (self.out_dir / "summary.json").exists():
                 self._case = Case.model_validate(self.summary["inputs"])
             else:
-                from rbcsph.runner import stored_case
+                from rbcsph.solver.runner import stored_case
                 self._case = stored_case(self.out_dir)
         return self._case
 
@@ -192,7 +192,7 @@ class Results:
                 step = steps[i]
             step, t, arrays = f.read_snapshot(step)
         sim = self._simulation()
-        from rbcsph.state import ParticleState
+        from rbcsph.solver.state import ParticleState
         sim.state = ParticleState.from_arrays(arrays)   # as Simulation.from_snapshot, without a new set-up
         sim.step_count = step
         fields = sim.fields()

@@ -6,7 +6,7 @@
   Fig. 10-like pressure figures.
 - :mod:`rbcsph.analysis.probes`: when a probe is wet, its lowest reading and its noise about a moving
   average (the wall-pressure targets).
-- :mod:`rbcsph.analysis.budget`: the figure of a recorded force budget (:mod:`rbcsph.budget_recorder`).
+- :mod:`rbcsph.analysis.budget`: the figure of a recorded force budget (:mod:`rbcsph.diagnostics.budget_recorder`).
 
 Pure NumPy/SciPy/matplotlib (object API, Agg): nothing here needs the solver.
 """

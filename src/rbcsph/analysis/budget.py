@@ -1,4 +1,4 @@
-"""Figure of a recorded force budget (:mod:`rbcsph.budget_recorder`): x and z of each term against time.
+"""Figure of a recorded force budget (:mod:`rbcsph.diagnostics.budget_recorder`): x and z of each term against time.
 
 matplotlib's object API (``Figure``, Agg), no ``pyplot`` state.
 """

@@ -4,7 +4,7 @@ the numbers a designer compares (peak, time of peak, impulse, moving averages; :
 Used for the wall-pressure targets of the boundary-integral wall model (docs/validation.md, section 5):
 
 - **wet from**: the first sample that is not NaN (a pressure probe is NaN while no particle is within its
-  support, :mod:`rbcsph.probes`); the statistics below are over the samples from there on, NaN samples
+  support, :mod:`rbcsph.diagnostics.probes`); the statistics below are over the samples from there on, NaN samples
   (the water gone again) left out;
 - **lowest reading** after that, also divided by ``rho0 g a`` (a the column's width, the dam-break scale);
 - **noise**: the RMS of the raw series about its centred moving average over ``window`` seconds (5 ms by

@@ -1,11 +1,11 @@
 """Side views (x-z) and the animated GIF of a run, in the tank's frame or the lab's (``output.view_frame``).
 
 A snapshot holds the particles in the lab. For ``view_frame = "tank"`` (the default) each frame is carried
-into the tank's reference frame, where the case file puts the tank at t = 0 (:func:`rbcsph.probes.
+into the tank's reference frame, where the case file puts the tank at t = 0 (:func:`rbcsph.diagnostics.probes.
 to_tank_frame`), and the colour is the speed relative to the tank, ``|v - v_w(x)|``: the tank's outline is
 fixed and the water's motion in it is what is seen (a sloshing tank). For ``"lab"`` the particles are drawn
 where they are with their speed in the lab, and the tank's outline where it is at each instant (its face at
-the smallest y, :meth:`rbcsph.motion.WallMotion.tank_corners`), the axes wide enough for the whole motion. For
+the smallest y, :meth:`rbcsph.walls.motion.WallMotion.tank_corners`), the axes wide enough for the whole motion. For
 a tank at rest both frames are the same.
 """
 
@@ -16,16 +16,16 @@ from pathlib import Path
 
 import numpy as np
 
-from rbcsph.config import Case
+from rbcsph.config.models import Case
 from rbcsph.errors import InputError
 
-#: Corners of the tank's face at its smallest y, in the order of rbcsph.motion.WallMotion.tank_corners.
+#: Corners of the tank's face at its smallest y, in the order of rbcsph.walls.motion.WallMotion.tank_corners.
 _FACE = [0, 1, 5, 4, 0]
 
 
 def _motion(case: Case):
-    from rbcsph.motion import WallMotion
-    from rbcsph.setup import wall_arrays
+    from rbcsph.walls.motion import WallMotion
+    from rbcsph.solver.setup import wall_arrays
 
     planes, boxes = wall_arrays(case)
     return WallMotion.from_case(case, planes, boxes)
@@ -35,7 +35,7 @@ def view_frames(case: Case, frames, frame: str | None = None):
     """Yield ``(t, pos, speed, outline)`` for each ``(t, pos, vel)`` of ``frames`` in the frame ``frame``
     (default ``case.output.view_frame``; module docstring); ``outline`` is the x-z polygon ``(5, 2)`` of the
     tank."""
-    from rbcsph.probes import to_tank_frame
+    from rbcsph.diagnostics.probes import to_tank_frame
 
     frame = case.output.view_frame if frame is None else frame
     if frame not in ("tank", "lab"):

@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from rbcsph import walls
-from rbcsph.config import Case
-from rbcsph.setup import free_surface_height, lattice
+from rbcsph.walls import collisions as walls
+from rbcsph.config.models import Case
+from rbcsph.solver.setup import free_surface_height, lattice
 
 BASE_COLUMNS = ["t", "step", "kinetic_energy", "particles", "max_speed", "particles_outside"]
 BASE_COMMENTS = ["t [s]; step; kinetic_energy [J]; particles [-]; max_speed [m/s]; "
@@ -31,12 +31,12 @@ class GenericAnalysis:
     def __init__(self, case: Case):
         self.case = case
         # a case with a moving box obstacle: its force and the centres inside it, every step
-        # (rbcsph.obstacle_force, attached to the run at its first sample)
+        # (rbcsph.diagnostics.obstacle_force, attached to the run at its first sample)
         self.obstacle_force = None
         self._moving_boxes = any(o.motion is not None for o in case.obstacles)
 
     def _obstacle_columns(self) -> list[str]:
-        from rbcsph.obstacle_force import ObstacleForce
+        from rbcsph.diagnostics.obstacle_force import ObstacleForce
 
         return ObstacleForce.columns(len(self.case.obstacles)) if self._moving_boxes else []
 
@@ -44,7 +44,7 @@ class GenericAnalysis:
         return BASE_COLUMNS + self.extra_columns + self._obstacle_columns()
 
     def column_comments(self) -> list[str]:
-        from rbcsph.obstacle_force import ObstacleForce
+        from rbcsph.diagnostics.obstacle_force import ObstacleForce
 
         return BASE_COMMENTS + self.extra_comments + (ObstacleForce.comments() if self._moving_boxes else [])
 
@@ -62,7 +62,7 @@ class GenericAnalysis:
         row.update(self.sample_extra(sim))
         if self._moving_boxes:
             if self.obstacle_force is None:
-                from rbcsph.obstacle_force import ObstacleForce
+                from rbcsph.diagnostics.obstacle_force import ObstacleForce
 
                 self.obstacle_force = ObstacleForce(len(self.case.obstacles)).attach(sim)
             row.update(self.obstacle_force.row())

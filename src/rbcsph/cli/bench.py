@@ -33,8 +33,8 @@ def register(app: typer.Typer) -> None:
         from rich.console import Console
         from rich.table import Table
 
-        from rbcsph.bench import cold_start, run_worker, wall_model_ratios
-        from rbcsph.case_files import wall_recipe
+        from rbcsph.solver.bench import cold_start, run_worker, wall_model_ratios
+        from rbcsph.config.case_files import wall_recipe
 
         for model in wall_models:
             wall_recipe(model)  # refuse a wrong name before measuring anything

@@ -35,7 +35,7 @@ def register(app: typer.Typer) -> None:
         Example: 'rbcsph budget dam-break --t-end 0.25 --select back-wall-layer --out runs/budget'.
         """
         from rbcsph.api import load_case
-        from rbcsph.budget_recorder import Box, record_budget
+        from rbcsph.diagnostics.budget_recorder import Box, record_budget
 
         selections: dict = {name: name for name in select}
         if select_box is not None:

@@ -19,7 +19,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from rbcsph.case_files import builtin_cases, case_to_toml, load_case, particle_count
+from rbcsph.config.case_files import builtin_cases, case_to_toml, load_case, particle_count
 from rbcsph.cli._common import fail, user_errors
 from rbcsph.errors import InputError
 

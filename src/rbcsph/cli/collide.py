@@ -1,6 +1,6 @@
 """``rbcsph collide``: one particle bouncing off walls, step by step (a collision calculator).
 
-Runs the same engine as the SPH solver (:func:`rbcsph.walls.collide_particles`) on one particle and
+Runs the same engine as the SPH solver (:func:`rbcsph.walls.collisions.collide_particles`) on one particle and
 prints, for every step, the paper's columns: ``V0``, ``C0``, ``C1`` (free motion), ``Cf``, ``Vf`` and the
 number of collisions. Example (the paper's Test VI)::
 
@@ -19,7 +19,7 @@ from typer.core import TyperCommand
 
 from rbcsph.cli._common import user_errors
 from rbcsph.errors import InputError
-from rbcsph.walls import make_boxes, make_planes, step_particle, tank_planes
+from rbcsph.walls.collisions import make_boxes, make_planes, step_particle, tank_planes
 
 _SIX = {"plane": 6, "obstacle": 6}  # repeatable options that take six numbers each
 

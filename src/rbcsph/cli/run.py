@@ -31,9 +31,9 @@ def register(app: typer.Typer) -> None:
         Examples: 'rbcsph run dam-break', 'rbcsph run hydrostatic --kernel quintic',
         'rbcsph run my_case.toml --set solver.dt=5e-5', 'rbcsph run dam-break --resume runs/dam-break'.
         """
-        from rbcsph.case_files import load_case, respace
+        from rbcsph.config.case_files import load_case, respace
         from rbcsph.errors import InputError
-        from rbcsph.runner import run_case
+        from rbcsph.solver.runner import run_case
 
         overrides = list(set_)
         if t_end is not None:

@@ -123,8 +123,8 @@ def galilean(
 ) -> None:
     """Moving walls, the Galilean check: still water in a tank moving at constant velocity (case galilean-tank)
     against the same tank at rest; exit status 1 if the largest speed relative to the tank reaches 0.01 m/s."""
-    from rbcsph.case_files import load_case
-    from rbcsph.config import with_spacing
+    from rbcsph.config.case_files import load_case
+    from rbcsph.config.models import with_spacing
     from rbcsph.validation.galilean import run_check, write_outputs
 
     case = load_case("galilean-tank", ([f"solver.formulation={formulation}"] if formulation else []) + list(set_))
@@ -150,8 +150,8 @@ def uniform_acceleration(
     """Moving walls: a closed tank accelerated horizontally at 0.2 g (case uniform-acceleration); the free
     surface's tilt, a plane fit in the tank's frame averaged over whole sloshing periods, against
     tan(theta) = a/g; exit status 1 if the angle is off by more than 2 %."""
-    from rbcsph.case_files import load_case
-    from rbcsph.config import with_spacing
+    from rbcsph.config.case_files import load_case
+    from rbcsph.config.models import with_spacing
     from rbcsph.validation.uniform_acceleration import run_check, write_outputs
 
     case = load_case("uniform-acceleration", list(set_))

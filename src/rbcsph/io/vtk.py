@@ -180,7 +180,7 @@ def write_walls_vtk(
     hexahedron order) gives the tank's corners instead of ``lo``, ``hi`` (a moved or turned tank). Each row
     ``[px, py, pz, nx, ny, nz]`` of ``planes`` is drawn as a square (a quad) of side ``plane_size`` centred on
     its point. ``box_corners`` (``(B, 8, 3)``, the same order) gives the boxes' corners instead of their rows
-    (turned boxes: :meth:`rbcsph.motion.WallMotion.box_corners`). Cell data ``part``: 0 for the tank edges, ``k`` (1-based) for the k-th box, then the planes
+    (turned boxes: :meth:`rbcsph.walls.motion.WallMotion.box_corners`). Cell data ``part``: 0 for the tank edges, ``k`` (1-based) for the k-th box, then the planes
     (numbered on after the boxes). Returns the ``.vtu`` path (``.vtu`` is added if missing).
     """
     if corners is None:

@@ -121,7 +121,7 @@ def run_study(study: Plan | StudyFile | str | os.PathLike, *, out: str | Path | 
 def _check_folder(run_dir: Path, run: PlannedRun) -> None:
     """Refuse, before anything runs, a run folder that holds another case's run (it is not overwritten)."""
     from rbcsph.errors import InputError, RbcsphError
-    from rbcsph.runner import check_resume_case, stored_case
+    from rbcsph.solver.runner import check_resume_case, stored_case
 
     if not (run_dir / "snapshots.h5").exists():
         return

@@ -34,7 +34,7 @@ from typing import Any, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from rbcsph.case_files import builtin_files, resolve_builtin
+from rbcsph.config.case_files import builtin_files, resolve_builtin
 from rbcsph.errors import InputError
 
 

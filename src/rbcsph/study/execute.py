@@ -18,13 +18,13 @@ Nothing is lost:
 - a run finished (``study_row.json`` in its folder, for the same resolved case) is never run again, so
   rerunning the study resumes it; a failed run is kept as failed (``retry_failed`` runs it again);
 - a run interrupted (a killed worker, a study stopped with Ctrl-C) resumes from its last snapshot with the
-  runner's own ``--resume`` (:func:`rbcsph.runner.run_case` ``resume=True``), which continues bit for bit;
+  runner's own ``--resume`` (:func:`rbcsph.solver.runner.run_case` ``resume=True``), which continues bit for bit;
 - a worker that dies mid-run loses its task to the scheduler, which gives it to another worker (Dask's
   resilience: ``distributed.scheduler.allowed-failures`` deaths, 3 by default, before the run is recorded as
   failed); that worker resumes the run from its snapshot;
 - a run that fails (a blow-up, an error) is recorded with its error, and the study goes on.
 
-A run inside a study is :func:`rbcsph.runner.run_case` of the case ``rbcsph run BASE --set ...`` builds,
+A run inside a study is :func:`rbcsph.solver.runner.run_case` of the case ``rbcsph run BASE --set ...`` builds,
 with its threads set, whether the study runs locally or on a cluster: the same code path as the run alone,
 so the same result bit for bit (``tests/test_study.py``).
 """
@@ -45,7 +45,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from rbcsph.config import Case
+from rbcsph.config.models import Case
 from rbcsph.errors import InputError, RbcsphError
 
 ROW_FILE = "study_row.json"
@@ -86,7 +86,7 @@ def execute_run(spec: RunSpec) -> dict:
 
 
 def _execute(spec: RunSpec) -> dict:
-    from rbcsph.runner import run_case
+    from rbcsph.solver.runner import run_case
     from rbcsph.study.metrics import compute_metrics, read_summary
 
     run_dir = Path(spec.run_dir)
@@ -124,7 +124,7 @@ def _prepare(run_dir: Path, case: Case) -> int | None:
     """The snapshot step to resume ``run_dir`` from, or None to start afresh (a folder with no readable
     snapshot is emptied). A folder holding another case's run is refused, not emptied."""
     from rbcsph.io import SnapshotFile
-    from rbcsph.runner import SNAPSHOTS, check_resume_case, stored_case
+    from rbcsph.solver.runner import SNAPSHOTS, check_resume_case, stored_case
 
     if not run_dir.exists():
         return None

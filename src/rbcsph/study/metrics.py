@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rbcsph.config import Case
+from rbcsph.config.models import Case
 from rbcsph.errors import InputError
 
 DAM_BREAK = ("dam-break",)

@@ -4,10 +4,10 @@ Before anything runs:
 
 1. the base case is found (a built-in name, or a file relative to the study file) and read;
 2. every override key (the study's ``set``, the grid's keys, each listed run's ``set``) is checked against
-   the case's models with the parser of ``--set`` (:mod:`rbcsph.case_files`): an unknown key, a bad index
+   the case's models with the parser of ``--set`` (:mod:`rbcsph.config.case_files`): an unknown key, a bad index
    or a malformed override refuses the whole study with one line;
 3. each run's case is built and validated as ``rbcsph run CASE --set ...`` would build it
-   (:func:`rbcsph.case_files.load_case`); a run whose values the case refuses (``solver.cr=1.5``, a time
+   (:func:`rbcsph.config.case_files.load_case`); a run whose values the case refuses (``solver.cr=1.5``, a time
    step above the stability limit) is kept in the plan as *invalid*, with its one-line error, and is
    recorded in ``study.csv`` without being run; the others still run.
 
@@ -31,8 +31,8 @@ from typing import Any
 
 import tomli_w
 
-from rbcsph.case_files import builtin_cases, load_case
-from rbcsph.config import Case
+from rbcsph.config.case_files import builtin_cases, load_case
+from rbcsph.config.models import Case
 from rbcsph.errors import CaseWarning, InputError
 from rbcsph.study.config import StudyFile
 from rbcsph.study.metrics import check_metrics_for, default_metrics, load_reference
@@ -98,7 +98,7 @@ def _case_path(study: StudyFile) -> Path:
 
 def _check_keys(study: StudyFile, case_path: Path) -> None:
     """Every override key of the study against the case's models (the parser of ``--set``)."""
-    from rbcsph.case_files import _apply_override, _parse_override  # the parser of --set, not a copy of it
+    from rbcsph.config.case_files import _apply_override, _parse_override  # the parser of --set, not a copy of it
 
     base = tomllib.loads(case_path.read_text(encoding="utf-8"))
     checks = [("set", o) for o in study.overrides]
@@ -201,7 +201,7 @@ def plan_study(study: StudyFile, out: str | Path | None = None) -> Plan:
 
 
 def _parse_pairs(overrides):
-    from rbcsph.case_files import _parse_value
+    from rbcsph.config.case_files import _parse_value
 
     for text in overrides:
         key, _, value = text.partition("=")

@@ -7,8 +7,8 @@ printed value of a step (``V0``, ``C0``, ``C1``, ``Cf``, ``Vf``) matches if
 ``|computed - printed| <= 0.005 + 1e-9`` (the tables are rounded to two decimals), and the number of
 collisions must equal the table's footnote.
 
-The numbers come from :func:`rbcsph.walls.step_particle`, i.e. the same :func:`collide_particles`
-loop the SPH solver calls every step; the figures' paths come from :func:`rbcsph.walls.trace_step`.
+The numbers come from :func:`rbcsph.walls.collisions.step_particle`, i.e. the same :func:`collide_particles`
+loop the SPH solver calls every step; the figures' paths come from :func:`rbcsph.walls.collisions.trace_step`.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rbcsph.walls import step_particle, tank_planes, trace_step
+from rbcsph.walls.collisions import step_particle, tank_planes, trace_step
 
 MATCH_TOL = 0.005 + 1e-9
 """A computed value matches a printed (two-decimal) value if they differ by at most this."""

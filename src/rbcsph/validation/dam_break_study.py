@@ -21,11 +21,11 @@ import json
 import shutil
 from pathlib import Path
 
-from rbcsph.case_files import load_case
-from rbcsph.config import with_spacing
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import with_spacing
 from rbcsph.errors import RbcsphError
 from rbcsph.io import read_timeseries
-from rbcsph.runner import SUMMARY, run_case
+from rbcsph.solver.runner import SUMMARY, run_case
 
 METRICS = ("front_rms_m", "front_max_m", "front_rms_over_a", "height_rms_m", "height_max_m",
            "height_rms_over_a")

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from rbcsph.case_files import load_case
-from rbcsph.config import Case
-from rbcsph.free_surface import free_surface_height
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import Case
+from rbcsph.physics.free_surface import free_surface_height
 
 #: The issue's target: the largest speed relative to the tank over the run [m/s].
 SPEED_TARGET = 0.01
@@ -73,7 +73,7 @@ class _Run:
 def run_check(case: Case | None = None, t_end: float | None = None, sample_every: float = 0.01,
               chunk: int = 50) -> dict:
     """Run ``case`` (default: the built-in ``galilean-tank``) moving and at rest; return the numbers."""
-    from rbcsph.simulation import Simulation
+    from rbcsph.solver.simulation import Simulation
 
     case = load_case("galilean-tank") if case is None else case
     if case.tank.motion is None:

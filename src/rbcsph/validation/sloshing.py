@@ -1,7 +1,7 @@
 r"""Sloshing in a rectangular tank: free decay of the first mode and forced surge near resonance (issue 17).
 
 ``rbcsph validate sloshing-decay`` (built-in case ``sloshing-decay``) and ``rbcsph validate sloshing-forced``
-(``sloshing-forced``) run the case through :func:`rbcsph.runner.run_case` and read the free-surface elevation
+(``sloshing-forced``) run the case through :func:`rbcsph.solver.runner.run_case` and read the free-surface elevation
 at the two gauges near the end walls (``probes.csv``; the gauges are fixed to the tank, ``probes.frame =
 "tank"``), as ``eta = h - d``, ``d`` the mean depth.
 
@@ -32,7 +32,7 @@ For :math:`X = X_0 \sin\Omega t` the steady state is :math:`b_n = -\frac{4L}{n^2
 beats with the forced one over :math:`2\pi/|\omega_1 - \Omega|` (9 s at 0.9) and decays only as slowly as the
 damping lets it, so within a run there is no steady state to read. The SPH elevation is therefore compared
 with the linear solution of the *same* motion from rest: the modal equations above integrated with the tank's
-acceleration :math:`\ddot X(t)` of :mod:`rbcsph.motion` (the ramp included), from :math:`b_n = \dot b_n = 0`
+acceleration :math:`\ddot X(t)` of :mod:`rbcsph.walls.motion` (the ramp included), from :math:`b_n = \dot b_n = 0`
 (flat water at rest in the tank at t = 0), 8 odd modes, at the gauges' x. The measure is the amplitude of
 each forcing period, half of max - min of the elevation over it (:func:`cycle_amplitudes`), and the target is
 on the largest of them after the ramp: within 15 % of the theory's. It is taken on the antisymmetric part of
@@ -64,8 +64,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rbcsph.case_files import load_case
-from rbcsph.config import Case
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import Case
 
 #: Target of the free decay: the period within this fraction of the linear T1.
 PERIOD_TARGET = 0.02
@@ -265,7 +265,7 @@ def run_or_reuse(case: Case, folder: Path, reuse: bool = True, threads: int | No
     the probes as arrays (``t`` and one per gauge). ``partial``: never run, read the probes the folder has
     (a run still going, or stopped early: the validation then covers the time it reached)."""
     from rbcsph.io import read_timeseries
-    from rbcsph.runner import run_case
+    from rbcsph.solver.runner import run_case
 
     if partial:
         if not (folder / "probes.csv").exists():
@@ -357,7 +357,7 @@ def forced_case(ratio: float, amplitude: float, spacing: float | None = None, ov
 def forced_run(case: Case, folder: Path, reuse: bool, threads: int | None, zeta: float | None,
                partial: bool = False) -> dict:
     """One forced run against the linear solution (module docstring)."""
-    from rbcsph.motion import motion_from_config
+    from rbcsph.walls.motion import motion_from_config
 
     probes = run_or_reuse(case, folder, reuse, threads, partial)
     t, left, right = elevations(case, probes)

@@ -48,7 +48,7 @@ import numpy as np
 
 from rbcsph.io.jsonfile import jsonable
 from rbcsph.analysis.probes import moving_average
-from rbcsph.config import Case
+from rbcsph.config.models import Case
 from rbcsph.errors import InputError
 from rbcsph.io import read_timeseries
 
@@ -72,7 +72,7 @@ def case_at_spacing(case: Case, spacing: float) -> Case:
     """``case`` with every fluid block at ``spacing`` [m], validated; a block whose lattice would not fit
     between its ``lo`` and ``hi`` along x is shortened to a whole number of spacings from its ``hi`` (module
     docstring)."""
-    from rbcsph.case_files import case_from_dict
+    from rbcsph.config.case_files import case_from_dict
 
     if isinstance(spacing, bool) or not isinstance(spacing, (int, float)) or not math.isfinite(spacing) \
             or not spacing > 0:
@@ -236,9 +236,9 @@ def validate(out: Path, *, spacing: float = 0.025, from_run: Path | None = None,
     """Run the case at ``spacing`` into ``OUT/run-<mm>mm`` (or read ``from_run``), compare, write the
     figures and ``spheric_test2.json``; return the result dict (``run_error`` set if the run failed).
     ``overrides``: ``KEY=VALUE`` strings as ``--set`` gives them, applied to the case before the spacing."""
-    from rbcsph.case_files import load_case
+    from rbcsph.config.case_files import load_case
     from rbcsph.errors import RbcsphError
-    from rbcsph.runner import PROBES, SUMMARY, run_case
+    from rbcsph.solver.runner import PROBES, SUMMARY, run_case
 
     out = Path(out)
     run_error = None
@@ -264,7 +264,7 @@ def validate(out: Path, *, spacing: float = 0.025, from_run: Path | None = None,
     dx = summary.get("derived", {}).get("spacing_m")
     if dx is None:  # a run still going: its spacing from the case it stored
         try:
-            from rbcsph.runner import stored_case
+            from rbcsph.solver.runner import stored_case
             dx = stored_case(run_dir).spacing
         except Exception:  # noqa: BLE001 - snapshots.h5 of a run in progress may be locked
             dx = math.nan

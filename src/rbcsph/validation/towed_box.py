@@ -3,7 +3,7 @@ particle ever inside the box.
 
 The built-in case ``towed-box``: a box obstacle moving at the constant velocity :math:`U` along x (linear
 motion reached over ``ramp`` seconds) through water at rest. At every step the run records, in its
-``timeseries.csv`` (:mod:`rbcsph.obstacle_force`), the force of the fluid on the box (the momentum the
+``timeseries.csv`` (:mod:`rbcsph.diagnostics.obstacle_force`), the force of the fluid on the box (the momentum the
 collisions exchange with it; the mean over the steps since the previous row) and the number of particle
 centres inside the box (and within one radius of it).
 
@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from rbcsph.io.jsonfile import jsonable
-from rbcsph.config import Case, with_spacing
+from rbcsph.config.models import Case, with_spacing
 from rbcsph.errors import InputError
 
 #: The steady window starts this many box lengths of travel after the ramp.
@@ -69,7 +69,7 @@ def tow_parameters(case: Case) -> dict:
 
 def drag_from_series(series: dict, tow: dict) -> dict:
     """C_D and the force statistics over the steady window from a run's time series (columns of
-    :class:`rbcsph.obstacle_force.ObstacleForce`)."""
+    :class:`rbcsph.diagnostics.obstacle_force.ObstacleForce`)."""
     j, ax = tow["obstacle"], tow["axis"]
     t = np.asarray(series["t"], dtype=float)
     f = -tow["sign"] * np.asarray(series[f"obstacle{j}_f{ax}"], dtype=float)
@@ -91,10 +91,10 @@ def validate(out: Path, *, spacings=(0.03, 0.02), overrides=(), progress: bool =
              threads: int | None = None, reuse: bool = False) -> dict:
     """Run the case at each spacing, measure, write the outputs; return the result (``inside_ok`` is the
     hard check: no centre inside the box at any step of any run)."""
-    from rbcsph.case_files import load_case
+    from rbcsph.config.case_files import load_case
     from rbcsph.errors import RbcsphError
     from rbcsph.io import read_timeseries
-    from rbcsph.runner import SUMMARY, TIMESERIES, run_case
+    from rbcsph.solver.runner import SUMMARY, TIMESERIES, run_case
 
     out = Path(out)
     base = load_case("towed-box", list(overrides))

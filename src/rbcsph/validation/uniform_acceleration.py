@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rbcsph.case_files import load_case
-from rbcsph.config import Case
+from rbcsph.config.case_files import load_case
+from rbcsph.config.models import Case
 
 #: The issue's target: the relative error of the tilt angle theta.
 ANGLE_TARGET = 0.02
@@ -64,7 +64,7 @@ def first_mode_period(length: float, depth: float, g: float) -> float:
 def run_check(case: Case | None = None, sample_every: float = 0.01, progress=None) -> dict:
     """Run ``case`` (default: the built-in ``uniform-acceleration``) and return the numbers (see the module
     docstring)."""
-    from rbcsph.simulation import Simulation
+    from rbcsph.solver.simulation import Simulation
 
     case = load_case("uniform-acceleration") if case is None else case
     motion = case.tank.motion

@@ -3,7 +3,7 @@ r"""The piston and flap wave makers against linear wave-maker theory (``rbcsph v
 
 The built-in case ``piston-wavemaker``: a flume with a vertical piston (an extra plane, normal +x) moving as
 :math:`x_p(t) = x_0 + (S/2)\,R(t)\sin(\omega t)` (stroke :math:`S`, period :math:`T = 2\pi/\omega`, the
-smooth ramp :math:`R` of :mod:`rbcsph.motion`), water of depth :math:`d`, a far wall that reflects, and a
+smooth ramp :math:`R` of :mod:`rbcsph.walls.motion`), water of depth :math:`d`, a far wall that reflects, and a
 water-height gauge at :math:`x_g` from the piston's mean position.
 
 Theory (Dean & Dalrymple, *Water Wave Mechanics for Engineers and Scientists*, 1991, section 6.2, the
@@ -31,7 +31,7 @@ can be back: :math:`t_2 = (2 L_f - x_g)/c_g` (the train's front leaves the pisto
 the front travels at :math:`c_g`). The window is cut to a whole number of periods from :math:`t_1`.
 
 What is measured in the window, from the gauge's readings :math:`\eta(t)` (``probes.csv``, the gauge's
-fluid-fraction rule of :mod:`rbcsph.probes`):
+fluid-fraction rule of :mod:`rbcsph.diagnostics.probes`):
 
 1. **the first harmonic**: the least-squares fit of :math:`\eta = a_0 + a_1 \cos\omega t + b_1 \sin\omega t
    + a_2 \cos 2\omega t + b_2 \sin 2\omega t` at the piston's :math:`\omega`; the wave height is
@@ -66,7 +66,7 @@ from pathlib import Path
 import numpy as np
 
 from rbcsph.io.jsonfile import jsonable
-from rbcsph.config import Case
+from rbcsph.config.models import Case
 from rbcsph.errors import InputError
 
 #: The issue's targets: the wave height within 10 % of linear theory, the period within 1 %.
@@ -195,7 +195,7 @@ def case_at_spacing(case: Case, spacing: float) -> Case:
     """``case`` at particle ``spacing`` [m] with the same number of particle layers across the flume (the
     tank's and the blocks' width follow) and ``solver.dt`` scaled with the spacing (the stability limit
     scales with h)."""
-    from rbcsph.case_files import case_from_dict
+    from rbcsph.config.case_files import case_from_dict
 
     if isinstance(spacing, bool) or not isinstance(spacing, (int, float)) or not math.isfinite(spacing) \
             or not spacing > 0:
@@ -305,10 +305,10 @@ def validate(out: Path, *, spacing: float | None = None, from_run: Path | None =
     """Run the case ``case_name`` (``piston-wavemaker`` or ``flap-wavemaker``; at ``spacing``, default the
     case's) into ``OUT/run-<mm>mm``, or read ``from_run``;
     measure, write ``wavemaker.json``, ``wavemaker.md``, ``wavemaker.png``; return the result."""
-    from rbcsph.case_files import load_case
+    from rbcsph.config.case_files import load_case
     from rbcsph.errors import RbcsphError
     from rbcsph.io import read_timeseries
-    from rbcsph.runner import PROBES, SUMMARY, run_case, stored_case
+    from rbcsph.solver.runner import PROBES, SUMMARY, run_case, stored_case
 
     out = Path(out)
     run_error = None

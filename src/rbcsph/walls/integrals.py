@@ -69,9 +69,9 @@ from functools import lru_cache
 import numpy as np
 
 from rbcsph.errors import InputError
-from rbcsph.geometry import box_distance, make_planes
+from rbcsph.walls.geometry import box_distance, make_planes
 from rbcsph.jit import njit, pnjit, prange
-from rbcsph.kernels import CUBIC, QUINTIC, WENDLAND_C2, kernel_shape, kernel_shape_derivative, kernel_sigma
+from rbcsph.physics.kernels import CUBIC, QUINTIC, WENDLAND_C2, kernel_shape, kernel_shape_derivative, kernel_sigma
 
 #: nodes of the 1-D tables (A_1, G_1) and per side of the 2-D tables (M, G_2, A_2)
 N_1D = 4096
@@ -89,7 +89,7 @@ WallTables = namedtuple("WallTables", [
     "m", "g2", "a2",  # (N_2D + 1, N_2D + 1) M(s, e), G_2(t; e), A_2(d1, d2) on kappa (i, j) / N_2D
     "n",            # (N_2D + 1, N_2D + 1) N(s, e) = int_{w > e} Phi(sqrt(s^2 + w^2)) dw (face moments)
     "glx", "glw",   # GL_RUN Gauss-Legendre nodes and weights on [0, 1]
-    "kid",          # the kernel's id (rbcsph.kernels)
+    "kid",          # the kernel's id (rbcsph.physics.kernels)
     "lattice",      # the particle spacing in units of h0 for the lattice-consistent wall gradient (0: the
                     # exact integral; lattice_tables, solver.wall_gradient)
     "g1s",          # (N_1D + 1,) its plane sums G_1^s(t) on the nodes of g1 (empty when lattice = 0)
@@ -909,7 +909,7 @@ def wall_fields(pos, h, tank, boxes, signs, tab, gvec, gamma, grad, hydro):
     gamma = int_tank W - sum_m signs_m int_(box m) W, and grad gamma and H likewise (all three linear in the
     fluid's indicator). The wall pressure P_w = P_a + rho_a g.(y - x_a) then gives
     oint (P_a + P_w)/rho_a W n dS = 2 P_a/rho_a grad gamma_a + H_a (the symmetric wall term of
-    :mod:`rbcsph.equations`), and for a fluid at rest, P = P_a + rho_a g.(y - x_a), the wall and fluid terms
+    :mod:`rbcsph.physics.rates`), and for a fluid at rest, P = P_a + rho_a g.(y - x_a), the wall and fluid terms
     together give gamma_a g exactly (:func:`hydrostatic_identity`).
     """
     kappa = tab.kappa
@@ -1124,7 +1124,7 @@ def rigid_body_fields(pos, h, tank, boxes, signs, origin, centre, rot, v0, omega
     """The wall fields of the walls of one rigid body in its own frame: the box ``tank`` (the tank, clipped
     by its planes; all :data:`FAR` for none) less the union of ``boxes`` (signed boxes, ``signs``:
     :func:`union_terms`), at rest in the body's frame, the body at the pose x = origin + R (x0 - centre)
-    (``rot`` R, :class:`rbcsph.motion.Pose`) with the velocity ``v0`` and acceleration ``a0`` of the point
+    (``rot`` R, :class:`rbcsph.walls.motion.Pose`) with the velocity ``v0`` and acceleration ``a0`` of the point
     ``origin``, the angular velocity ``omega`` and acceleration ``alpha`` (lab vectors). With the lattice
     moment (``tab.moment_s`` > 0) the moment is :func:`lattice_wall_moment` in the body's frame with the
     particle's effective gravity (linear in the fluid's indicator, so an obstacle's part, ``add`` = 1, is
@@ -1436,7 +1436,7 @@ class WallGeometry:
 
     @classmethod
     def from_case(cls, case) -> "WallGeometry":
-        from rbcsph.setup import wall_arrays
+        from rbcsph.solver.setup import wall_arrays
 
         t = case.tank
         lo = np.asarray(t.origin, dtype=float)
@@ -1537,7 +1537,7 @@ def oriented_box_distance(corners_a, frame_a, box_a, corners_b, frame_b, box_b) 
 
 def rotating_box_clearance(box, motion, times, tank_lo, tank_hi, open_top: bool, tank_motion, planes,
                            plane_motions, boxes, box_motions, box_names=None):
-    """How close the obstacle ``box`` (6,), moving by ``motion`` (:class:`rbcsph.motion.RigidMotion`, it
+    """How close the obstacle ``box`` (6,), moving by ``motion`` (:class:`rbcsph.walls.motion.RigidMotion`, it
     rotates), comes to every other wall at the instants ``times``: the tank's walls (the box
     [tank_lo, tank_hi] with ``tank_motion``, translating or None; not an open top), the extra ``planes``
     (P, 6) with ``plane_motions`` (translating or None), the other obstacles ``boxes`` (B, 6) with

@@ -1,9 +1,9 @@
-"""From a :class:`~rbcsph.config.Case` to the initial particles, walls and constants of a run.
+"""From a :class:`~rbcsph.config.models.Case` to the initial particles, walls and constants of a run.
 
 - Particles fill each fluid block on a cubic lattice, the first centre at ``lo + spacing/2``; mass
   ``rho0 * spacing^3``; smoothing length ``h_factor * spacing``; particle radius (for the walls)
   ``spacing / 2`` unless set.
-- A block with a ``surface`` (an initial elevation, :class:`rbcsph.config.Surface`) has its lattice columns
+- A block with a ``surface`` (an initial elevation, :class:`rbcsph.config.models.Surface`) has its lattice columns
   stretched to the surface and their masses with them (:func:`block_lattice`).
 - Density starts hydrostatic for the standard form: the Tait density of the pressure ``rho0 g (H - z)``,
   H the top of the particle's block (its free surface, hi_z + eta above the particle), or the centres of its top layer when the
@@ -19,14 +19,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rbcsph import geometry, walls
-from rbcsph.config import Case
-from rbcsph.eos import hydrostatic_density, max_speed_estimate, sound_speed_for, tait_coefficient
+from rbcsph.walls import collisions as walls, geometry
+from rbcsph.config.models import Case
+from rbcsph.physics.eos import hydrostatic_density, max_speed_estimate, sound_speed_for, tait_coefficient
 from rbcsph.errors import InputError
-from rbcsph.free_surface import free_surface_height, mark_free_surface
-from rbcsph.kernels import kernel_info
-from rbcsph.state import ParticleState
-from rbcsph.tension import tension_floor
+from rbcsph.physics.free_surface import free_surface_height, mark_free_surface
+from rbcsph.physics.kernels import kernel_info
+from rbcsph.solver.state import ParticleState
+from rbcsph.physics.tension import tension_floor
 
 # Courant number above which the run is refused: dt <= COURANT_MAX * h / c0 (section "stability" of
 # docs/formulation.md: the Euler scheme was seen to blow up above about 0.5 in the dam break).
@@ -50,12 +50,12 @@ class Constants:
     fluid_height: float   # largest fluid height above the tank floor [m]
     dt_limit: float       # the largest stable dt by the rules above [s]
     expected_speed: float  # sqrt(2 g H): the largest speed expected, which c0 and the tension limit scale [m/s]
-    p_min: float = -math.inf  # pressure floor, -solver.tension_limit rho0 U^2 (-inf: none) [Pa] (rbcsph.tension)
+    p_min: float = -math.inf  # pressure floor, -solver.tension_limit rho0 U^2 (-inf: none) [Pa] (rbcsph.physics.tension)
     rho_min: float = 0.0      # density of that floor, below which the fluid is not stretched (0: none) [kg/m^3]
 
 
 def surface_elevation(surface, lo: float, hi: float, s) -> np.ndarray:
-    """eta(s) [m] of a block's ``surface`` (:class:`rbcsph.config.Surface`) at the coordinates ``s`` along its
+    """eta(s) [m] of a block's ``surface`` (:class:`rbcsph.config.models.Surface`) at the coordinates ``s`` along its
     axis, the block spanning ``[lo, hi]`` there: ``amplitude cos(mode pi (s - lo)/(hi - lo))`` ('cosine') or
     ``slope (s - (lo + hi)/2)`` ('slope'); both average to zero over the block."""
     s = np.asarray(s, dtype=float)
@@ -68,7 +68,7 @@ def block_lattice(block) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """``(centres (N, 3), tops (N,), volumes (N,) or None)`` of a block's lattice.
 
     The centres are spacing/2 from each face, as many as fit (rounded to nearest); ``tops`` is the free
-    surface above each centre, ``hi_z``. With a ``surface`` (:class:`rbcsph.config.Surface`) each vertical
+    surface above each centre, ``hi_z``. With a ``surface`` (:class:`rbcsph.config.models.Surface`) each vertical
     column of ``n`` centres is stretched from the floor to its surface ``top = hi_z + eta(s)``: the centres at
     ``lo_z + dx/2 + j (top - lo_z - dx)/(n - 1)``, j = 0 .. n-1 (the bottom one and the top one half a
     spacing from the floor and the surface, as on the flat lattice), each of volume ``dx^2 (top - lo_z)/n``

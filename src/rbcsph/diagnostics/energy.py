@@ -18,7 +18,7 @@ that :math:`E(t) + \sum_T R_T(t)` stays at :math:`E(0)` up to the time-integrati
 
 - ``artificial_viscosity``, ``laminar_viscosity``, ``artificial_pressure``: :math:`R_T = -\int\sum_a m_a
   \bar{\mathbf{v}}_a\cdot\mathbf{a}_{T,a}\,dt`, with :math:`\mathbf{a}_T` the rate loop run with that term
-  alone (:data:`rbcsph.equations.TERM_NAMES`, as the force budget) and :math:`\bar{\mathbf{v}} =
+  alone (:data:`rbcsph.physics.rates.TERM_NAMES`, as the force budget) and :math:`\bar{\mathbf{v}} =
   \mathbf{v} + \tfrac12\Delta t\,\mathbf{a}` the velocity of the kick (with it :math:`\sum_T` of these
   powers is the kick's :math:`\Delta K/\Delta t` exactly);
 - ``density_diffusion``: :math:`R = -\int\sum_a m_a \frac{P_a}{\rho_a^2} D_a\,dt`, :math:`D_a` the
@@ -32,8 +32,8 @@ that :math:`E(t) + \sum_T R_T(t)` stays at :math:`E(0)` up to the time-integrati
 - ``wall_terms`` (boundary-integral model): the energy the walls exchange, :math:`-\int\sum_a m_a
   [\bar{\mathbf{v}}_a\cdot\mathbf{a}_{wall,a} + \frac{P_a}{\rho_a^2}\dot\rho_{wall,a}]\,dt` (wall pressure
   force and continuity wall term; zero for the particle's own pressure with the factor 2 of
-  :data:`rbcsph.terms.WALL_CONTINUITY`, what remains is the hydrostatic part of the wall pressure);
-- ``holds``: the rate holds of :mod:`rbcsph.modifiers` (the tension hold stops a particle's density
+  :data:`rbcsph.physics.terms.WALL_CONTINUITY`, what remains is the hydrostatic part of the wall pressure);
+- ``holds``: the rate holds of :mod:`rbcsph.physics.modifiers` (the tension hold stops a particle's density
   falling while its pressure works on it): :math:`\int\sum_a m_a \frac{P_a}{\rho_a^2}(\dot\rho_a^{raw}
   - \dot\rho_a^{held})\,dt`;
 - stages, exact at every step they act (:meth:`EnergyBudget.record_stage`, the change of :math:`E` the
@@ -43,7 +43,7 @@ that :math:`E(t) + \sum_T R_T(t)` stays at :math:`E(0)` up to the time-integrati
   :math:`V + U` of its position update).
 
 The term powers cost a rate sweep each, so they are evaluated every ``output.energy_every`` seconds (a
-sample at the step's own forces, inside the step: a force observer of :class:`~rbcsph.simulation.Simulation`)
+sample at the step's own forces, inside the step: a force observer of :class:`~rbcsph.solver.simulation.Simulation`)
 and integrated by the rectangle rule, each sample standing for the ``every`` steps of its block (one step
 of each block, scrambled: :func:`sample_offset`); the stages
 are exact. The step's own float32 pair cache is not used by the samples (they recompute the kernel): the
@@ -56,9 +56,9 @@ import math
 
 import numpy as np
 
-from rbcsph.equations import (CONTINUITY, CONTINUITY_TERM_NAMES, MOMENTUM, TERM_NAMES, RateArrays,
+from rbcsph.physics.rates import (CONTINUITY, CONTINUITY_TERM_NAMES, MOMENTUM, TERM_NAMES, RateArrays,
                               compute_rates)
-from rbcsph.modifiers import modify_rates
+from rbcsph.physics.modifiers import modify_rates
 
 #: The rate-loop terms whose power is sampled (momentum: their bit in TERM_NAMES), in column order.
 POWER_TERMS = ("artificial_viscosity", "laminar_viscosity", "artificial_pressure")
@@ -102,12 +102,12 @@ def energy_columns(stages=()) -> list[str]:
 
 
 ENERGY_COMMENTS = ["potential_energy [J] = -sum m g.x; internal_energy [J] = sum m e(rho), Tait; removed_NAME "
-                   "[J]: energy taken out by that term or stage since t = 0 (rbcsph.energy); energy_total [J] = "
+                   "[J]: energy taken out by that term or stage since t = 0 (rbcsph.diagnostics.energy); energy_total [J] = "
                    "kinetic + potential + internal + all removed (constant up to the time-integration error)"]
 
 
 class EnergyBudget:
-    """The energy budget of a :class:`~rbcsph.simulation.Simulation` (module docstring).
+    """The energy budget of a :class:`~rbcsph.solver.simulation.Simulation` (module docstring).
 
     Attach with :meth:`attach` (the runner does, with ``output.energy``); then the step calls
     :meth:`before_drift` / :meth:`after_drift` and :meth:`record_stage`, the force observer samples the term
@@ -196,7 +196,7 @@ class EnergyBudget:
                           walls=walls_now)
             result[name] = float(np.dot(mass, np.einsum("ij,ij->i", vbar, out.acc)))
         # the density sweep as the step runs it: no kernel correction where it is for the free surface
-        from rbcsph.free_surface import density_sweep_needs_correction
+        from rbcsph.physics.free_surface import density_sweep_needs_correction
         cpart = part if density_sweep_needs_correction(sim.case.solver.kernel_correction) else \
             part._replace(correct=np.zeros_like(part.correct))
         p_over_rho2 = part.p / (rho * rho)

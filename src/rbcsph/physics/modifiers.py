@@ -1,40 +1,40 @@
 r"""The rate-modifier stage: every override of a computed pressure, rate or filtered density, in one place
 and in the order it applies.
 
-The SPH sums (:mod:`rbcsph.equations`) and the equation of state (:mod:`rbcsph.eos`) compute; this stage
+The SPH sums (:mod:`rbcsph.physics.rates`) and the equation of state (:mod:`rbcsph.physics.eos`) compute; this stage
 then overrides, for the particles a rule holds:
 
 1. **Pressure**, after the Tait equation (:func:`update_pressure`):
 
    a. free-surface hold: the particles marked on the free surface at t = 0 have P = 0 (paper 3.2;
-      :mod:`rbcsph.free_surface`);
-   b. tension floor: P >= p_min (``solver.tension_limit``; :mod:`rbcsph.tension`).
+      :mod:`rbcsph.physics.free_surface`);
+   b. tension floor: P >= p_min (``solver.tension_limit``; :mod:`rbcsph.physics.tension`).
 
 2. **Rates**, after the neighbour sums (:func:`modify_rates`):
 
    a. free-surface hold: the marked particles' density and h do not change (their pressure does not depend
-      on their density, so nothing would restore it: :func:`rbcsph.free_surface.hold_surface_density`);
+      on their density, so nothing would restore it: :func:`rbcsph.physics.free_surface.hold_surface_density`);
    b. tension hold: a particle at the floor's density is not stretched further
-      (:func:`rbcsph.tension.hold_at_tension_limit`).
+      (:func:`rbcsph.physics.tension.hold_at_tension_limit`).
 
 3. **Shepard filter** (:func:`modify_filtered_density`): the marked particles keep their density.
 
 The kernel-gradient correction of the free surface (``solver.kernel_correction = "free-surface"``) is not an
-override but an input of the sums: its flags are set in :func:`rbcsph.corrections.correction_flags`.
+override but an input of the sums: its flags are set in :func:`rbcsph.physics.corrections.correction_flags`.
 A new override (e.g. a shifting or a density clamp) belongs here, in its place in this list.
 """
 
 from __future__ import annotations
 
-from rbcsph.eos import tait_pressure
-from rbcsph.free_surface import FLOORED, hold_surface_density, hold_surface_floor
+from rbcsph.physics.eos import tait_pressure
+from rbcsph.physics.free_surface import FLOORED, hold_surface_density, hold_surface_floor
 from rbcsph.jit import pnjit, prange
-from rbcsph.tension import hold_at_tension_limit, limit_tension
+from rbcsph.physics.tension import hold_at_tension_limit, limit_tension
 
 
 @pnjit
 def update_pressure(rho, p_fixed, rho0, b, gamma, p_min, p, surface_floor=False):
-    """p = Tait(rho) (:func:`rbcsph.eos.tait_pressure`), then 1a: 0 for the held free-surface particles
+    """p = Tait(rho) (:func:`rbcsph.physics.eos.tait_pressure`), then 1a: 0 for the held free-surface particles
     (``surface_floor``: max(p, 0) for them, ``solver.surface_hold.pressure = "floor"``), 1b: not below
     ``p_min`` (-inf: no floor)."""
     for a in prange(rho.shape[0]):

@@ -1,6 +1,6 @@
 """Case files: the built-in cases, loading a TOML case (with ``--set`` overrides) and checking it.
 
-A case file is TOML whose tables mirror the models of :mod:`rbcsph.config` (``[tank]``, ``[[fluid]]``,
+A case file is TOML whose tables mirror the models of :mod:`rbcsph.config.models` (``[tank]``, ``[[fluid]]``,
 ``[solver]``, ``[solver.artificial_viscosity]``, ...; the reference is ``docs/case-files.md``). Loading
 goes in four steps, each failing with a one-line :class:`~rbcsph.errors.InputError` that names the key
 path, the value given and the rule broken:
@@ -9,11 +9,11 @@ path, the value given and the rule broken:
 2. apply the overrides ``KEY=VALUE`` in order (``solver.dt=5e-5``, ``tank.open_top=true``,
    ``fluid[0].spacing=0.01``, ``tank.size[2]=0.5``); VALUE is read as a TOML value and, if it is not one,
    taken as a string (``solver.kernel=quintic``); a KEY the models do not have is refused;
-3. build the frozen :class:`~rbcsph.config.Case` (pydantic, strict types: ``solver.dt="1e-4"`` and
+3. build the frozen :class:`~rbcsph.config.models.Case` (pydantic, strict types: ``solver.dt="1e-4"`` and
    ``solver.cf=true`` are refused, not converted; each value's range and the simple relations);
 4. :func:`validate_case`: the memory the particles need, the geometry (fluid blocks inside the tank,
    clear of obstacles and planes, probes in the tank), finite numbers, and the time step against the
-   stability limit of :func:`rbcsph.setup.check_stability`.
+   stability limit of :func:`rbcsph.solver.setup.check_stability`.
 
 :func:`case_to_toml` writes a case back (without comments); reading that text gives the same case.
 """
@@ -37,7 +37,7 @@ import numpy as np
 import tomli_w
 from pydantic import BaseModel, ValidationError
 
-from rbcsph.config import MAX_STEPS, RECIPE_KEYS, RECIPES, UNSET_WORD, Case, recipe_value
+from rbcsph.config.models import MAX_STEPS, RECIPE_KEYS, RECIPES, UNSET_WORD, Case, recipe_value
 from rbcsph.errors import CaseWarning, InputError
 
 __all__ = ["builtin_cases", "load_case", "case_from_dict", "validate_case", "case_to_toml", "particle_count",
@@ -50,7 +50,7 @@ _AXES = "xyz"
 # Built-in cases
 # --------------------------------------------------------------------------------------------------
 def recipe_overrides(recipe: str) -> tuple[str, ...]:
-    """The ``--set`` overrides that give any case the recipe ``recipe`` of :data:`rbcsph.config.RECIPES`:
+    """The ``--set`` overrides that give any case the recipe ``recipe`` of :data:`rbcsph.config.models.RECIPES`:
     the recipe's name and each of its keys (so that a case which spells a key gets the recipe's value too)."""
     values = RECIPES[recipe]
     return (f"solver.recipe={recipe}",
@@ -60,7 +60,7 @@ def recipe_overrides(recipe: str) -> tuple[str, ...]:
 #: ``--set`` overrides that give a dam-break case one of the two wall recipes, by its wall model: the
 #: paper's walls ("collisions": the recipe "paper", as ``dam-break-paper``) or the wall integrals as
 #: ``dam-break`` is shipped ("boundary-integral": the recipe "rbcsph", with the free-surface correction and
-#: the tension limit). Made from :data:`rbcsph.config.RECIPES`; used by ``rbcsph bench --wall-model`` and the
+#: the tension limit). Made from :data:`rbcsph.config.models.RECIPES`; used by ``rbcsph bench --wall-model`` and the
 #: tools.
 WALL_RECIPES = {values["wall_model"]: recipe_overrides(recipe) for recipe, values in RECIPES.items()}
 
@@ -224,7 +224,7 @@ def _parse_value(text: str) -> Any:
 
 
 def _apply_override(data: dict, key: Key, value: Any, text: str) -> None:
-    """Set ``data`` at ``key`` after checking the key against the models of :mod:`rbcsph.config`."""
+    """Set ``data`` at ``key`` after checking the key against the models of :mod:`rbcsph.config.models`."""
     model: type[BaseModel] | None = Case
     annotation: Any = None
     node: Any = data
@@ -463,7 +463,7 @@ def _tuple_length(loc: Sequence) -> int:
 # Geometric and physical checks
 # --------------------------------------------------------------------------------------------------
 def _axis_counts(block) -> list[float]:
-    """Per axis, the number of particle centres of a block (as :func:`rbcsph.setup.lattice` rounds it), as a
+    """Per axis, the number of particle centres of a block (as :func:`rbcsph.solver.setup.lattice` rounds it), as a
     float that may be huge or infinite (a tiny spacing): nothing is allocated."""
     return [max(1.0, float(round((b - a) / block.spacing))) if math.isfinite((b - a) / block.spacing)
             else math.inf for a, b in zip(block.lo, block.hi)]
@@ -474,7 +474,7 @@ def _block_particles(block) -> float:
 
 
 def _lattice_axes(block) -> list[np.ndarray]:
-    """Per axis, the particle centres of a block (as :func:`rbcsph.setup.lattice` places them); call only
+    """Per axis, the particle centres of a block (as :func:`rbcsph.solver.setup.lattice` places them); call only
     after :func:`_check_memory` has bounded their number."""
     return [a + block.spacing * (0.5 + np.arange(int(count)))
             for (a, _), count in zip(zip(block.lo, block.hi), _axis_counts(block))]
@@ -491,7 +491,7 @@ def particle_count(case: Case) -> int:
 MIN_BYTES_PER_PARTICLE = 300
 #: ... and per listed pair: its int32 index (the spare capacity, the skin and the pair cache not counted).
 MIN_BYTES_PER_PAIR = 4
-#: Neighbour indices are int32 (rbcsph.neighbours).
+#: Neighbour indices are int32 (rbcsph.solver.neighbours).
 MAX_PARTICLES = 2 ** 31 - 1
 
 
@@ -506,7 +506,7 @@ def machine_memory() -> int | None:
 def _check_memory(case: Case) -> None:
     """Refuse a case whose particles cannot fit: more than the int32 indices allow, or a lower bound of their
     memory above the machine's (before any array is made, so a tiny spacing is refused at once)."""
-    from rbcsph.kernels import kernel_info
+    from rbcsph.physics.kernels import kernel_info
 
     counts = [_block_particles(block) for block in case.fluid]
     total = sum(counts)
@@ -554,21 +554,21 @@ def validate_case(case: Case) -> None:
       probe names unique;
     - every span of steps (``solver.t_end``, ``solver.settle_time``, ``output.snapshot_every``,
       ``output.timeseries_every``, ``probes.every``) at most 1,000,000,000 steps of ``solver.dt``
-      (:data:`rbcsph.config.MAX_STEPS`: at the cheapest step, 0.19 ms, that is two days);
+      (:data:`rbcsph.config.models.MAX_STEPS`: at the cheapest step, 0.19 ms, that is two days);
     - the derived constants (c0, the Tait coefficient B, the stability limit) finite and positive;
     - ``solver.c0``, when set, at least the largest expected speed sqrt(2 g H) (as ``c0_factor`` >= 1);
     - ``solver.artificial_pressure.delta_p``, when set, inside the kernel support at the initial h (the term
       divides by W(delta_p));
-    - ``solver.dt`` at most the stability limit (:func:`rbcsph.setup.check_stability`);
-    - moving walls (``motion``) only where supported (:func:`rbcsph.motion.check_motion_support`), each
+    - ``solver.dt`` at most the stability limit (:func:`rbcsph.solver.setup.check_stability`);
+    - moving walls (``motion``) only where supported (:func:`rbcsph.walls.motion.check_motion_support`), each
       motion table readable and at rest at t = 0.
 
     A case that passes but was measured to fail, or whose physics is far from any fluid, is not refused: each
     line of :func:`case_warnings` is issued as a :class:`~rbcsph.errors.CaseWarning` (the CLI prints it as one
     line ``warning: ...``).
     """
-    from rbcsph import geometry  # numerics (Numba); keeps this module light
-    from rbcsph.setup import check_stability, derived_constants
+    from rbcsph.walls import geometry  # numerics (Numba); keeps this module light
+    from rbcsph.solver.setup import check_stability, derived_constants
 
     _check_finite(case.model_dump(), "")
     check_step_counts(case)
@@ -642,7 +642,7 @@ def validate_case(case: Case) -> None:
                                  "must point into the fluid")
 
     if case.solver.wall_model == "boundary-integral" and case.planes:
-        from rbcsph.wall_integrals import plane_refusal
+        from rbcsph.walls.integrals import plane_refusal
 
         why = plane_refusal(lo_t, hi_t, planes, case.solver.recipe_note("wall_model"), t.open_top)
         if why:
@@ -687,14 +687,14 @@ def validate_case(case: Case) -> None:
 
 def _check_motion(case: Case) -> None:
     """Moving walls: refuse what is not yet supported, and read each motion table (its errors now, not at
-    the first step); :mod:`rbcsph.motion`."""
-    from rbcsph import motion
+    the first step); :mod:`rbcsph.walls.motion`."""
+    from rbcsph.walls import motion
 
     motion.check_motion_support(case)  # (it reads every motion table)
 
 
 def check_step_counts(case: Case, t_end: float | None = None) -> None:
-    """Refuse a span of more than :data:`~rbcsph.config.MAX_STEPS` steps of ``solver.dt``: the run
+    """Refuse a span of more than :data:`~rbcsph.config.models.MAX_STEPS` steps of ``solver.dt``: the run
     (``solver.t_end``, or ``t_end`` when given), the settling and each output interval (whose number of steps
     would otherwise overflow: 1e308 s)."""
     s = case.solver

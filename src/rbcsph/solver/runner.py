@@ -1,14 +1,14 @@
 """Running a case with its output: ParaView series, HDF5 snapshots, time series, summary, figures.
 
-:func:`run_case` drives a :class:`~rbcsph.simulation.Simulation` and writes into ``out_dir``:
+:func:`run_case` drives a :class:`~rbcsph.solver.simulation.Simulation` and writes into ``out_dir``:
 
 - ``particles.pvd`` + ``particles_NNNNNN.vtu``: ParaView time series (position, velocity, density, pressure,
   modified pressure, smoothing length, ...), every ``output.snapshot_every`` seconds;
 - ``snapshots.h5``: the same instants, with every array needed to resume (``--resume``);
 - ``timeseries.csv``: every ``output.timeseries_every`` seconds (columns depend on the case kind; with
-  ``output.energy``, the energy budget of :mod:`rbcsph.energy`, drawn in ``energy.png``);
+  ``output.energy``, the energy budget of :mod:`rbcsph.diagnostics.energy`, drawn in ``energy.png``);
 - ``probes.csv``: the case's gauges and pressure probes every ``probes.every`` seconds, when it has any
-  (see :mod:`rbcsph.probes`);
+  (see :mod:`rbcsph.diagnostics.probes`);
 - ``summary.json``: inputs (every key, resolved), the recipe and which of its keys came from it, the case's
   warnings, steps, wall time, particle-steps per second, the case's checks and, when it has probes, each
   probe's statistics (``probes``: peak, time of peak, impulse, 5 and 10 ms moving averages; see
@@ -29,16 +29,16 @@ from pathlib import Path
 from typing import Callable, Iterable
 
 from rbcsph import __version__
-from rbcsph.case_files import case_warnings, check_step_counts, recipe_provenance
+from rbcsph.config.case_files import case_warnings, check_step_counts, recipe_provenance
 from rbcsph.cases.analysis import analysis_for
-from rbcsph.config import Case
-from rbcsph.energy import ENERGY_COMMENTS, EnergyBudget, energy_columns, energy_summary, plot_energy
+from rbcsph.config.models import Case
+from rbcsph.diagnostics.energy import ENERGY_COMMENTS, EnergyBudget, energy_columns, energy_summary, plot_energy
 from rbcsph.errors import InputError, RbcsphError
 from rbcsph.io import ParaViewSeries, SnapshotFile, TimeSeriesWriter, write_walls_vtk
 from rbcsph.io.jsonfile import jsonable
 from rbcsph.jit import set_threads
-from rbcsph.probes import ProbeSampler
-from rbcsph.simulation import Simulation
+from rbcsph.diagnostics.probes import ProbeSampler
+from rbcsph.solver.simulation import Simulation
 
 SUMMARY = "summary.json"
 SNAPSHOTS = "snapshots.h5"
@@ -84,7 +84,7 @@ class Recorder:
                 self.snapshots.write_metadata({"case": case.model_dump(mode="json"), "version": __version__})
         columns = self.analysis.columns()
         comments = self.analysis.column_comments()
-        if case.output.energy:  # the energy budget (rbcsph.energy): its columns, and its stages in the step
+        if case.output.energy:  # the energy budget (rbcsph.diagnostics.energy): its columns, and its stages in the step
             every = case.output.energy_every or case.output.timeseries_every
             self.energy = EnergyBudget(self.sim, _every(every, self.sim.dt)).attach(self.sim)
             columns = columns + energy_columns()

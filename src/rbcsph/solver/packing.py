@@ -38,8 +38,8 @@ import math
 
 import numpy as np
 
-from rbcsph import walls
-from rbcsph.equations import PRESSURE_OWN_BIT, WALL_PRESSURE_BIT, RateArrays, WallFields, compute_rates
+from rbcsph.walls import collisions as walls
+from rbcsph.physics.rates import PRESSURE_OWN_BIT, WALL_PRESSURE_BIT, RateArrays, WallFields, compute_rates
 
 __all__ = ["own_pressure_residual", "pack"]
 

@@ -53,7 +53,7 @@ particle's pressure first carried to the probe point by its own weight (``probes
                               W(\mathbf{x} - \mathbf{x}_b, h_b)}{\sum_b (m_b/\rho_b)\, W(\mathbf{x} - \mathbf{x}_b, h_b)}
 
 with the run's kernel and each particle's own smoothing length. The carried value is the wall pressure of
-the boundary-integral wall model (``solver.wall_model``, :mod:`rbcsph.equations`): on a wall the support is
+the boundary-integral wall model (``solver.wall_model``, :mod:`rbcsph.physics.rates`): on a wall the support is
 half empty (there are no wall particles in this method) and the particles in reach all lie on the fluid
 side, so the plain average (``pressure_rule = "shepard"``, the bracket without the gravity term) reads a
 linear field exactly but at the kernel-weighted mean position of the particles in reach, inside the fluid:
@@ -66,10 +66,10 @@ particles' mean position. A pressure carried above the particle's own hydrostati
 carried value is max(P_b + rho_b g.(x - x_b), min(P_b, 0))): a probe above the water reads the air, not a
 tension the particles do not have. Both rules make a constant field exact. Particles hidden from the point by a wall
 (more than 1e-9 of the segment from the point to the particle runs through a solid: the inside of a box
-obstacle or the far side of a plane, tank walls included; :func:`rbcsph.geometry.segment_blocked`) are left
+obstacle or the far side of a plane, tank walls included; :func:`rbcsph.walls.geometry.segment_blocked`) are left
 out, so a probe on one face of a thin obstacle does not read the water behind it, and a probe put behind a
 plane (inside the solid) reads nothing through it. **NaN** when no particle is within the support (dry).
-Pressures are the gauge pressure of :meth:`rbcsph.simulation.Simulation.fields` (``pressure``, Pa), so 0 at
+Pressures are the gauge pressure of :meth:`rbcsph.solver.simulation.Simulation.fields` (``pressure``, Pa), so 0 at
 the free surface.
 
 **Frame** (``probes.frame``): with ``"tank"`` (the default) the probes' coordinates are in the tank's frame,
@@ -89,12 +89,12 @@ import math
 
 import numpy as np
 
-from rbcsph.config import Case
-from rbcsph.geometry import floor_height_at, segment_blocked
+from rbcsph.config.models import Case
+from rbcsph.walls.geometry import floor_height_at, segment_blocked
 from rbcsph.jit import njit
-from rbcsph.kernels import kernel_info, kernel_w
-from rbcsph.modifiers import update_pressure
-from rbcsph.setup import hydrostatic_reference
+from rbcsph.physics.kernels import kernel_info, kernel_w
+from rbcsph.physics.modifiers import update_pressure
+from rbcsph.solver.setup import hydrostatic_reference
 
 #: A gap in a gauge's column larger than this many spacings ends the water connected to the floor.
 GAUGE_GAP = 2.0
@@ -109,7 +109,7 @@ def floor_under(x: float, y: float, floor_z: float, boxes: np.ndarray | None = N
                 planes: np.ndarray | None = None) -> float:
     """The highest solid surface at ``(x, y)``: ``floor_z``, the top of a box covering the point, or an
     upward-facing plane (rows ``[px, py, pz, nx, ny, nz]`` with ``nz > 0``) there [m]
-    (:func:`rbcsph.geometry.floor_height_at`)."""
+    (:func:`rbcsph.walls.geometry.floor_height_at`)."""
     return max(float(floor_z), float(floor_height_at(float(x), float(y), _rows(planes), _rows(boxes))))
 
 
@@ -258,7 +258,7 @@ def pressure_at(point, pos: np.ndarray, pressure: np.ndarray, volume: np.ndarray
     """Shepard-normalised SPH interpolation of ``pressure`` at ``point`` [Pa]; NaN if no particle is in reach.
 
     ``volume`` is m_b / rho_b per particle, ``h`` the smoothing lengths, ``kernel`` a name of
-    :data:`rbcsph.kernels.KERNELS`; particles hidden from the point by a wall, one of ``boxes`` (rows
+    :data:`rbcsph.physics.kernels.KERNELS`; particles hidden from the point by a wall, one of ``boxes`` (rows
     ``[xmin, ymin, zmin, xmax, ymax, zmax]``) or ``planes`` (rows ``[px, py, pz, nx, ny, nz]``, unit normal
     into the fluid), are left out. With ``density`` and ``gravity`` (m/s^2) given, each pressure is first
     carried to the point by the particle's weight, P_b + rho_b g.(x - x_b) (the "hydrostatic" rule; without
@@ -296,7 +296,7 @@ def pressure_at(point, pos: np.ndarray, pressure: np.ndarray, volume: np.ndarray
 # --------------------------------------------------------------------------------------------------
 def to_tank_frame(pose, x: np.ndarray) -> np.ndarray:
     """Lab positions ``x`` (``(N, 3)`` or ``(3,)``) in the tank's reference frame, where the case file puts the
-    tank at t = 0: ``x0 = c + R^T (x - o)``, the inverse of :meth:`rbcsph.motion.Pose.place` (``o`` the
+    tank at t = 0: ``x0 = c + R^T (x - o)``, the inverse of :meth:`rbcsph.walls.motion.Pose.place` (``o`` the
     pose's origin, ``c`` its centre, ``R`` its rotation); ``pose`` None: ``x`` itself."""
     if pose is None:
         return np.asarray(x, dtype=float)
@@ -306,7 +306,7 @@ def to_tank_frame(pose, x: np.ndarray) -> np.ndarray:
 def tank_frame_view(pose, pos: np.ndarray, planes: np.ndarray, boxes: np.ndarray):
     """``(pos, planes, boxes)`` in the tank's reference frame (:func:`to_tank_frame`): each plane's point
     carried back and its normal turned back (``R^T n``), each box moved back by the tank's translation (a
-    rotating tank has no boxes: :func:`rbcsph.motion.check_motion_support`); ``pose`` None: unchanged."""
+    rotating tank has no boxes: :func:`rbcsph.walls.motion.check_motion_support`); ``pose`` None: unchanged."""
     if pose is None:
         return pos, planes, boxes
     pos_t = np.ascontiguousarray(to_tank_frame(pose, pos))
@@ -324,7 +324,7 @@ def tank_frame_view(pose, pos: np.ndarray, planes: np.ndarray, boxes: np.ndarray
 
 def effective_gravity(pose, gravity, point) -> np.ndarray:
     """The gravity a fluid at rest in the tank feels at the tank point ``point`` (reference frame), in the tank's
-    axes: ``R^T (g - a_w)``, ``a_w`` the acceleration of the tank's point there (:meth:`rbcsph.motion.Pose.
+    axes: ``R^T (g - a_w)``, ``a_w`` the acceleration of the tank's point there (:meth:`rbcsph.walls.motion.Pose.
     point_acceleration`): in a tank accelerating at ``a_w`` the hydrostatic pressure gradient is
     ``rho (g - a_w)``, which the "hydrostatic" rule of :func:`pressure_at` carries each particle's pressure by."""
     lab = pose.place(np.asarray(point, dtype=float))
@@ -358,7 +358,7 @@ class ProbeSampler:
         """Units and rules, for the comment lines of ``probes.csv``."""
         lines = ["t [s]; gauges: free-surface height above the tank floor [m], NaN if dry; pressure probes: "
                  f"gauge pressure [Pa], Shepard-interpolated ({self.case.probes.pressure_rule} rule), NaN if dry "
-                 "(rules in rbcsph.probes)"]
+                 "(rules in rbcsph.diagnostics.probes)"]
         if self._moving_tank():
             lines.append(f"probes.frame = {self.case.probes.frame!r}: the coordinates below are "
                          + ("in the tank's frame (fixed to the moving tank, as at t = 0)" if self.case.probes.frame
@@ -370,7 +370,7 @@ class ProbeSampler:
     def sample(self, sim) -> dict:
         """One row: ``{"t": sim.time, name: value, ...}`` (heights in m, pressures in Pa).
 
-        Reads the state directly (no full :meth:`~rbcsph.simulation.Simulation.fields`, whose sort of all
+        Reads the state directly (no full :meth:`~rbcsph.solver.simulation.Simulation.fields`, whose sort of all
         particles would cost more than the probes): each probe keeps the particles within its reach, in
         the order of their ids (so that a resumed run sums in the same order), and the pressure is
         computed for those alone (Tait, the free-surface particles at 0, the tension limit; in the

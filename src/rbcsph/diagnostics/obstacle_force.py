@@ -25,7 +25,7 @@ Also counted at the end of every step: the centres inside each box (strictly ins
 collisions must never allow) and those inside the box expanded by the particle radius by more than 1e-9 m
 (the engine keeps every centre at least one radius from a wall).
 
-:class:`ObstacleForce` is a drift observer of :class:`rbcsph.simulation.Simulation` (``before_drift``,
+:class:`ObstacleForce` is a drift observer of :class:`rbcsph.solver.simulation.Simulation` (``before_drift``,
 ``after_drift``, called around the drift of every step) and gives, at each time-series row, the mean force
 on each box since the previous row [N] and the largest counts of any step since then
 (:meth:`ObstacleForce.row`; the columns of :meth:`columns`, in ``timeseries.csv`` of a case with a moving
@@ -62,7 +62,7 @@ def inside_counts(pos: np.ndarray, boxes: np.ndarray, radius: float, tol: float 
 
 
 def turned_box_distance(pos: np.ndarray, motion, t: float) -> np.ndarray:
-    """``(N, B)`` like :func:`box_distance` for the boxes of a :class:`rbcsph.motion.WallMotion` at ``t``, each
+    """``(N, B)`` like :func:`box_distance` for the boxes of a :class:`rbcsph.walls.motion.WallMotion` at ``t``, each
     in its own frame (a turned box: the distance to its reference box of the points carried into it)."""
     out = np.empty((len(pos), len(motion.boxes0)))
     for j in range(len(motion.boxes0)):
@@ -71,7 +71,7 @@ def turned_box_distance(pos: np.ndarray, motion, t: float) -> np.ndarray:
 
 
 def turned_inside_counts(pos: np.ndarray, motion, t: float, radius: float, tol: float = CLEARANCE_TOL):
-    """:func:`inside_counts` for the boxes of a :class:`rbcsph.motion.WallMotion` at ``t``, each in its own
+    """:func:`inside_counts` for the boxes of a :class:`rbcsph.walls.motion.WallMotion` at ``t``, each in its own
     frame."""
     inside = np.zeros(len(motion.boxes0), dtype=np.int64)
     close = np.zeros(len(motion.boxes0), dtype=np.int64)
@@ -128,7 +128,7 @@ class ObstacleForce:
     def attach(self, sim) -> "ObstacleForce":
         if sim.case.solver.wall_model != "collisions":
             raise InputError(f'the obstacle force with solver.wall_model = "{sim.case.solver.wall_model}": only '
-                             'the collisions\' share would be counted (rbcsph.obstacle_force); use "collisions"')
+                             'the collisions\' share would be counted (rbcsph.diagnostics.obstacle_force); use "collisions"')
         sim.drift_observers.append(self)
         return self
 
@@ -143,7 +143,7 @@ class ObstacleForce:
     @staticmethod
     def comments() -> list[str]:
         return ["obstacleJ_fx/fy/fz [N]: force of the fluid on box obstacle J, mean over the steps since the "
-                "previous row (the momentum the collisions exchanged with it: rbcsph.obstacle_force); "
+                "previous row (the momentum the collisions exchanged with it: rbcsph.diagnostics.obstacle_force); "
                 "obstacleJ_inside: most centres strictly inside box J at the end of any step since the previous "
                 "row (must be 0); obstacleJ_closer_than_radius: likewise, inside it expanded by the radius"]
 

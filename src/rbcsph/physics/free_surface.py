@@ -4,10 +4,10 @@ their kernel-gradient correction.
 - **Marking** (:func:`mark_free_surface`, once, at set-up).
 - **Holding** (``solver.free_surface_zero_pressure``): a marked particle's pressure is 0 and its density
   and h do not change (:func:`hold_surface_density`); both are applied in the rate-modifier stage
-  (:mod:`rbcsph.modifiers`). The free surface of eq. (1), H, is then the centres of the top layer
+  (:mod:`rbcsph.physics.modifiers`). The free surface of eq. (1), H, is then the centres of the top layer
   (:func:`free_surface_height`).
 - **Detection as it moves** (:func:`detect_free_surface`, every step where particle shifting is on,
-  :mod:`rbcsph.shifting`): the smallest eigenvalue lambda of the kernel-gradient renormalisation matrix,
+  :mod:`rbcsph.physics.shifting`): the smallest eigenvalue lambda of the kernel-gradient renormalisation matrix,
   completed by the walls, and the surface normal. It does not change the marking at t = 0.
 - **The hold as the surface moves** (``[solver.surface_hold]``, beyond the paper): which particles are
   held (``follow``: those marked at t = 0 for the whole run, the paper's; those marked, each released once
@@ -19,7 +19,7 @@ their kernel-gradient correction.
   P = 0 feels only its neighbours' part of the pressure gradient, half of it where the free surface cuts
   its support; corrected, a linear pressure is exact there. With the boundary-integral wall model these
   particles get neither the wall terms nor the division by gamma (their corrected gradient completes the
-  support cut by the walls and the surface together; :mod:`rbcsph.equations`). The density sweep needs no
+  support cut by the walls and the surface together; :mod:`rbcsph.physics.rates`). The density sweep needs no
   correction for them: their density rate is held (:func:`density_sweep_needs_correction`).
 
 Marking rule
@@ -40,9 +40,9 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from rbcsph.geometry import box_nearest_point, clearance_mask, plane_distance
+from rbcsph.walls.geometry import box_nearest_point, clearance_mask, plane_distance
 from rbcsph.jit import njit, pnjit, prange
-from rbcsph.kernels import kernel_f
+from rbcsph.physics.kernels import kernel_f
 
 
 _DIRECTIONS = np.array([d for d in itertools.product((-1, 0, 1), repeat=3) if any(d)], dtype=float)
@@ -119,7 +119,7 @@ FLOORED = 2
 def hold_surface_floor(drho, dh, rho, p_fixed, rho_floor, code=HELD):
     """``surface_hold.pressure = "floor"``: a held particle is not stretched below ``rho_floor`` (rho0,
     the Tait density of P = 0): where ``rho <= rho_floor`` and the density is still falling,
-    drho = dh = 0; compression is untouched (the rule of :func:`rbcsph.tension.hold_at_tension_limit`
+    drho = dh = 0; compression is untouched (the rule of :func:`rbcsph.physics.tension.hold_at_tension_limit`
     with the tension limit 0 at the surface: the space that opens there is air). For the particles whose
     ``p_fixed`` is ``code`` (HELD, or FLOORED: ``surface_hold.detected_floor``)."""
     for a in prange(drho.shape[0]):
@@ -319,7 +319,7 @@ def detect_free_surface(pos, mass, rho, h, offsets, indices, kid: int, support: 
     fluid, about 0.5 or less at a surface, 0 for an isolated particle), its outward normal (N, 3) and its
     class (N,) int8, SURFACE (lambda < ``lam_surface``), NEAR_SURFACE (< ``lam_near``) or INTERIOR.
     Thresholds 0.55 and 0.9 as Sun et al. (2017). ``walls``: the
-    :class:`~rbcsph.equations.WallFields` of the boundary-integral wall model at these positions (their
+    :class:`~rbcsph.physics.rates.WallFields` of the boundary-integral wall model at these positions (their
     gamma and grad gamma complete the sums cut by the walls, so that a particle at a wall is not taken
     for a surface one; ``planes``, ``boxes`` the walls); None: the particles' sums alone."""
     pos = np.ascontiguousarray(pos, dtype=np.float64)

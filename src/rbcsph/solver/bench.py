@@ -4,12 +4,12 @@ Each measurement runs in a fresh subprocess, so that its peak memory (``ru_maxrs
 its own:
 
 - the built-in dam break, as shipped unless ``wall_model`` names one of
-  :data:`rbcsph.case_files.WALL_RECIPES` ("collisions": the paper's walls of ``dam-break-paper``;
+  :data:`rbcsph.config.case_files.WALL_RECIPES` ("collisions": the paper's walls of ``dam-break-paper``;
   "boundary-integral": the wall integrals as ``dam-break`` is shipped), at a spacing giving about N particles
   (N = 32,000 at the paper's 5.7 mm), dt = min(1e-4 s, 0.8 x the stability limit);
 - ``warmup`` steps, then ``steps`` timed steps: median, min and max time per step, particle-steps per
   second, and the share of the phases (neighbour search, neighbour loops, wall integrals, collisions,
-  other; :class:`rbcsph.simulation.StepTimers`); then the time
+  other; :class:`rbcsph.solver.simulation.StepTimers`); then the time
   of one neighbour-list build on its own (median of 3), since few builds fall into a short timed window;
 - memory: peak resident memory, and per particle its increase over a baseline taken after a tiny run
   (interpreter, libraries and compiled code);
@@ -43,11 +43,11 @@ def _worker(n: int, steps: int, warmup: int, threads: int | None, wall_model: st
     t_proc = time.perf_counter()
     import resource
 
-    from rbcsph.case_files import load_case, wall_recipe
-    from rbcsph.config import with_spacing
+    from rbcsph.config.case_files import load_case, wall_recipe
+    from rbcsph.config.models import with_spacing
     from rbcsph.jit import set_threads
-    from rbcsph.setup import derived_constants
-    from rbcsph.simulation import Simulation
+    from rbcsph.solver.setup import derived_constants
+    from rbcsph.solver.simulation import Simulation
 
     used = set_threads(threads)
     # a tiny run first, so that the compiled code and the interpreter are in the memory baseline
@@ -101,14 +101,14 @@ def run_worker(n: int, steps: int, warmup: int, threads: int | None, cache_dir: 
                wall_model: str | None = None) -> dict:
     """Run :func:`_worker` in a subprocess and return its result."""
     if wall_model is not None:
-        from rbcsph.case_files import wall_recipe
+        from rbcsph.config.case_files import wall_recipe
 
         wall_recipe(wall_model)  # a wrong name fails here, not in the subprocess
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir
     args = json.dumps({"n": n, "steps": steps, "warmup": warmup, "threads": threads, "wall_model": wall_model})
-    out = subprocess.run([sys.executable, "-m", "rbcsph.bench", args], env=env, capture_output=True, text=True)
+    out = subprocess.run([sys.executable, "-m", "rbcsph.solver.bench", args], env=env, capture_output=True, text=True)
     if out.returncode != 0:
         raise RuntimeError(f"benchmark worker failed for n = {n}:\n{out.stderr[-2000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])

@@ -4,7 +4,7 @@ Every field documents its meaning, unit and default (the case-file reference in 
 generated from these models, so it cannot drift). Unknown keys are refused. Lengths are metres, times
 seconds, densities kg/m^3, pressures Pa. The models only check each value on its own and the simple
 relations between them; the geometric checks (a fluid block inside the tank, clear of obstacles) and the
-stability limits are in :func:`rbcsph.case_files.validate_case`.
+stability limits are in :func:`rbcsph.config.case_files.validate_case`.
 
 Types are strict (pydantic strict mode), in case files, ``--set`` and Python alike: a number is a number
 (an integer is accepted where a float is expected, ``dt = 1`` is ``dt = 1.0``), a flag is a boolean, a
@@ -38,7 +38,7 @@ Vec3 = Annotated[tuple[float, float, float], Strict(False)]
 #: dam-break-obstacle and hydrostatic; docs/validation.md, section 5); "paper": the paper's walls, which act
 #: only through the collisions, no kernel-gradient correction and no tension limit (dam-break-paper). This is
 #: the one table of them: ``rbcsph bench --wall-model`` and the tools use it through
-#: :data:`rbcsph.case_files.WALL_RECIPES`, the case-file reference prints it.
+#: :data:`rbcsph.config.case_files.WALL_RECIPES`, the case-file reference prints it.
 #: The density diffusion is a recipe key too, by its two keys of ``[solver.delta_sph]`` (named with a dot:
 #: each left out of the case's table takes its recipe's value): the Fourtakas form with delta = 0.1 in
 #: "rbcsph" (docs/validation.md, last section), off in "paper". So are the kernel and h/dx: the paper's cubic
@@ -61,7 +61,7 @@ RECIPE_KEYS = tuple(RECIPES[DEFAULT_RECIPE])
 #: An unset key of a recipe (``tension_limit`` of "paper") as a case file writes it (TOML has no null).
 UNSET_WORD = "off"
 #: The most steps a run, its settling or an output interval may span (``solver.t_end / solver.dt``, ...;
-#: checked by :func:`rbcsph.case_files.validate_case`). The cheapest step rbcsph takes (8 particles, one
+#: checked by :func:`rbcsph.config.case_files.validate_case`). The cheapest step rbcsph takes (8 particles, one
 #: thread) costs 0.19 ms (measured), so 1e9 steps is at least two days; the paper's dam break is 6,000
 #: steps. Beyond it a run cannot end, and far beyond (1e308 s) the step count is not even a number.
 MAX_STEPS = 10 ** 9
@@ -100,7 +100,7 @@ class _Frozen(BaseModel):
 
 
 class Motion(_Frozen):
-    """Prescribed rigid motion of a wall (rbcsph.motion, docs/moving-walls.md): a translation and a rotation by
+    """Prescribed rigid motion of a wall (rbcsph.walls.motion, docs/moving-walls.md): a translation and a rotation by
     an angle about an axis through a point, as a sine, a constant rate (linear) or a table. The wall is where
     the case file puts it at t = 0; keys of another kind are refused."""
 
@@ -187,7 +187,7 @@ class Surface(_Frozen):
     standing mode of that number in a tank whose end walls are the block's ends), or 'slope', eta = slope (s -
     (lo_s + hi_s)/2) (a tilted plane). Each lattice column is stretched vertically from the block's floor to
     its surface hi_z + eta, its particles' masses scaled with it, and the density starts hydrostatic under
-    it (rbcsph.setup). Standard form only, no settling."""
+    it (rbcsph.solver.setup). Standard form only, no settling."""
 
     kind: Literal["cosine", "slope"] = Field(description="'cosine' (a standing mode) or 'slope' (a tilted plane)")
     axis: Literal["x", "y"] = Field("x", description="the horizontal axis along which the surface varies")
@@ -218,7 +218,7 @@ class Surface(_Frozen):
 #: The surface of a fluid block may rise or fall by at most this fraction of the block's depth ...
 SURFACE_MAX_ELEVATION = 0.25
 #: ... and slope by at most this (the stretched lattice columns stay within a quarter spacing of their
-#: neighbours, so that the free-surface marking of rbcsph.free_surface finds the top layer only).
+#: neighbours, so that the free-surface marking of rbcsph.physics.free_surface finds the top layer only).
 SURFACE_MAX_SLOPE = 0.25
 
 
@@ -339,7 +339,7 @@ class Shifting(_Frozen):
     """Particle shifting (Lind et al. 2012; the delta+-SPH form of Sun et al. 2017), beyond the paper: each
     step every centre is moved by -C h c0 dt sum_b [1 + R (W_ab/W(dx))^n] V_b grad W_ab (less the walls'
     part, grad gamma), along the free surface only where the surface is detected, at most max_shift x
-    spacing, and kept at least the radius from every wall (rbcsph.shifting; docs/formulation.md)."""
+    spacing, and kept at least the radius from every wall (rbcsph.physics.shifting; docs/formulation.md)."""
 
     enabled: bool = Field(False, description="shift the particles every step; needs solver.wall_model = "
                           "'boundary-integral' (the walls' part of the sums, grad gamma)")
@@ -372,7 +372,7 @@ class Shifting(_Frozen):
 
 class SurfaceHold(_Frozen):
     """Which particles the free-surface rule (``solver.free_surface_zero_pressure``) holds, and how
-    (rbcsph.free_surface, "The hold as the surface moves"). The paper's rule: those marked at t = 0, at
+    (rbcsph.physics.free_surface, "The hold as the surface moves"). The paper's rule: those marked at t = 0, at
     P = 0, for the whole run ('marked', 'zero')."""
 
     follow: Literal["marked", "released", "tracked"] = Field(
@@ -425,13 +425,13 @@ class Solver(_Frozen):
         "integral as the particle lattice continued through the wall sums it, so that the initial lattice's own "
         "sum sum_b V_b grad W_ab matches it and the symmetric pressure term's own part "
         "2 P_a/rho_a (sum_b V_b grad W_ab - grad gamma_a) vanishes at faces, edges and corners; "
-        "rbcsph.wall_integrals.face_gradient_integral, docs/formulation.md)")
+        "rbcsph.walls.integrals.face_gradient_integral, docs/formulation.md)")
     wall_moment: Literal["exact", "lattice"] = Field(
         None, json_schema_extra={"from_recipe": True}, description="the hydrostatic wall moment H of the wall integrals (only with wall_model = "
         "'boundary-integral' and the standard form): 'exact' (the wall pressure P_a + rho g.(y - x_a) integrated "
         "over the walls) or 'lattice' (the particle lattice continued through the walls sums it, so that every "
         "particle of the initial lattice feels the interior's pressure sum and no circulation is driven along "
-        "the walls; rbcsph.wall_integrals.lattice_wall_moment, docs/validation.md section 22)")
+        "the walls; rbcsph.walls.integrals.lattice_wall_moment, docs/validation.md section 22)")
     continuity_pairs: Literal["divided", "energy-consistent"] = Field(
         "divided", description="the continuity pair sum with the wall integrals: 'divided' "
         "((1/gamma_a) sum_b m_b v_ab . grad W_ab) or 'energy-consistent' (sum_b m_b (v_a/gamma_a - v_b/gamma_b) . "
@@ -459,7 +459,7 @@ class Solver(_Frozen):
         "particles that lost their neighbours, and droplets then collapse and blow up; 1 is argued in "
         "docs/formulation.md")
     kernel: Literal["cubic", "wendland-c2", "quintic"] = Field(
-        None, json_schema_extra={"from_recipe": True}, description="interpolation function (rbcsph.kernels); "
+        None, json_schema_extra={"from_recipe": True}, description="interpolation function (rbcsph.physics.kernels); "
         "with h_factor a recipe key: the paper's cubic spline at h = 1.2 spacings, or this project's Wendland C2 "
         "at 1.4, the cheapest support on which the initial cubic lattice under pressure is a stable equilibrium "
         "(docs/validation.md section 23; `python tools/lattice_stability.py KERNEL H`)")
@@ -503,7 +503,7 @@ class Solver(_Frozen):
         "recipe): iterations of packing before t = 0 (0: none): "
         "the particles, at their initial pressures, are moved until the part of the pressure and wall terms "
         "that each particle's own pressure gives (the lattice's quadrature error at the walls) vanishes; "
-        "then each density is that of its pressure carried hydrostatically to its new place (rbcsph.packing; "
+        "then each density is that of its pressure carried hydrostatically to its new place (rbcsph.solver.packing; "
         "an experiment: not converged, and it spoils the dam break's front, docs/validation.md section 20)")
     artificial_viscosity: ArtificialViscosity = ArtificialViscosity()
     artificial_pressure: ArtificialPressure = ArtificialPressure()
@@ -671,7 +671,7 @@ class Output(_Frozen):
     hdf5: bool = Field(True, description="write snapshots.h5 (also used by --resume)")
     figures: bool = Field(True, description="draw the case's figures at the end")
     energy: bool = Field(True, description="the energy budget in timeseries.csv (potential, internal, and the "
-                         "energy removed by each numerical term and stage) and energy.png (rbcsph.energy)")
+                         "energy removed by each numerical term and stage) and energy.png (rbcsph.diagnostics.energy)")
     energy_every: Optional[float] = Field(
         None, gt=0, description="interval between evaluations of the powers of the numerical terms [s] (each "
         "costs a few rate sweeps; integrated by the rectangle rule); default timeseries_every; solver.dt: "
@@ -705,7 +705,7 @@ class Probes(_Frozen):
         "tank", description="where the probes are fixed: 'tank' (their coordinates are in the tank's frame, "
         "where the case file puts the tank at t = 0: they move and turn with a moving tank, as sensors mounted "
         "on it; a gauge's line stays vertical in the tank) or 'lab' (fixed points of the lab); the same for a "
-        "tank at rest (rbcsph.probes, docs/moving-walls.md)")
+        "tank at rest (rbcsph.diagnostics.probes, docs/moving-walls.md)")
 
     every: float = Field(0.005, ge=0, description="sampling interval [s]; 0: every time step (also any interval "
                          f"up to solver.dt); at most {_STEPS} steps of solver.dt")
@@ -716,13 +716,13 @@ class Probes(_Frozen):
         "pressure carried to the probe point by its own weight, P_b + rho_b g.(x - x_b), then Shepard-averaged: "
         "exact for a fluid at rest at any point, on a wall too, where the particles in reach lie on one side; "
         "the wall pressure of wall_model = 'boundary-integral') or 'shepard' (the plain Shepard average of P_b, "
-        "which on a wall reads the field about 0.6 spacings inside the fluid); rbcsph.probes")
+        "which on a wall reads the field about 0.6 spacings inside the fluid); rbcsph.diagnostics.probes")
     gauge_rule: Literal["fluid-fraction", "column"] = Field(
         "fluid-fraction", description="how a gauge reads the water height: 'fluid-fraction' (the highest point "
         "of its vertical line where the kernel-interpolated fluid fraction sum_b (m_b/rho_b) W is at least 0.5, "
         "the convention of common measure tools: under a plunging breaker the top of the water; droplets do not "
         "count) or 'column' (the highest particle within one spacing of the line connected to the floor by gaps "
-        "of at most 2 spacings, plus half a spacing; the rule before); rbcsph.probes")
+        "of at most 2 spacings, plus half a spacing; the rule before); rbcsph.diagnostics.probes")
 
 
 class Case(_Frozen):
@@ -744,7 +744,7 @@ class Case(_Frozen):
     @model_validator(mode="after")
     def _one_spacing(self):
         # mass rho0 spacing^3, h, the particle radius, the free-surface marking, delta_p and the skin are
-        # all set from one spacing (rbcsph.setup): blocks of other spacings would get wrong masses
+        # all set from one spacing (rbcsph.solver.setup): blocks of other spacings would get wrong masses
         for j, block in enumerate(self.fluid[1:], start=1):
             if block.spacing != self.fluid[0].spacing:
                 raise ValueError(

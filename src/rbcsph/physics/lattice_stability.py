@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rbcsph.kernels import kernel_dw, kernel_info
+from rbcsph.physics.kernels import kernel_dw, kernel_info
 
 
 def lattice_sites(reach: float) -> np.ndarray:

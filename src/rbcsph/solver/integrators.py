@@ -1,6 +1,6 @@
 """Time integration: the kicks that update velocity, density and smoothing length.
 
-The drift (the position update) is done by the collision engine, :func:`rbcsph.walls.collide_particles`,
+The drift (the position update) is done by the collision engine, :func:`rbcsph.walls.collisions.collide_particles`,
 which moves each centre by ``vel * dt`` and reflects it at the walls (paper section 2): positions are never
 updated anywhere else, so no particle can cross a wall.
 

@@ -1,6 +1,6 @@
 r"""Force budget: the acceleration of a set of particles split into the terms of the momentum equation.
 
-For each selected particle *a* the acceleration of :mod:`rbcsph.equations` is split, pair by pair, into
+For each selected particle *a* the acceleration of :mod:`rbcsph.physics.rates` is split, pair by pair, into
 named columns of an ``(N_SPH_TERMS, 3)`` array (``TERMS`` gives the names, in order), plus the collisions:
 
 - ``pressure_own``: the part of the pressure term that carries the particle's own pressure,
@@ -23,22 +23,22 @@ named columns of an ``(N_SPH_TERMS, 3)`` array (``TERMS`` gives the names, in or
   {\rho_b(|\mathbf{x}_{ab}|^2 + 0.01h_{ab}^2)}\mathbf{v}_{ab}`.
 - ``gravity``: :math:`\mathbf{g}` (standard form).
 - ``wall_pressure`` (``solver.wall_model = "boundary-integral"`` only, else 0): the wall pressure term
-  :math:`\sum_w (P_a \pm P_w)/\rho_a\,\nabla\gamma_{a,w}/\gamma_a` of :mod:`rbcsph.equations`; with that
+  :math:`\sum_w (P_a \pm P_w)/\rho_a\,\nabla\gamma_{a,w}/\gamma_a` of :mod:`rbcsph.physics.rates`; with that
   model the columns before ``gravity`` are the pair sums divided by :math:`\gamma_a`, as in the rate loop.
 - ``collisions`` (column ``N_SPH_TERMS``, added by :func:`force_budget`): the velocity change the
-  collision engine (:func:`rbcsph.walls.collide_particles`) makes in a drift of ``dt`` with the kicked
+  collision engine (:func:`rbcsph.walls.collisions.collide_particles`) makes in a drift of ``dt`` with the kicked
   velocity :math:`\mathbf{v} + \Delta t\,\mathbf{a}`, divided by ``dt``: the momentum per unit mass and
   time the walls take out (or put in). The engine acts on each particle alone, so running it on the
   selected particles gives exactly what it does to them in the full drift.
 
-The columns are not re-derived here: column k is the rate loop of :mod:`rbcsph.equations` itself, run
+The columns are not re-derived here: column k is the rate loop of :mod:`rbcsph.physics.rates` itself, run
 over the selected particles with only the term of bit k switched on (``RateParams.enabled``; the names
-are :data:`rbcsph.equations.TERM_NAMES`), so the SPH columns sum to the acceleration of a step's rate loop
+are :data:`rbcsph.physics.rates.TERM_NAMES`), so the SPH columns sum to the acceleration of a step's rate loop
 to round-off (tested) and a new term of the momentum equation is a new column by itself (one more name in
-``TERM_NAMES``, see :mod:`rbcsph.terms`). The solver's float32 pair cache differs from this by about 1e-7
+``TERM_NAMES``, see :mod:`rbcsph.physics.terms`). The solver's float32 pair cache differs from this by about 1e-7
 relative.
 
-Code layout: the orchestration for a :class:`~rbcsph.simulation.Simulation` (:func:`force_budget`,
+Code layout: the orchestration for a :class:`~rbcsph.solver.simulation.Simulation` (:func:`force_budget`,
 :func:`budget_columns`), the collision column (:func:`collision_acceleration`), the selections
 (:func:`back_wall_layer`, :func:`box_selection`). Recording a budget during a run is
 :mod:`rbcsph.budget_record`.
@@ -50,8 +50,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rbcsph import walls
-from rbcsph.equations import MOMENTUM, N_TERMS, TERM_NAMES, RateArrays, compute_rates
+from rbcsph.walls import collisions as walls
+from rbcsph.physics.rates import MOMENTUM, N_TERMS, TERM_NAMES, RateArrays, compute_rates
 from rbcsph.errors import CollisionError, InputError
 
 # columns of the SPH terms (the rate loop's, bit k = column k); the collisions follow as column N_SPH_TERMS

@@ -34,7 +34,7 @@ The ramp is the quintic "smootherstep" :math:`S(s) = 10 s^3 - 15 s^4 + 6 s^5`, :
 [0, 1]: :math:`S, S', S''` are 0 at :math:`s = 0` and :math:`S = 1, S' = S'' = 0` at :math:`s = 1`, so a
 ramped motion starts from rest with continuous velocity and acceleration.
 
-:class:`WallMotion` gathers the motions of a case and gives the wall arrays of :mod:`rbcsph.geometry`
+:class:`WallMotion` gathers the motions of a case and gives the wall arrays of :mod:`rbcsph.walls.geometry`
 (planes, boxes) at any time, the tank's corners (for ParaView), and the velocity of the tank at a point.
 Plain NumPy: a few walls per step, evaluated once per step outside the hot loops.
 """
@@ -271,7 +271,7 @@ class RigidMotion:
 
     def step_frame(self, t0: float, t1: float) -> np.ndarray:
         """The frame row of this motion over the step ``t0 -> t1`` for the collision engine
-        (:data:`rbcsph.walls.FRAME_COLUMNS` numbers ``[c, k, o(t0), o(t1) - o(t0), theta(t0),
+        (:data:`rbcsph.walls.collisions.FRAME_COLUMNS` numbers ``[c, k, o(t0), o(t1) - o(t0), theta(t0),
         theta(t1) - theta(t0)]``: the axis point and the angle linear in time over the step)."""
         d0, d1 = self.translation(float(t0))[0], self.translation(float(t1))[0]
         th0, th1 = float(self.angle(float(t0))[0][0]), float(self.angle(float(t1))[0][0])
@@ -330,7 +330,7 @@ def read_motion_table(path: str, where: str) -> tuple[np.ndarray, np.ndarray, np
 
 
 def motion_from_config(cfg, where: str) -> RigidMotion | None:
-    """The :class:`RigidMotion` of a ``motion`` table of a case (:class:`rbcsph.config.Motion`), or None for
+    """The :class:`RigidMotion` of a ``motion`` table of a case (:class:`rbcsph.config.models.Motion`), or None for
     no motion; ``where`` is its key (``tank.motion``, ``obstacles[0].motion``) for the errors."""
     if cfg is None:
         return None
@@ -368,7 +368,7 @@ def motion_from_config(cfg, where: str) -> RigidMotion | None:
 def check_motion_support(case) -> None:
     """Refuse, with one line, the moving walls this version cannot do exactly (see docs/moving-walls.md):
     a tank moving vertically with the modified pressure form and settling (``solver.settle_time > 0``) with
-    moving walls. The collisions take every rigid motion of every wall (:func:`rbcsph.walls.collide_rotating`
+    moving walls. The collisions take every rigid motion of every wall (:func:`rbcsph.walls.collisions.collide_rotating`
     for the rotating ones); with ``solver.wall_model = "boundary-integral"`` what :func:`wall_integral_mode`
     refuses (a rotating plane of its own, a rotating tank with walls that do not move with it, a rotating
     obstacle too close to another wall, a wall that accelerates with the modified form)."""
@@ -410,16 +410,16 @@ def wall_integral_mode(case, rigid: dict | None = None) -> str | None:
     ``case``: None (no wall moves), :data:`TANK_FRAME` (a translating tank, each obstacle and extra plane
     given the tank's own ``motion`` table, or none in the case: the rates in the tank's frame) or
     :data:`PER_WALL`, in the lab frame: walls that move relative to each other, translating, each face of the
-    wall fields with its own wall's velocity and acceleration (:func:`rbcsph.wall_integrals.
+    wall fields with its own wall's velocity and acceleration (:func:`rbcsph.walls.integrals.
     wall_fields_moving`); a rotating tank, its obstacles and extra planes given its own ``motion`` table (or
-    none), the wall fields in its own frame (:func:`rbcsph.wall_integrals.rigid_body_fields`); an obstacle
+    none), the wall fields in its own frame (:func:`rbcsph.walls.integrals.rigid_body_fields`); an obstacle
     that rotates on its own (in a tank at rest or translating), its part of the fields in its own frame,
     added to the other walls' (:func:`rotating_obstacle_refusal`).
 
     Refused (:class:`InputError`, one line): any wall that accelerates with ``solver.formulation =
     "modified"`` (the modified wall pressure P_mod,w = P_mod,a has no place for the wall's acceleration); a
     rotating plane of its own (a flap: it turns out of the axis directions and meets the tank walls, where
-    the integrals are not exact, :func:`rbcsph.wall_integrals.plane_refusal`); a rotating tank with an
+    the integrals are not exact, :func:`rbcsph.walls.integrals.plane_refusal`); a rotating tank with an
     obstacle or a plane that does not move with it; an obstacle that rotates on its own and comes closer
     to another wall than the support's diameter and a spacing."""
     tank_cfg = case.tank.motion
@@ -487,11 +487,11 @@ def rotating_obstacle_refusal(case, j: int, rigid: dict | None = None) -> str:
     part of gamma, grad gamma and the hydrostatic moment is computed in its own frame and added to the
     other walls' fields, which is exact only where no particle's support meets both it and another wall;
     so, over its prescribed motion up to ``solver.t_end`` (sampled at every step, at most
-    :data:`rbcsph.wall_integrals.CLEARANCE_SAMPLES` times), it must keep farther than the support's
+    :data:`rbcsph.walls.integrals.CLEARANCE_SAMPLES` times), it must keep farther than the support's
     diameter 2 kappa h0 (a particle between the two walls sees both below it) and a spacing from the tank's
-    walls, the extra planes and the other obstacles (:func:`rbcsph.wall_integrals.rotating_box_clearance`)."""
-    from rbcsph.setup import derived_constants
-    from rbcsph.wall_integrals import CLEARANCE_SAMPLES, rotating_box_clearance
+    walls, the extra planes and the other obstacles (:func:`rbcsph.walls.integrals.rotating_box_clearance`)."""
+    from rbcsph.solver.setup import derived_constants
+    from rbcsph.walls.integrals import CLEARANCE_SAMPLES, rotating_box_clearance
 
     rigid = rigid or {}
 
@@ -557,7 +557,7 @@ def _moves_vertically(profile) -> bool:
 
 
 class WallMotion:
-    """The moving walls of a case: the reference planes and boxes (as :func:`rbcsph.setup.wall_arrays`) and
+    """The moving walls of a case: the reference planes and boxes (as :func:`rbcsph.solver.setup.wall_arrays`) and
     the motion of each (None: at rest). Planes ``0 .. n_tank - 1`` are the tank's, with the tank's motion."""
 
     def __init__(self, planes0: np.ndarray, boxes0: np.ndarray, plane_motions, box_motions, tank_motion,
@@ -575,7 +575,7 @@ class WallMotion:
     @classmethod
     def from_case(cls, case, planes0: np.ndarray, boxes0: np.ndarray) -> "WallMotion | None":
         """The walls' motion of ``case`` (None if no wall moves); ``planes0``, ``boxes0`` from
-        :func:`rbcsph.setup.wall_arrays` (the tank's planes first, then the extra planes, in order)."""
+        :func:`rbcsph.solver.setup.wall_arrays` (the tank's planes first, then the extra planes, in order)."""
         check_motion_support(case)
         tank = motion_from_config(case.tank.motion, "tank.motion")
         extra = [motion_from_config(p.motion, f"planes[{k}].motion") for k, p in enumerate(case.planes)]
@@ -605,8 +605,8 @@ class WallMotion:
 
     def clearance_violations(self, pos: np.ndarray, radius: float, t: float, tol: float = 1e-12) -> np.ndarray:
         """Indices of centres closer than ``radius`` to a wall where the walls are at ``t`` (by more than
-        ``tol``), each box in its own frame (:func:`rbcsph.walls.clearance_violations` otherwise)."""
-        from rbcsph.walls import clearance_violations
+        ``tol``), each box in its own frame (:func:`rbcsph.walls.collisions.clearance_violations` otherwise)."""
+        from rbcsph.walls.collisions import clearance_violations
 
         planes, boxes = self.walls_at(t)
         if not self.boxes_rotate:
@@ -620,8 +620,8 @@ class WallMotion:
     @property
     def tank_alone_rotates(self) -> bool:
         """True if the tank rotates and is the only wall (no obstacles or extra planes): the collisions then
-        take the step in the tank's frame against the engine at rest (:func:`rbcsph.walls.
-        collide_moving_walls`); other rotating walls go through :func:`rbcsph.walls.collide_rotating`."""
+        take the step in the tank's frame against the engine at rest (:func:`rbcsph.walls.collisions.
+        collide_moving_walls`); other rotating walls go through :func:`rbcsph.walls.collisions.collide_rotating`."""
         return self.rotates and len(self.boxes0) == 0 and len(self.plane_motions) == self.n_tank
 
 
@@ -675,9 +675,9 @@ class WallMotion:
 
     def step_frames(self, t0: float, t1: float) -> tuple[np.ndarray, np.ndarray]:
         """The frame rows ``(P, 14)``, ``(B, 14)`` of the planes and boxes over the step ``t0 -> t1`` for
-        :func:`rbcsph.walls.collide_rotating_walls` (with the reference shapes ``planes0``, ``boxes0``; a wall
+        :func:`rbcsph.walls.collisions.collide_rotating_walls` (with the reference shapes ``planes0``, ``boxes0``; a wall
         at rest has the identity row)."""
-        from rbcsph.walls import still_frames
+        from rbcsph.walls.collisions import still_frames
 
         rows = []
         for motions in (self.plane_motions, self.box_motions):

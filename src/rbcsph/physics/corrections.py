@@ -28,10 +28,10 @@ import math
 
 import numpy as np
 
-from rbcsph.free_surface import surface_correction_flags
-from rbcsph.geometry import nearest_wall_distance
+from rbcsph.physics.free_surface import surface_correction_flags
+from rbcsph.walls.geometry import nearest_wall_distance
 from rbcsph.jit import njit, pnjit, prange
-from rbcsph.kernels import kernel_w
+from rbcsph.physics.kernels import kernel_w
 
 # L is used only if det(L) / (trace(L)/3)^3 exceeds this (a scale-free measure of how far L is from
 # singular: 1 for L proportional to I, 0 for neighbours on a plane) and trace(L)/3 exceeds TRACE_MIN.
@@ -99,7 +99,7 @@ def shepard_filter(pos, rho, mass, h, offsets, indices, kid, support, rho_out):
 def hydrostatic_densities(pos, rho0, b, gamma, gx, gy, gz, g_dot_xs, rho_h):
     r""":math:`\rho^H_a = \rho_0 (1 + P^H_a/B)^{1/\gamma}`, :math:`P^H_a = \rho_0 (\mathbf{g}\cdot\mathbf{x}_a -
     \mathbf{g}\cdot\mathbf{x}_s)` (the hydrostatic density of the Fourtakas diffusion,
-    :func:`rbcsph.terms.dynamic_density`, base kept >= 1e-6) of every particle into ``rho_h``."""
+    :func:`rbcsph.physics.terms.dynamic_density`, base kept >= 1e-6) of every particle into ``rho_h``."""
     for a in prange(pos.shape[0]):
         p_hydro = rho0 * (gx * pos[a, 0] + gy * pos[a, 1] + gz * pos[a, 2] - g_dot_xs)
         rho_h[a] = rho0 * max(1.0 + p_hydro / b, 1e-6) ** (1.0 / gamma)
@@ -110,7 +110,7 @@ def shepard_filter_dynamic(pos, rho, rho_h, mass, h, offsets, indices, kid, supp
     r"""Shepard filter of the density less its hydrostatic part into ``rho_out`` (gather loop; self term
     included): :math:`\rho_a = \rho^H_a + \sum_b V_b (\rho_b - \rho^H_b) W_{ab} / \sum_b V_b W_{ab}`,
     :math:`V_b = m_b/\rho_b`, ``rho_h`` the hydrostatic density :math:`\rho^H` of every particle (that of
-    the Fourtakas diffusion, :func:`rbcsph.terms.dynamic_density`). The plain filter averages the
+    the Fourtakas diffusion, :func:`rbcsph.physics.terms.dynamic_density`). The plain filter averages the
     hydrostatic density itself, which is linear in depth and so is biased where a wall or the surface cuts
     the support (the floor layer's average lies above it: its density, and pressure, drop by rho0 g times
     the kernel centroid's offset, about 2 % of rho0 g H at 10^3 every filter); this one smooths only the
@@ -167,7 +167,7 @@ def correction_flags(mode, pos, h, support, planes, boxes, p_fixed, correct) -> 
     """``correct[a] = 1`` for the particles that get the kernel-gradient correction: none (mode 0), those
     whose support reaches a wall (1), all (2), or the free-surface particles held at P = 0 (3,
     ``p_fixed``: the zero-pressure surface of paper 3.2, marked at t = 0;
-    :func:`rbcsph.free_surface.surface_correction_flags`)."""
+    :func:`rbcsph.physics.free_surface.surface_correction_flags`)."""
     if mode == 3:
         surface_correction_flags(p_fixed, correct)
     else:

@@ -4,36 +4,36 @@ One step of the paper's scheme (:meth:`Simulation.step`, integrator ``euler``):
 
 1. neighbour list (cell-linked list; rebuilt only when a particle has used up its skin);
 2. Shepard density renormalisation, every ``shepard_every`` steps (the held free surface keeps its
-   density: :mod:`rbcsph.modifiers`);
+   density: :mod:`rbcsph.physics.modifiers`);
 3. which particles get the kernel-gradient correction (``solver.kernel_correction``); no pressure yet,
    the continuity sweep does not use it;
 4. with ``solver.wall_model = "boundary-integral"``: the wall fields gamma, grad gamma and the hydrostatic
-   wall moment of every particle at its present position (:mod:`rbcsph.wall_integrals`), used by both
-   sweeps; with a moving tank (it translates, every wall with it: :func:`rbcsph.motion.tank_frame_motion`)
+   wall moment of every particle at its present position (:mod:`rbcsph.walls.integrals`), used by both
+   sweeps; with a moving tank (it translates, every wall with it: :func:`rbcsph.walls.motion.tank_frame_motion`)
    the rates are taken in the tank's frame (:meth:`Simulation._tank_frame_now`): the wall fields of the
    positions relative to the tank, the velocities relative to it, the wall pressure and the hydrostatic
    reference of the density diffusion with the effective gravity g - a_w; with walls that move relative to
    each other (a piston, a towed box; ``PER_WALL``) each face of the wall fields with its own wall's
-   velocity and acceleration (:func:`rbcsph.wall_integrals.wall_fields_moving`), the continuity wall term
+   velocity and acceleration (:func:`rbcsph.walls.integrals.wall_fields_moving`), the continuity wall term
    then with the wall flux sum_w v_w . grad gamma_w (:meth:`Simulation._add_wall_flux`); a rotating tank's
    walls, and the part of an obstacle that rotates on its own, in their own frame
-   (:func:`rbcsph.wall_integrals.rigid_body_fields`);
+   (:func:`rbcsph.walls.integrals.rigid_body_fields`);
 5. continuity and smoothing-length rates (a gather loop, which keeps each pair's kernel gradient and
    artificial-pressure factor: ``solver.pair_cache``), then the rate modifiers (free-surface hold, tension
-   hold: :mod:`rbcsph.modifiers`); rho advanced by dt;
+   hold: :mod:`rbcsph.physics.modifiers`); rho advanced by dt;
 6. pressure of the new density from the Tait equation with its holds (zero for the free-surface particles
    marked at t = 0, the tension floor); momentum rates (standard or modified form, a second gather loop
-   over the same pairs, reading the kept kernel values; :mod:`rbcsph.equations`);
+   over the same pairs, reading the kept kernel values; :mod:`rbcsph.physics.rates`);
 7. kick: v advanced by dt; then h (with ``pair_cache = "off"``, h is advanced in 5 and the second loop
    evaluates the kernel again with the new h);
 8. with ``solver.shifting.enabled`` (beyond the paper): particle shifting, a position correction computed
-   at the step's positions with its wall fields (:mod:`rbcsph.shifting`, :meth:`Simulation._shift`); then
+   at the step's positions with its wall fields (:mod:`rbcsph.physics.shifting`, :meth:`Simulation._shift`); then
    the drift with the reflective boundary conditions: the collision engine moves every centre and reflects
-   it at the walls (paper section 2); moving walls (:mod:`rbcsph.motion`) go from their place at t_n to
+   it at the walls (paper section 2); moving walls (:mod:`rbcsph.walls.motion`) go from their place at t_n to
    t_n+1 in it, the rules applied in each wall's frame;
 9. checks: no NaN, no blow-up; the time advances.
 
-The ``symplectic`` integrator splits 7 into two half kicks around 8 (see :mod:`rbcsph.integrators`) and
+The ``symplectic`` integrator splits 7 into two half kicks around 8 (see :mod:`rbcsph.solver.integrators`) and
 evaluates both rates in one sweep; its shift comes last, at the positions where those rates were
 evaluated. :meth:`Simulation.rates` gives the rates of a state without stepping.
 """
@@ -47,23 +47,23 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from rbcsph import walls
-from rbcsph.config import Case
-from rbcsph.corrections import (CORRECTION_MODE, correction_flags, hydrostatic_densities, shepard_filter,
+from rbcsph.walls import collisions as walls
+from rbcsph.config.models import Case
+from rbcsph.physics.corrections import (CORRECTION_MODE, correction_flags, hydrostatic_densities, shepard_filter,
                                shepard_filter_dynamic)
-from rbcsph.equations import (BOTH, CONTINUITY, FOURTAKAS, MODIFIED, MODIFIED_SYMMETRIC, MOLTENI, MOMENTUM,
+from rbcsph.physics.rates import (BOTH, CONTINUITY, FOURTAKAS, MODIFIED, MODIFIED_SYMMETRIC, MOLTENI, MOMENTUM,
                               N_TERMS, NO_CACHE, REUSE, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC, STORE, Neighbours, PairCache,
                               WALL_CONTINUITY, Particles, RateArrays, RateParams, WallFields, compute_rates)
 from rbcsph.errors import CollisionError, SimulationError
-from rbcsph.free_surface import density_sweep_needs_correction, detect_free_surface, follow_surface, free_surface_height
-from rbcsph.integrators import kick, kick_density, kick_scalar, kick_velocity, predict
-from rbcsph.modifiers import modify_filtered_density, modify_rates, update_pressure
-from rbcsph.motion import PER_WALL, TANK_FRAME, WallMotion, wall_integral_mode
-from rbcsph.neighbours import VerletList, cell_order, speed_skin
-from rbcsph.shifting import shift_particles, shift_work
-from rbcsph.setup import Constants, check_stability, derived_constants, initial_particles, wall_arrays
-from rbcsph.state import ParticleState, fastest, first_invalid
-from rbcsph.wall_integrals import (FAR, WallGeometry, lattice_first_moment, lattice_moment_correction, lattice_tables,
+from rbcsph.physics.free_surface import density_sweep_needs_correction, detect_free_surface, follow_surface, free_surface_height
+from rbcsph.solver.integrators import kick, kick_density, kick_scalar, kick_velocity, predict
+from rbcsph.physics.modifiers import modify_filtered_density, modify_rates, update_pressure
+from rbcsph.walls.motion import PER_WALL, TANK_FRAME, WallMotion, wall_integral_mode
+from rbcsph.solver.neighbours import VerletList, cell_order, speed_skin
+from rbcsph.physics.shifting import shift_particles, shift_work
+from rbcsph.solver.setup import Constants, check_stability, derived_constants, initial_particles, wall_arrays
+from rbcsph.solver.state import ParticleState, fastest, first_invalid
+from rbcsph.walls.integrals import (FAR, WallGeometry, lattice_first_moment, lattice_moment_correction, lattice_tables,
                                    moving_wall_arrays, rigid_body_fields, wall_fields_moving, wall_tables)
 
 #: Particles are re-sorted by cell (memory locality) every this many steps.
@@ -194,15 +194,15 @@ class Simulation:
     _wall_seconds: float = 0.0  # time in the wall integrals since the last step's accounting
     wall_geometry: WallGeometry | None = None  # boundary-integral wall model: the walls for the integrals
     #: the prescribed motion of the walls (None: all at rest); ``planes``, ``boxes`` are then those at
-    #: ``time``, moved in the drift of every step (rbcsph.motion, walls.collide_moving_walls)
+    #: ``time``, moved in the drift of every step (rbcsph.walls.motion, walls.collide_moving_walls)
     wall_motion: WallMotion | None = None
-    #: the boundary-integral model with moving walls: the tank's motion (:class:`rbcsph.motion.RigidMotion`;
+    #: the boundary-integral model with moving walls: the tank's motion (:class:`rbcsph.walls.motion.RigidMotion`;
     #: it translates, every wall moves with it), the rates then taken in its frame (:meth:`_tank_frame_now`)
     tank_frame: object | None = None
     _params_rest: RateParams | None = None  # the rate constants of the tank at rest (tank_frame)
     _frame_step: int = -1   # the step of _frame (tank_frame)
     _frame: tuple | None = None  # (shift d, velocity v_w, effective gravity g - a_w) of the tank at that step
-    #: the boundary-integral model with walls that move relative to each other (rbcsph.motion.PER_WALL):
+    #: the boundary-integral model with walls that move relative to each other (rbcsph.walls.motion.PER_WALL):
     #: each face of the wall fields with its own wall's motion, in the lab frame (:meth:`_per_wall_arrays`)
     per_wall: bool = False
     _per_wall_step: int = -1
@@ -214,12 +214,12 @@ class Simulation:
     turning_boxes: tuple = ()
     #: called as ``observer(sim, vel, rho, h)`` right after every evaluation of the momentum rates (with
     #: the arrays they used; ``state.acc`` holds the result, ``state.pos`` the positions): diagnostics
-    #: such as the force budget (:mod:`rbcsph.budget_recorder`) that must see the forces of the step
+    #: such as the force budget (:mod:`rbcsph.diagnostics.budget_recorder`) that must see the forces of the step
     force_observers: list = field(default_factory=list)
     #: objects with ``before_drift(sim)`` and ``after_drift(sim)``, called around the drift of every step
-    #: (diagnostics of the collisions, such as the force on an obstacle: :mod:`rbcsph.obstacle_force`)
+    #: (diagnostics of the collisions, such as the force on an obstacle: :mod:`rbcsph.diagnostics.obstacle_force`)
     drift_observers: list = field(default_factory=list)
-    #: the energy budget (:class:`rbcsph.energy.EnergyBudget`) when one is attached: the stages that
+    #: the energy budget (:class:`rbcsph.diagnostics.energy.EnergyBudget`) when one is attached: the stages that
     #: change the energy outside the rates (the collisions, the Shepard filter) record it there
     energy: object | None = None
 
@@ -240,7 +240,7 @@ class Simulation:
         if motion is not None:  # the fluid starts at rest relative to the tank
             state.vel[:] = motion.tank_velocity(state.pos, 0.0)
         # the wall integrals with moving walls: a translating tank with all its walls in the tank's frame,
-        # else each wall face with its own motion (rbcsph.motion.wall_integral_mode; the rest is refused)
+        # else each wall face with its own motion (rbcsph.walls.motion.wall_integral_mode; the rest is refused)
         mode = wall_integral_mode(case) if geometry is not None and motion is not None else None
         frame = motion.tank if mode == TANK_FRAME else None
         params = rate_params(case, const)
@@ -304,7 +304,7 @@ class Simulation:
 
     def _particle_skin(self) -> np.ndarray:
         """Skin of each particle for the next build: enough for SKIN_LOOKAHEAD steps at its present speed,
-        at least ``solver.skin`` and at most SKIN_MAX spacings (:func:`rbcsph.neighbours.speed_skin`)."""
+        at least ``solver.skin`` and at most SKIN_MAX spacings (:func:`rbcsph.solver.neighbours.speed_skin`)."""
         st = self.state
         skin = st.scratch("skin", st.h)
         smin = self.neighbours.skin
@@ -312,7 +312,7 @@ class Simulation:
         return skin
 
     def _pressure(self, rho: np.ndarray, p: np.ndarray | None = None) -> None:
-        """Pressure of density ``rho`` by the Tait equation with its holds (:mod:`rbcsph.modifiers`) into
+        """Pressure of density ``rho`` by the Tait equation with its holds (:mod:`rbcsph.physics.modifiers`) into
         ``p`` (default the state's)."""
         st = self.state
         update_pressure(rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma,
@@ -400,7 +400,7 @@ class Simulation:
         """The rates of change of the present state as a step computes them, without stepping: the
         pressure by the equation of state with its holds, the kernel-correction flags, the wall fields,
         the continuity and momentum sums in one sweep (no pair cache), then the rate modifiers
-        (:mod:`rbcsph.modifiers`). ``vel``, ``rho``, ``h``: arrays in the solver's internal order to
+        (:mod:`rbcsph.physics.modifiers`). ``vel``, ``rho``, ``h``: arrays in the solver's internal order to
         evaluate instead of the state's (as the symplectic step's predictor does).
 
         Nothing of the run changes (its state, rates, neighbour list and work arrays are left as they
@@ -425,9 +425,9 @@ class Simulation:
                     h: np.ndarray | None = None) -> tuple[Particles, Neighbours, WallFields | None]:
         """What the rate loop reads for the present positions with ``vel``, ``rho``, ``h`` (internal order;
         default the state's), as a step prepares it, in new arrays (the run's are not touched): the
-        :class:`~rbcsph.equations.Particles` with the pressure of ``rho`` (with its holds) and the
+        :class:`~rbcsph.physics.rates.Particles` with the pressure of ``rho`` (with its holds) and the
         kernel-correction flags, a neighbour list covering ``h``, and the wall fields (None with collisions
-        only). Used by :meth:`rates` and the force budget (:mod:`rbcsph.budget`). With a moving tank
+        only). Used by :meth:`rates` and the force budget (:mod:`rbcsph.diagnostics.budget`). With a moving tank
         (``tank_frame``) the velocities are those relative to the tank and ``params`` those of its frame now."""
         st = self.state
         vel = st.vel if vel is None else vel
@@ -453,7 +453,7 @@ class Simulation:
         return Neighbours(own.offsets, own.indices)
 
     def wall_terms(self, h: np.ndarray | None = None, refresh: bool = True, own: bool = False):
-        """The :class:`~rbcsph.equations.WallFields` (gamma, grad gamma, hydrostatic moment) of every
+        """The :class:`~rbcsph.physics.rates.WallFields` (gamma, grad gamma, hydrostatic moment) of every
         particle at the present positions, for the boundary-integral wall model (None with collisions
         only). ``refresh=False`` returns those of the last call (the force sweep of the Euler step, at the
         positions and h of the density sweep); ``own=True`` computes them into new arrays (the run's work
@@ -524,10 +524,10 @@ class Simulation:
         return self._frame
 
     def _per_wall_arrays(self) -> tuple:
-        """The walls as :func:`rbcsph.wall_integrals.wall_fields_moving` takes them at the present time
+        """The walls as :func:`rbcsph.walls.integrals.wall_fields_moving` takes them at the present time
         (``per_wall``): the tank box where the tank is, clipped by the extra planes normal to an axis (a
         piston: that face with the plane's motion), the obstacles' union, each face with its wall's velocity
-        and effective gravity g - a_w (:func:`rbcsph.wall_integrals.moving_wall_arrays`; computed once a
+        and effective gravity g - a_w (:func:`rbcsph.walls.integrals.moving_wall_arrays`; computed once a
         step). Also brings ``params`` to the present time (the Fourtakas reference in a moving tank)."""
         if self._per_wall_step != self.step_count:
             self._tank_frame_now()
@@ -561,7 +561,7 @@ class Simulation:
         return self._per_wall
 
     def _wall_tables(self):
-        """The kernel's wall tables (:func:`rbcsph.wall_integrals.wall_tables`), with the particle spacing
+        """The kernel's wall tables (:func:`rbcsph.walls.integrals.wall_tables`), with the particle spacing
         and the lattice sums where the wall gradient or the hydrostatic wall moment is the lattice-consistent
         one (``solver.wall_gradient``, ``solver.wall_moment`` = "lattice")."""
         gradient = self.case.solver.wall_gradient == "lattice"
@@ -579,10 +579,10 @@ class Simulation:
         """The wall fields of a rotating tank with its obstacles and extra planes (each given the tank's own
         motion table, so at rest in its frame), into ``fields``, and their wall flux (returned): the walls
         of the case in the tank's own frame (the tank box clipped by the planes normal to an axis, less the
-        obstacles' union: :class:`rbcsph.wall_integrals.WallGeometry`, exact there), each particle taken
+        obstacles' union: :class:`rbcsph.walls.integrals.WallGeometry`, exact there), each particle taken
         into it, x' = R^T (x - o) + c, with its effective gravity g - a_w(x_a) turned in, grad gamma and the
         hydrostatic moment turned back, the flux of the rigid motion oint v_w(y) . n W dS exact
-        (:func:`rbcsph.wall_integrals.rigid_body_fields`; the wall pressure takes the wall's acceleration at
+        (:func:`rbcsph.walls.integrals.rigid_body_fields`; the wall pressure takes the wall's acceleration at
         the particle, which differs from that at each wall point by a term of order rho omega^2 (kappa h)^2
         only)."""
         st = self.state
@@ -598,10 +598,10 @@ class Simulation:
 
     def _add_rotating_obstacles(self, h: np.ndarray, fields: WallFields, flux: np.ndarray, own: bool) -> None:
         """Add the part of each obstacle that rotates on its own (``turning_boxes``) to ``fields`` and
-        ``flux``: its box as the case gives it, in its own frame (:func:`rbcsph.wall_integrals.
+        ``flux``: its box as the case gives it, in its own frame (:func:`rbcsph.walls.integrals.
         rigid_body_fields`, the particles within the support of it only). The superposition on the other
         walls' fields is exact where no particle's support meets both, which the case was checked for over
-        its motion (:func:`rbcsph.motion.rotating_obstacle_refusal`)."""
+        its motion (:func:`rbcsph.walls.motion.rotating_obstacle_refusal`)."""
         if not self.turning_boxes:
             return
         st = self.state
@@ -620,7 +620,7 @@ class Simulation:
                        flux: np.ndarray) -> None:
         """The continuity wall term of walls that move (``per_wall``): the rate loop has
         -2 rho_a v_a . grad gamma_a / gamma_a; the walls' velocities add 2 rho_a sum_w v_w . grad gamma_a,w /
-        gamma_a (``flux``; :data:`rbcsph.equations.WALL_CONTINUITY`), so the term is that of the velocity
+        gamma_a (``flux``; :data:`rbcsph.physics.rates.WALL_CONTINUITY`), so the term is that of the velocity
         relative to each wall, to the particles that got the wall terms (not those whose kernel gradient was
         corrected), and its share of dh/dt with a variable h."""
         extra = np.where(out.corrected == 0, self.params.grad_scale * WALL_CONTINUITY * rho * flux / walls.gamma, 0.0)
@@ -654,7 +654,7 @@ class Simulation:
                 self.energy.record_stage("shepard", before, self.energy.internal(self))
 
     def _shift(self) -> None:
-        """The particle-shifting stage (``solver.shifting``; :mod:`rbcsph.shifting`): every centre moved by
+        """The particle-shifting stage (``solver.shifting``; :mod:`rbcsph.physics.shifting`): every centre moved by
         its shift, computed at the present positions with the wall fields of the step's last rates (at
         these positions); velocities, densities and h unchanged. With ``solver.shifting.surface =
         "detected"`` the particles held at P = 0 from the next step on are those detected on the surface
@@ -691,8 +691,8 @@ class Simulation:
     def _follow_surface(self) -> None:
         """``solver.surface_hold.follow`` "released" or "tracked" (beyond the paper), every
         ``surface_hold.every`` steps: the surface detected at the present positions (lambda of the
-        wall-completed renormalisation matrix, :func:`rbcsph.free_surface.detect_free_surface`), and the held
-        set updated from it (:func:`rbcsph.free_surface.follow_surface`). Nothing with "marked"."""
+        wall-completed renormalisation matrix, :func:`rbcsph.physics.free_surface.detect_free_surface`), and the held
+        set updated from it (:func:`rbcsph.physics.free_surface.follow_surface`). Nothing with "marked"."""
         s = self.case.solver
         rule = s.surface_hold
         if ((rule.follow == "marked" and not rule.detected_floor) or not s.free_surface_zero_pressure
@@ -887,9 +887,9 @@ class Simulation:
         return n_steps
 
     def pack(self, iterations: int | None = None) -> float:
-        """Packing before t = 0 (``solver.pack_iterations`` unless given; :mod:`rbcsph.packing`): returns
+        """Packing before t = 0 (``solver.pack_iterations`` unless given; :mod:`rbcsph.solver.packing`): returns
         the largest residual left [m/s^2] (0 without packing)."""
-        from rbcsph.packing import pack
+        from rbcsph.solver.packing import pack
         iterations = self.case.solver.pack_iterations if iterations is None else iterations
         if self.step_count != 0:
             raise SimulationError("packing is only possible before the first step (t = 0)")

@@ -1,14 +1,14 @@
 """Recording a force budget during a run: ``budget.csv``, ``selection.csv``, ``budget.png``.
 
-A :class:`BudgetRecorder` is a force observer of the :class:`~rbcsph.simulation.Simulation` (called right
+A :class:`BudgetRecorder` is a force observer of the :class:`~rbcsph.solver.simulation.Simulation` (called right
 after the momentum rates of a step, with the arrays they used): at every step it evaluates
-:func:`rbcsph.budget.force_budget` of its selections with the solver's own acceleration for the kick, so
+:func:`rbcsph.diagnostics.budget.force_budget` of its selections with the solver's own acceleration for the kick, so
 that the collision column is the drift of that very step (Euler), and it writes the mean over windows of
 ``every`` seconds. The selections are fixed at t = 0 by particle ids. :func:`record_budget` runs a case
 with one and writes (every value a window mean, ``t`` the mean time of the window's positions [s]):
 
 - ``budget.csv``: ``t, selection, term, ax, ay, az``: the mean over the selection of each term
-  (:data:`rbcsph.budget.TERMS`), then ``sph_sum`` (the SPH terms), ``solver_acceleration`` (the mean of
+  (:data:`rbcsph.diagnostics.budget.TERMS`), then ``sph_sum`` (the SPH terms), ``solver_acceleration`` (the mean of
   the solver's acceleration, which ``sph_sum`` must equal up to the float32 pair cache) and ``total``
   (SPH terms + collisions: the mean velocity change over the window / its length) [m/s^2];
 - ``selection.csv``: ``t, selection, particles, x, y, z, vx, vy, vz, p, rho, colliding``: the mean
@@ -27,10 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from rbcsph.budget import COLLISIONS, N_SPH_TERMS, TERMS, back_wall_layer, box_selection, force_budget
-from rbcsph.config import Case
+from rbcsph.diagnostics.budget import COLLISIONS, N_SPH_TERMS, TERMS, back_wall_layer, box_selection, force_budget
+from rbcsph.config.models import Case
 from rbcsph.errors import InputError
-from rbcsph.simulation import Simulation
+from rbcsph.solver.simulation import Simulation
 
 #: rows of budget.csv after the terms
 SUMMARY_ROWS = ("sph_sum", "solver_acceleration", "total")
@@ -202,7 +202,7 @@ class BudgetRecord:
         out.mkdir(parents=True, exist_ok=True)
         with open(out / BUDGET_CSV, "w", newline="") as f:
             f.write("# force budget: mean acceleration of the selected particles by term [m/s^2] "
-                    "(rbcsph.budget), averaged over the steps of a window; t [s]: mean time of the window\n")
+                    "(rbcsph.diagnostics.budget), averaged over the steps of a window; t [s]: mean time of the window\n")
             w = csv.writer(f, lineterminator="\n")
             w.writerow(("t", "selection", "term", "ax", "ay", "az"))
             for i, t in enumerate(self.t):
@@ -234,7 +234,7 @@ def record_budget(case: Case, out_dir: str | os.PathLike, selections=None, *, ev
     positions for a side view). Returns the :class:`BudgetRecord`.
     """
     from rbcsph.jit import set_threads
-    from rbcsph.runner import _progress_bar
+    from rbcsph.solver.runner import _progress_bar
 
     set_threads(threads)
     sim = Simulation.from_case(case)

@@ -11,7 +11,7 @@ Continuity, eq. (2):
     Molteni & Colagrossi 2009, with :math:`\mathbf{x}_{ba} = -\mathbf{x}_{ab}`: since
     :math:`\mathbf{x}_{ab}\cdot\nabla W_{ab} < 0`, a denser neighbour raises :math:`\rho_a`, so density
     diffuses from high to low), or the same operator on the density less its hydrostatic part,
-    :math:`\rho - \rho^H` (Fourtakas et al. 2019; ``solver.delta_sph.form``, :mod:`rbcsph.terms`).
+    :math:`\rho - \rho^H` (Fourtakas et al. 2019; ``solver.delta_sph.form``, :mod:`rbcsph.physics.terms`).
 
 Momentum, standard form, eq. (4):
     :math:`\dot{\mathbf{v}}_a = -\sum_b m_b\left(\frac{P_a}{\rho_a^2} + \frac{P_b}{\rho_b^2} + \Pi_{ab}
@@ -35,10 +35,10 @@ Momentum, modified-pressure form, eq. (3) with :math:`P_{mod} = (P-P_0) - \rho g
 
 Walls, ``solver.wall_model = "boundary-integral"`` (Kulasegaram et al. 2004; Ferrand et al. 2013), with
 :math:`\gamma_a` the fraction of the kernel inside the fluid and :math:`\nabla\gamma_a` its gradient, both
-from the analytic walls (:mod:`rbcsph.wall_integrals`):
+from the analytic walls (:mod:`rbcsph.walls.integrals`):
     :math:`\dot\rho_a = \frac{1}{\gamma_a}\left(\sum_b m_b\,\mathbf{v}_{ab}\cdot\nabla W_{ab}
     - 2\rho_a\,\mathbf{v}_a\cdot\nabla\gamma_a\right)` (walls at rest; the factor 2,
-    :data:`rbcsph.terms.WALL_CONTINUITY`,
+    :data:`rbcsph.physics.terms.WALL_CONTINUITY`,
     makes the wall term the work-conjugate of the wall pressure force below, where the kinematic
     :math:`d(\gamma_a\rho_a)/dt = \sum_b m_b \mathbf{v}_{ab}\cdot\nabla W_{ab}` gives 1), and the momentum sums divided by
     :math:`\gamma_a` after the wall pressure term
@@ -54,7 +54,7 @@ from the analytic walls (:mod:`rbcsph.wall_integrals`):
 
 Smoothing length, variable (Liu & Liu 2003, sect. 4.5): :math:`\dot h_a = -\frac{h_a}{3\rho_a}\dot\rho_a`.
 
-Each term is one function of :mod:`rbcsph.terms`; this module is the loop that calls them. All in one
+Each term is one function of :mod:`rbcsph.physics.terms`; this module is the loop that calls them. All in one
 gather loop over particles (:func:`rate_sums`): for each particle the correction matrix is summed first
 over its neighbours (:func:`correction_matrix`), then the pair terms in a second sweep of the same
 neighbours, still in cache, then the per-particle terms (walls, gravity, smoothing length). What depends on one particle only (:math:`P_b/\rho_b^2`,
@@ -63,7 +63,7 @@ neighbours, still in cache, then the per-particle terms (walls, gravity, smoothi
 multiplies by them afterwards (docs/performance.md: divisions set the cost of this loop).
 
 Which momentum terms are summed is ``RateParams.enabled``, a bit set over :data:`TERM_NAMES`: all of them
-in a step (:data:`ALL_TERMS`); the force budget (:mod:`rbcsph.budget`) runs the same loop once per term
+in a step (:data:`ALL_TERMS`); the force budget (:mod:`rbcsph.diagnostics.budget`) runs the same loop once per term
 with only that term's bit set, so its columns are the step's own terms, not a copy of them.
 
 The arrays travel in bundles (:class:`Particles`, :class:`Neighbours`, :class:`RateArrays`,
@@ -77,11 +77,11 @@ from collections import namedtuple
 
 import numpy as np
 
-from rbcsph.corrections import artificial_pressure_coefficient, invert_correction
-from rbcsph.eos import local_sound_speed
+from rbcsph.physics.corrections import artificial_pressure_coefficient, invert_correction
+from rbcsph.physics.eos import local_sound_speed
 from rbcsph.jit import njit, pnjit, prange
-from rbcsph.kernels import kernel_f_fast, kernel_shape
-from rbcsph.terms import (WALL_CONTINUITY, add_wall_pressure, artificial_pressure, artificial_viscosity,
+from rbcsph.physics.kernels import kernel_f_fast, kernel_shape
+from rbcsph.physics.terms import (WALL_CONTINUITY, add_wall_pressure, artificial_pressure, artificial_viscosity,
                           continuity_pair, difference_pressure, dynamic_density, fourtakas_diffusion,
                           laminar_viscosity, molteni_diffusion, smoothing_length_rate, symmetric_pressure,
                           wall_continuity)
@@ -120,7 +120,7 @@ GRAVITY_BIT = 1 << 5
 WALL_PRESSURE_BIT = 1 << 6
 #: The terms of the continuity equation, with bits after those of :data:`TERM_NAMES` (bit
 #: ``1 << (len(TERM_NAMES) + k)``): the pair sum of eq. (2), the density diffusion and the continuity wall
-#: term. Used by the energy budget (:mod:`rbcsph.energy`), which runs the density sweep with one of them.
+#: term. Used by the energy budget (:mod:`rbcsph.diagnostics.energy`), which runs the density sweep with one of them.
 CONTINUITY_TERM_NAMES = ("continuity", "density_diffusion", "wall_continuity")
 CONTINUITY_BIT = 1 << len(TERM_NAMES)
 DIFFUSION_BIT = 1 << (len(TERM_NAMES) + 1)
@@ -141,7 +141,7 @@ DYNAMIC_RHO = 5   # rho - rho^H, the density less its hydrostatic part (Fourtaka
 N_TERMS = 6
 
 RateParams = namedtuple("RateParams", [
-    "kid",          # kernel id (rbcsph.kernels)
+    "kid",          # kernel id (rbcsph.physics.kernels)
     "support",      # kernel support in units of h
     "form",         # STANDARD_SYMMETRIC, STANDARD_DIFFERENCE, MODIFIED (difference) or MODIFIED_SYMMETRIC
     "rho0",         # reference density [kg/m^3]
@@ -181,7 +181,7 @@ RateArrays = namedtuple("RateArrays", ["drho", "acc", "dh", "corrected"])
 #: factor of every neighbour-list entry.
 PairCache = namedtuple("PairCache", ["mode", "f", "ap"])
 #: The boundary-integral fields of every particle: gamma (N,), grad gamma (N, 3) [1/m], and the
-#: hydrostatic wall moment (N, 3) [1/s^2] (:func:`rbcsph.wall_integrals.wall_fields`).
+#: hydrostatic wall moment (N, 3) [1/s^2] (:func:`rbcsph.walls.integrals.wall_fields`).
 WallFields = namedtuple("WallFields", ["gamma", "grad", "hydro"])
 
 _NO_PAIRS = np.empty(0)
@@ -194,9 +194,9 @@ def compute_rates(part: Particles, nbr, prm: RateParams, out: RateArrays, mode: 
     """Rates of the particles (see the module docstring for the equations) into ``out``. Gather-style.
 
     ``nbr``: a :class:`Neighbours` or anything with ``offsets`` and ``indices`` (a
-    :class:`~rbcsph.neighbours.VerletList`). ``mode``: BOTH (default), CONTINUITY (only ``drho`` and ``dh``;
+    :class:`~rbcsph.solver.neighbours.VerletList`). ``mode``: BOTH (default), CONTINUITY (only ``drho`` and ``dh``;
     ``acc`` untouched) or MOMENTUM (only ``acc``; ``drho`` and ``dh`` untouched) — the Euler step updates
-    the density first, then computes the forces from the new density (see :mod:`rbcsph.integrators`).
+    the density first, then computes the forces from the new density (see :mod:`rbcsph.solver.integrators`).
     ``terms``: an ``(N, N_TERMS)`` work array for the per-particle terms (allocated here if not given; the
     solver passes one kept between steps, so that a step allocates nothing). ``rows``: the particles
     whose rates are computed (int64 indices; default all, ``np.arange(N)``, allocated here unless given);
@@ -251,7 +251,7 @@ def particle_terms(rho, p, prm, terms):
 
 @pnjit
 def dynamic_densities(pos, rho, prm, terms):
-    """The density less its hydrostatic part, rho - rho^H(x) (:func:`rbcsph.terms.dynamic_density`), of
+    """The density less its hydrostatic part, rho - rho^H(x) (:func:`rbcsph.physics.terms.dynamic_density`), of
     every particle into the column DYNAMIC_RHO: read by the Fourtakas diffusion for a particle and its
     neighbours (one power per particle, not per pair)."""
     for a in prange(rho.shape[0]):
@@ -286,7 +286,7 @@ def pair_kernel_values(kid, r2, hab, with_ap, ap_dp, ap_n):
 @njit
 def correction_matrix(a, pos, rho, mass, h, offsets, indices, kid, support):
     """L_a^-1 (nine entries, row-major) and a flag (1.0 if L_a was inverted, 0.0 if the identity is used),
-    with L_a = sum_b V_b gradW_ab (x) (x_b - x_a) (:func:`rbcsph.corrections.invert_correction`)."""
+    with L_a = sum_b V_b gradW_ab (x) (x_b - x_a) (:func:`rbcsph.physics.corrections.invert_correction`)."""
     xa = pos[a, 0]
     ya = pos[a, 1]
     za = pos[a, 2]
@@ -326,7 +326,7 @@ def apply_correction(m, gx, gy, gz):
 @pnjit
 def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
     """The rates of the particles ``rows`` (see :func:`compute_rates`); no allocation. For each particle:
-    1. its kernel correction, 2. its pair sums over its neighbours (the terms of :mod:`rbcsph.terms`),
+    1. its kernel correction, 2. its pair sums over its neighbours (the terms of :mod:`rbcsph.physics.terms`),
     3. its per-particle terms (the wall terms and the division by gamma_a, the smoothing-length rate,
     gravity).
 
@@ -349,7 +349,7 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
     own_on = prm.enabled & PRESSURE_OWN_BIT != 0
     others_on = prm.enabled & PRESSURE_NEIGHBOURS_BIT != 0
     # artificial pressure: standard form only (a case with it enabled in the modified form is refused,
-    # rbcsph.config.Solver; P_mod is not the pressure whose sign the term needs); its factor is kept by the
+    # rbcsph.config.models.Solver; P_mod is not the pressure whose sign the term needs); its factor is kept by the
     # density sweep for the force sweep
     ap_exists = prm.form < MODIFIED and prm.ap_epsilon > 0.0
     with_ap = ap_exists and (momentum or cache_mode == STORE)

@@ -5,7 +5,7 @@ bounces off the walls by Newton's restitution law, with a coefficient of restitu
 velocity normal to the wall and a coefficient of friction ``CF`` for the velocity parallel to it. No
 ghost particles and no repulsive forces: the walls act only through these collisions.
 
-Geometry (the shapes and their distances are in :mod:`rbcsph.geometry`)
+Geometry (the shapes and their distances are in :mod:`rbcsph.walls.geometry`)
 -----------------------------------------------------------------------
 - ``planes``: ``(P, 6)`` rows ``[px, py, pz, nx, ny, nz]``, a point ``P`` of the wall plane and its unit
   normal ``n`` pointing into the fluid (build them with :func:`make_planes` or :func:`tank_planes`).
@@ -71,8 +71,8 @@ Code layout (as fbpic does): scalar maths in small ``@njit`` functions (:func:`s
 over particles (:func:`collide_particles`, called by the SPH solver every step), and Python-level
 helpers that validate user input (:func:`clearance_violations`, :func:`step_particle`,
 :func:`trace_step`). The wall shapes themselves (distances to planes and boxes, the expanded box, the
-builders :func:`~rbcsph.geometry.make_planes`, :func:`~rbcsph.geometry.tank_planes` and
-:func:`~rbcsph.geometry.make_boxes`, re-exported here) live in :mod:`rbcsph.geometry`.
+builders :func:`~rbcsph.walls.geometry.make_planes`, :func:`~rbcsph.walls.geometry.tank_planes` and
+:func:`~rbcsph.walls.geometry.make_boxes`, re-exported here) live in :mod:`rbcsph.walls.geometry`.
 """
 
 from __future__ import annotations
@@ -80,7 +80,7 @@ from __future__ import annotations
 import numpy as np
 
 from rbcsph.errors import CollisionError, InputError
-from rbcsph.geometry import (as_planes, box_depth, clearance_mask, make_boxes, make_planes, plane_distance,
+from rbcsph.walls.geometry import (as_planes, box_depth, clearance_mask, make_boxes, make_planes, plane_distance,
                              plane_signed_distance, slab, tank_planes)
 from rbcsph.jit import njit, pnjit, prange
 
@@ -387,7 +387,7 @@ def collide_particles(pos, vel, dt, radius, planes, boxes, cr, cf, max_passes, n
 # --------------------------------------------------------------------------------------------------
 # Python-level helpers: build and check walls, one particle with validated input
 # --------------------------------------------------------------------------------------------------
-_as_planes = as_planes  # (the name this module used before rbcsph.geometry)
+_as_planes = as_planes  # (the name this module used before rbcsph.walls.geometry)
 
 
 def clearance_violations(pos, radius: float, planes, boxes=None, tol: float = 1e-12) -> np.ndarray:
@@ -625,8 +625,8 @@ def collide_moving_walls(pos, vel, dt: float, radius: float, planes0, planes1, b
     Translation: every normal unchanged (boxes stay axis-aligned); each wall moves at the constant velocity
     of its displacement over the step (:func:`collide_moving`).
 
-    Rotation (the tank alone, no obstacles and extra planes: :func:`rbcsph.motion.check_motion_support`):
-    ``rotation = (pose0, pose1)``, the tank's :class:`~rbcsph.motion.Pose` at the start and end of the step,
+    Rotation (the tank alone, no obstacles and extra planes: :func:`rbcsph.walls.motion.check_motion_support`):
+    ``rotation = (pose0, pose1)``, the tank's :class:`~rbcsph.walls.motion.Pose` at the start and end of the step,
     ``planes0`` then being the tank's reference planes (the case file's). The step is taken in the tank's
     own frame: the start ``C0`` is carried into it by the pose at the start, the free end ``C1 = C0 + V dt``
     by the pose at the end, the particle runs the straight segment between them there (with its velocity
@@ -968,7 +968,7 @@ def collide_rotating_walls(pos, vel, dt: float, radius: float, planes, plane_fra
     """Move all particles one step (in place, as :func:`collide_particles`) with walls that translate and
     rotate, each with its own motion (:func:`collide_rotating`): ``planes``, ``boxes`` their reference
     shapes (the case file's), ``plane_frames``, ``box_frames`` their frame rows for this step
-    (:meth:`rbcsph.motion.WallMotion.step_frames`)."""
+    (:meth:`rbcsph.walls.motion.WallMotion.step_frames`)."""
     return collide_rotating(pos, vel, float(dt), float(radius), np.ascontiguousarray(planes, dtype=np.float64),
                             np.ascontiguousarray(plane_frames, dtype=np.float64),
                             np.ascontiguousarray(boxes, dtype=np.float64).reshape(-1, 6),

@@ -16,14 +16,14 @@ al. 2012).
 
 **Walls** (``solver.wall_model = "boundary-integral"``, which shifting needs): the walls cut the sums.
 At uniform concentration by a wall :math:`\sum_b V_b\nabla W_{ab} \approx \nabla\gamma_a` (the wall
-integrals, :mod:`rbcsph.wall_integrals`), so :math:`\nabla\gamma_a` is subtracted: a particle by a wall is
+integrals, :mod:`rbcsph.walls.integrals`), so :math:`\nabla\gamma_a` is subtracted: a particle by a wall is
 not pushed onto it. The anti-clumping part has no continuous counterpart (it weighs the nearest neighbours);
 the wall stands in for it by the particle's image behind each wall in reach,
 :math:`\mathbf{s}^{wall}_a = \sum_w R\,(W(2d_w)/W(\Delta x))^n V_a\nabla W(\mathbf{x}_a - \mathbf{x}_a^{w})`,
 :math:`\mathbf{x}_a^{w} = \mathbf{x}_a - 2 d_w\mathbf{n}_w` (a particle half a spacing from the wall then
 feels its image at one spacing as it feels a neighbour there).
 
-**Free surface** (:mod:`rbcsph.free_surface`, :func:`~rbcsph.free_surface.surface_sums`): lambda, the
+**Free surface** (:mod:`rbcsph.physics.free_surface`, :func:`~rbcsph.physics.free_surface.surface_sums`): lambda, the
 smallest eigenvalue of the renormalisation matrix completed by the walls, and the outward normal
 :math:`\mathbf{n} = -\mathbf{L}^{-1}\nabla C/|\cdot|`. A particle with lambda below ``lambda_near``
 or with a surface particle (lambda below ``lambda_surface``) in its support is shifted along the surface
@@ -46,7 +46,7 @@ shift being a small fraction of the spacing.
 Code layout: two gather loops over ``rows``, :func:`shift_sums` (the pair sums, lambda, the normal and
 the shift) and :func:`limit_shifts` (the region near the surface, which needs the neighbours' lambda, and
 the limits), the scalar helpers above them, and :func:`shift_particles` (the Python entry point the step
-calls once: :meth:`rbcsph.simulation.Simulation._shift`).
+calls once: :meth:`rbcsph.solver.simulation.Simulation._shift`).
 """
 
 from __future__ import annotations
@@ -55,10 +55,10 @@ import math
 
 import numpy as np
 
-from rbcsph.free_surface import min_eigenvalue_sym3, surface_normal, wall_moment
-from rbcsph.geometry import box_depth, box_nearest_point, plane_distance
+from rbcsph.physics.free_surface import min_eigenvalue_sym3, surface_normal, wall_moment
+from rbcsph.walls.geometry import box_depth, box_nearest_point, plane_distance
 from rbcsph.jit import njit, pnjit, prange
-from rbcsph.kernels import kernel_f, kernel_f_fast, kernel_shape
+from rbcsph.physics.kernels import kernel_f, kernel_f_fast, kernel_shape
 
 
 #: gamma below this: a wall is in the particle's support
@@ -126,7 +126,7 @@ def wall_images(x, y, z, vol, h, kid, support, q_dx, r_coef, n, planes, boxes):
 def keep_clear(x, y, z, x0, y0, z0, radius, planes, boxes):
     """The shifted centre (x, y, z) put back at least ``radius`` from every wall: behind a plane's contact
     plane, moved along its normal onto it; inside a box expanded by ``radius``, moved out through its
-    nearest face (:func:`rbcsph.geometry.box_depth`). Four passes (edges, corners, a plane meeting a
+    nearest face (:func:`rbcsph.walls.geometry.box_depth`). Four passes (edges, corners, a plane meeting a
     box); if the centre is still not clear, the unshifted centre (x0, y0, z0)."""
     for _ in range(4):
         moved = False
@@ -291,8 +291,8 @@ def compute_shifts(rows, pos, mass, rho, h, neighbours, kid: int, support: float
 def shift_particles(rows, pos, mass, rho, h, neighbours, kid: int, support: float, settings, c0: float,
                     dt: float, dx: float, radius: float, walls, planes, boxes, work) -> None:
     """Shift the particles: :func:`compute_shifts` at the present positions, then move ``pos``.
-    ``settings``: the case's ``solver.shifting`` (:class:`rbcsph.config.Shifting`); ``walls``: the
-    :class:`~rbcsph.equations.WallFields` at ``pos``; ``neighbours``: a list holding every pair within the
+    ``settings``: the case's ``solver.shifting`` (:class:`rbcsph.config.models.Shifting`); ``walls``: the
+    :class:`~rbcsph.physics.rates.WallFields` at ``pos``; ``neighbours``: a list holding every pair within the
     support of ``h``."""
     shift = compute_shifts(rows, pos, mass, rho, h, neighbours, kid, support, settings, c0, dt, dx, radius,
                            walls, planes, boxes, work)
@@ -300,7 +300,7 @@ def shift_particles(rows, pos, mass, rho, h, neighbours, kid: int, support: floa
 
 
 def shift_work(state) -> dict:
-    """The work arrays of :func:`compute_shifts`, kept in ``state`` (a :class:`rbcsph.state.ParticleState`)."""
+    """The work arrays of :func:`compute_shifts`, kept in ``state`` (a :class:`rbcsph.solver.state.ParticleState`)."""
     return {"shift": state.scratch("shift", state.acc), "raw": state.scratch("shift_raw", state.acc),
             "normal": state.scratch("shift_normal", state.acc), "lambda": state.scratch("shift_lambda", state.rho),
             "volume": state.scratch("shift_volume", state.rho)}

@@ -1,13 +1,13 @@
 r"""The physics terms of the SPH rates, each written once as a small function (paper eqs. 2-4, and the
 terms this project adds).
 
-The neighbour loop of :mod:`rbcsph.equations` calls these for every pair *a*-*b* (or once per particle),
-and the force budget (:mod:`rbcsph.budget`) gets its columns from that same loop, with one term switched
+The neighbour loop of :mod:`rbcsph.physics.rates` calls these for every pair *a*-*b* (or once per particle),
+and the force budget (:mod:`rbcsph.diagnostics.budget`) gets its columns from that same loop, with one term switched
 on at a time: no term is written twice. Notation: :math:`\mathbf{x}_{ab} = \mathbf{x}_a - \mathbf{x}_b`,
 :math:`\mathbf{v}_{ab} = \mathbf{v}_a - \mathbf{v}_b`, :math:`h_{ab} = (h_a + h_b)/2`,
 :math:`\eta^2 = 0.01 h_{ab}^2`, :math:`\nabla W_{ab}` the kernel gradient with respect to
 :math:`\mathbf{x}_a` (corrected by :math:`\mathbf{L}_a^{-1}` where asked), :math:`\gamma_a` and
-:math:`\nabla\gamma_a` the fluid fraction of the kernel and its gradient (:mod:`rbcsph.wall_integrals`).
+:math:`\nabla\gamma_a` the fluid fraction of the kernel and its gradient (:mod:`rbcsph.walls.integrals`).
 
 - Momentum pair terms are returned as the *coefficient of* :math:`\nabla W_{ab}` (the loop adds
   ``coef * gradW``), except the laminar viscosity, a coefficient of :math:`\mathbf{v}_{ab}`.
@@ -19,8 +19,8 @@ The expressions keep the order of their floating-point operations: moving a term
 changed no bit of a result (the 300-step reference of the paper's recipe is reproduced bit for bit).
 
 Adding a term: write its function here (formula in the docstring, citation), give it a bit in
-:data:`rbcsph.equations.TERM_NAMES` if it enters the momentum equation (it becomes a column of the force
-budget by itself), and call it in :func:`rbcsph.equations.rate_sums` (in its pair loop, or among the
+:data:`rbcsph.physics.rates.TERM_NAMES` if it enters the momentum equation (it becomes a column of the force
+budget by itself), and call it in :func:`rbcsph.physics.rates.rate_sums` (in its pair loop, or among the
 per-particle terms after it) under that bit. Two rules keep the loop fast and right: a term takes scalars
 (an array passed to an inlined function in the pair loop costs a reference count per pair: measured, the
 continuity sweep 1.35 times dearer), and after editing this file delete Numba's cache of the modules that
@@ -29,7 +29,7 @@ inline it (``find src -name '*.nb[ic]' -delete``: the cache does not see a chang
 
 from __future__ import annotations
 
-from rbcsph.corrections import monaghan_viscosity
+from rbcsph.physics.corrections import monaghan_viscosity
 from rbcsph.jit import njit
 
 #: Factor of the continuity wall term, 2: the work-conjugate of the wall pressure force
@@ -114,7 +114,7 @@ def difference_pressure(mb, inv_rhob, pa, pb, inv_rhoa):
 
 @njit(inline="always")
 def artificial_viscosity(mb, hab, vdotx, inv_den, cbar, rhobar, alpha, beta):
-    r"""Monaghan's artificial viscosity, :math:`-m_b\Pi_{ab}` (:func:`rbcsph.corrections.monaghan_viscosity`)
+    r"""Monaghan's artificial viscosity, :math:`-m_b\Pi_{ab}` (:func:`rbcsph.physics.corrections.monaghan_viscosity`)
     with :math:`\mu_{ab} = h_{ab}\min(\mathbf{v}_{ab}\cdot\mathbf{x}_{ab}, 0)/(|\mathbf{x}_{ab}|^2+\eta^2)`
     (``vdotx`` :math:`=\mathbf{v}_{ab}\cdot\mathbf{x}_{ab}`, ``inv_den`` :math:`=1/(r^2+\eta^2)`;
     a ``min``, not a branch: whether a pair approaches is random in a disordered flow)."""
@@ -125,8 +125,8 @@ def artificial_viscosity(mb, hab, vdotx, inv_den, cbar, rhobar, alpha, beta):
 @njit(inline="always")
 def artificial_pressure(mb, ra, rb, fn):
     r"""Monaghan's (2000) artificial pressure, :math:`-m_b (R_a + R_b) f_{ab}^n` (``fn`` from
-    :func:`rbcsph.equations.pair_kernel_values`, :math:`R` from
-    :func:`rbcsph.corrections.artificial_pressure_coefficient`). Standard form only."""
+    :func:`rbcsph.physics.rates.pair_kernel_values`, :math:`R` from
+    :func:`rbcsph.physics.corrections.artificial_pressure_coefficient`). Standard form only."""
     return -(mb * (ra + rb) * fn)
 
 
@@ -157,5 +157,5 @@ def add_wall_pressure(s, own_coef, grad_gamma, hydro_coef, hydro):
     :math:`2\frac{P_a}{\rho_a}\partial\gamma_a + H_a`
     (``own_coef`` :math:`= 2P_a/\rho_a` in the symmetric forms, 0 in the difference forms;
     ``hydro_coef`` 1 in the standard form, 0 in the modified one, where :math:`P_{mod,w} = P_{mod,a}`;
-    :math:`H_a` the hydrostatic moment of :func:`rbcsph.wall_integrals.wall_fields`)."""
+    :math:`H_a` the hydrostatic moment of :func:`rbcsph.walls.integrals.wall_fields`)."""
     return s + own_coef * grad_gamma + hydro_coef * hydro

@@ -11,7 +11,7 @@ droplet: far more tension than the flow can make (about :math:`\rho_0 U^2`, Bern
   (:func:`hold_at_tension_limit`).
 
 Unset ("off", the paper's recipe): no floor (:math:`p_{min} = -\infty`, :math:`\rho_{min} = 0`).
-Both holds are applied in the rate-modifier stage (:mod:`rbcsph.modifiers`); docs/formulation.md,
+Both holds are applied in the rate-modifier stage (:mod:`rbcsph.physics.modifiers`); docs/formulation.md,
 "Tension limit", gives the measurements behind the default of this project's recipe (1).
 """
 
@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from rbcsph.eos import tait_density
+from rbcsph.physics.eos import tait_density
 from rbcsph.jit import njit, pnjit, prange
 
 
