@@ -552,7 +552,7 @@ def validate_case(case: Case) -> None:
     - no fluid block overlapping an obstacle or another fluid block;
     - probes inside the tank (gauges over its floor), pressure probes not inside an obstacle;
       probe names unique;
-    - every span of steps (``solver.t_end``, ``solver.settle_time``, ``output.snapshot_every``,
+    - every span of steps (``solver.t_end``, ``output.snapshot_every``,
       ``output.timeseries_every``, ``probes.every``) at most 1,000,000,000 steps of ``solver.dt``
       (:data:`rbcsph.config.models.MAX_STEPS`: at the cheapest step, 0.19 ms, that is two days);
     - the derived constants (c0, the Tait coefficient B, the stability limit) finite and positive;
@@ -695,18 +695,18 @@ def _check_motion(case: Case) -> None:
 
 def check_step_counts(case: Case, t_end: float | None = None) -> None:
     """Refuse a span of more than :data:`~rbcsph.config.models.MAX_STEPS` steps of ``solver.dt``: the run
-    (``solver.t_end``, or ``t_end`` when given), the settling and each output interval (whose number of steps
+    (``solver.t_end``, or ``t_end`` when given) and each output interval (whose number of steps
     would otherwise overflow: 1e308 s)."""
     s = case.solver
     run = ("solver.t_end", s.t_end) if t_end is None else ("t_end", t_end)
-    spans = [run, ("solver.settle_time", s.settle_time), ("output.snapshot_every", case.output.snapshot_every),
+    spans = [run, ("output.snapshot_every", case.output.snapshot_every),
              ("output.timeseries_every", case.output.timeseries_every), ("probes.every", case.probes.every)]
     for k, (path, span) in enumerate(spans):
         steps = span / s.dt
         if steps <= MAX_STEPS:
             continue
         what = (f"more than the {MAX_STEPS:,} a run can take (the cheapest step takes 0.19 ms: two days); "
-                f"use a larger solver.dt or a shorter {path}") if k < 2 else \
+                f"use a larger solver.dt or a shorter {path}") if k == 0 else \
             (f"more than the {MAX_STEPS:,} any run can take; an interval longer than solver.t_end = "
              f"{_num(s.t_end)} s writes only the first and the last state")
         raise InputError(f"{path} = {_num(span)} s is {steps:.3g} steps of solver.dt = {_num(s.dt)} s, {what}")

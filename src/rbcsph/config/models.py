@@ -60,7 +60,7 @@ DEFAULT_RECIPE = "rbcsph"
 RECIPE_KEYS = tuple(RECIPES[DEFAULT_RECIPE])
 #: An unset key of a recipe (``tension_limit`` of "paper") as a case file writes it (TOML has no null).
 UNSET_WORD = "off"
-#: The most steps a run, its settling or an output interval may span (``solver.t_end / solver.dt``, ...;
+#: The most steps a run or an output interval may span (``solver.t_end / solver.dt``, ...;
 #: checked by :func:`rbcsph.config.case_files.validate_case`). The cheapest step rbcsph takes (8 particles, one
 #: thread) costs 0.19 ms (measured), so 1e9 steps is at least two days; the paper's dam break is 6,000
 #: steps. Beyond it a run cannot end, and far beyond (1e308 s) the step count is not even a number.
@@ -187,7 +187,7 @@ class Surface(_Frozen):
     standing mode of that number in a tank whose end walls are the block's ends), or 'slope', eta = slope (s -
     (lo_s + hi_s)/2) (a tilted plane). Each lattice column is stretched vertically from the block's floor to
     its surface hi_z + eta, its particles' masses scaled with it, and the density starts hydrostatic under
-    it (rbcsph.solver.setup). Standard form only, no settling."""
+    it (rbcsph.solver.setup). Standard form only."""
 
     kind: Literal["cosine", "slope"] = Field(description="'cosine' (a standing mode) or 'slope' (a tilted plane)")
     axis: Literal["x", "y"] = Field("x", description="the horizontal axis along which the surface varies")
@@ -370,41 +370,6 @@ class Shifting(_Frozen):
         return self
 
 
-class SurfaceHold(_Frozen):
-    """Which particles the free-surface rule (``solver.free_surface_zero_pressure``) holds, and how
-    (rbcsph.physics.free_surface, "The hold as the surface moves"). The paper's rule: those marked at t = 0, at
-    P = 0, for the whole run ('marked', 'zero')."""
-
-    follow: Literal["marked", "released", "tracked"] = Field(
-        "marked", description="'marked' (the paper's rule: the particles marked at t = 0, for the whole run) | "
-        "'released' (those marked at t = 0, each released for good once the surface detection finds it "
-        "submerged, lambda >= lambda_release) | 'tracked' (held while detected on the surface: a particle is "
-        "held when lambda < lambda_hold and released when lambda >= lambda_release, hysteresis between)")
-    pressure: Literal["zero", "floor"] = Field(
-        "zero", description="'zero' (the paper's: a held particle has P = 0 and its density does not change) | "
-        "'floor' (a held particle has P = max(P, 0) and no tension: its density follows the continuity "
-        "equation but is not stretched below rho0, the tension limit at the surface being 0)")
-    lambda_hold: float = Field(0.55, gt=0, lt=1, description="'tracked': a particle whose renormalisation matrix "
-                               "(completed by the walls) has its smallest eigenvalue lambda below this is held "
-                               "(Sun et al. 2017's surface threshold: 0.55)")
-    lambda_release: float = Field(0.75, gt=0, le=1, description="'released', 'tracked': a held particle with "
-                                  "lambda at or above this is released (with 'zero', at its held pressure 0: "
-                                  "its density set to rho0)")
-    detected_floor: bool = Field(False, description="the particles the surface detection finds on the surface "
-                                 "(lambda < lambda_hold) that are not held get the tension limit 0 there: P = "
-                                 "max(P, 0), not stretched below rho0 (their kernel gradient is not corrected); "
-                                 "needs solver.wall_model = 'boundary-integral'")
-    every: int = Field(10, ge=1, le=1000, description="'released', 'tracked': the surface is detected every this "
-                       "many steps (a sweep over the pairs, about the cost of a density sweep)")
-
-    @model_validator(mode="after")
-    def _ordered(self):
-        if self.lambda_release < self.lambda_hold:
-            raise ValueError(f"lambda_release = {self.lambda_release} must not be below lambda_hold = "
-                             f"{self.lambda_hold}")
-        return self
-
-
 class Solver(_Frozen):
     """Numerical options. Defaults are the paper's dam-break settings (section 3.2), but for the keys of
     the recipe (``solver.recipe``, by default this project's: see :data:`RECIPES`)."""
@@ -432,11 +397,6 @@ class Solver(_Frozen):
         "over the walls) or 'lattice' (the particle lattice continued through the walls sums it, so that every "
         "particle of the initial lattice feels the interior's pressure sum and no circulation is driven along "
         "the walls; rbcsph.walls.integrals.lattice_wall_moment, docs/validation.md section 22)")
-    continuity_pairs: Literal["divided", "energy-consistent"] = Field(
-        "divided", description="the continuity pair sum with the wall integrals: 'divided' "
-        "((1/gamma_a) sum_b m_b v_ab . grad W_ab) or 'energy-consistent' (sum_b m_b (v_a/gamma_a - v_b/gamma_b) . "
-        "grad W_ab, the counterpart of the momentum sums divided by gamma_a, so that the pair terms exchange no "
-        "energy with the internal energy; docs/validation.md section 22)")
     gradient_normalisation: Literal["off", "lattice"] = Field(
         None, json_schema_extra={"from_recipe": True}, description="'lattice': the kernel gradient in the pair sums and the wall terms divided by the "
         "initial lattice's first moment M_1 = sum_b V_b (z_b - z_a) dW_ab/dz_a (0.982 for the cubic kernel at "
@@ -492,26 +452,11 @@ class Solver(_Frozen):
     free_surface_zero_pressure: bool = Field(
         True, description="mark the free-surface particles at t = 0 and keep their pressure at 0 (paper 3.2)")
     shepard_every: int = Field(30, ge=0, description="Shepard density renormalisation every N steps (0: never)")
-    settle_time: float = Field(
-        0.0, ge=0, description="damped settling before t = 0 [s] (0: none): the fluid starts on a lattice, "
-        "whose sums near the walls differ from the wall integrals by a few per cent; it is first let settle "
-        "with its velocities damped (time scale 2 H/(pi c0)), each fluid block held in place by temporary "
-        "walls on its faces inside the tank, its top free; then the velocities are set to 0 and the clock "
-        f"starts (docs/formulation.md); at most {_STEPS} steps of dt")
-    pack_iterations: int = Field(
-        0, ge=0, le=100000, description="boundary-integral walls (none with the collisions only, the paper's "
-        "recipe): iterations of packing before t = 0 (0: none): "
-        "the particles, at their initial pressures, are moved until the part of the pressure and wall terms "
-        "that each particle's own pressure gives (the lattice's quadrature error at the walls) vanishes; "
-        "then each density is that of its pressure carried hydrostatically to its new place (rbcsph.solver.packing; "
-        "an experiment: not converged, and it spoils the dam break's front, docs/validation.md section 20)")
     artificial_viscosity: ArtificialViscosity = ArtificialViscosity()
     artificial_pressure: ArtificialPressure = ArtificialPressure()
     delta_sph: DeltaSPH = Field(DeltaSPH.model_construct(form="fourtakas", delta=0.1),
                                 description="density diffusion (each key left out: its recipe's)")
     shifting: Shifting = Shifting()
-    surface_hold: SurfaceHold = Field(SurfaceHold(), description="which particles the free-surface "
-                                      "rule holds, and how (the paper's: marked at t = 0, P = 0)")
     skin: float = Field(0.2, ge=0, le=2, description="smallest neighbour-list skin, in units of the initial "
                         "spacing (fast particles get a wider one, up to 1 spacing). Which pairs are listed "
                         "does not change a result, but the particles are re-sorted by cells of this size, "
@@ -615,21 +560,6 @@ class Solver(_Frozen):
                 f"{self.recipe_note('wall_model')}: the shift needs the walls' part of the kernel sums (grad "
                 'gamma of the wall integrals); set solver.wall_model = "boundary-integral", or '
                 "solver.shifting.enabled = false")
-        if self.surface_hold.follow != "marked" and self.shifting.enabled and self.shifting.surface == "detected":
-            raise ValueError(
-                f'solver.surface_hold.follow = "{self.surface_hold.follow}" with solver.shifting.surface = '
-                '"detected": two rules for the held particles; set one of them to "marked"')
-        if self.surface_hold.detected_floor and self.wall_model != "boundary-integral":
-            raise ValueError(
-                f"solver.surface_hold.detected_floor = true with solver.wall_model = {self.wall_model!r}"
-                f"{self.recipe_note('wall_model')}: the surface detection needs the walls' part of the sums; set "
-                'solver.wall_model = "boundary-integral", or solver.surface_hold.detected_floor = false')
-        if self.surface_hold.follow != "marked" and self.wall_model != "boundary-integral":
-            raise ValueError(
-                f'solver.surface_hold.follow = "{self.surface_hold.follow}" with solver.wall_model = '
-                f"{self.wall_model!r}{self.recipe_note('wall_model')}: the surface detection needs the walls' "
-                'part of the sums (gamma, grad gamma); set solver.wall_model = "boundary-integral", or '
-                'solver.surface_hold.follow = "marked"')
         if self.shifting.enabled and self.shifting.surface == "detected" and not self.free_surface_zero_pressure:
             raise ValueError(
                 'solver.shifting.surface = "detected" with solver.free_surface_zero_pressure = false: the '
@@ -763,9 +693,6 @@ class Case(_Frozen):
                 raise ValueError(f'fluid[{j}].surface with solver.formulation = "modified": the modified '
                                  "pressure carries rho0 g (H - z) with a flat free surface H; use "
                                  'solver.formulation = "standard", or remove the surface')
-            if 0 < self.solver.settle_time <= MAX_STEPS * self.solver.dt:  # beyond: the step count's error
-                raise ValueError(f"fluid[{j}].surface with solver.settle_time = {self.solver.settle_time!r}: "
-                                 "settling would flatten the surface; set solver.settle_time = 0")
             tol = 1e-9 * max(max(self.tank.size), 1.0)
             if block.hi[2] <= top + tol < block.highest_top:  # hi itself above the top: validate_case says so
                 raise ValueError(f"fluid[{j}].surface: the surface reaches z = {block.highest_top:.6g} m, above "

@@ -401,7 +401,7 @@ class ProbeSampler:
             sub_pos, rho = pos[idx], st.rho[idx]
             p = np.empty_like(rho)
             update_pressure(rho, st.p_fixed[idx], self.case.physics.rho0, sim.const.b, self.case.solver.gamma,
-                            sim.const.p_min, p, self.case.solver.surface_hold.pressure == "floor")
+                            sim.const.p_min, p)
             if self.case.solver.formulation == "modified":
                 p = p + hydrostatic_reference(self.case, st.pos[idx], sim.const)  # rho0 g (H - z) in the lab
             volume = st.mass[idx] / rho

@@ -9,11 +9,6 @@ their kernel-gradient correction.
 - **Detection as it moves** (:func:`detect_free_surface`, every step where particle shifting is on,
   :mod:`rbcsph.physics.shifting`): the smallest eigenvalue lambda of the kernel-gradient renormalisation matrix,
   completed by the walls, and the surface normal. It does not change the marking at t = 0.
-- **The hold as the surface moves** (``[solver.surface_hold]``, beyond the paper): which particles are
-  held (``follow``: those marked at t = 0 for the whole run, the paper's; those marked, each released once
-  the detection finds it submerged; or those detected on the surface, with a hysteresis,
-  :func:`follow_surface`) and how (``pressure``: P = 0 with the density held, the paper's; or P >= 0 with no
-  stretching below rho0, :func:`hold_surface_floor`, the tension limit at the surface being 0).
 - **Correction** (``solver.kernel_correction = "free-surface"``): the marked particles get the corrected
   kernel gradient L^-1 grad W (:func:`surface_correction_flags`). In the symmetric form a particle at
   P = 0 feels only its neighbours' part of the pressure gradient, half of it where the free surface cuts
@@ -108,49 +103,9 @@ def hold_surface_density(drho, dh, rho, rho_new, p_fixed):
             rho_new[a] = rho[a]
 
 
-#: ``p_fixed`` codes: free, held (the marked or followed surface), and on the detected surface with the
-#: tension limit 0 there (``surface_hold.detected_floor``; not held)
+#: ``p_fixed`` codes: free, held at P = 0
 FREE = 0
 HELD = 1
-FLOORED = 2
-
-
-@pnjit
-def hold_surface_floor(drho, dh, rho, p_fixed, rho_floor, code=HELD):
-    """``surface_hold.pressure = "floor"``: a held particle is not stretched below ``rho_floor`` (rho0,
-    the Tait density of P = 0): where ``rho <= rho_floor`` and the density is still falling,
-    drho = dh = 0; compression is untouched (the rule of :func:`rbcsph.physics.tension.hold_at_tension_limit`
-    with the tension limit 0 at the surface: the space that opens there is air). For the particles whose
-    ``p_fixed`` is ``code`` (HELD, or FLOORED: ``surface_hold.detected_floor``)."""
-    for a in prange(drho.shape[0]):
-        if p_fixed[a] == code and rho[a] <= rho_floor and drho[a] < 0.0:
-            drho[a] = 0.0
-            dh[a] = 0.0
-
-
-@njit
-def follow_surface(p_fixed, lam, rho, marked_only, lambda_hold, lambda_release, rho_release, floored=False):
-    """Update the held set from the detected surface (``lam``, :func:`detect_free_surface`): a held
-    particle with lambda >= ``lambda_release`` is released, and its density set to ``rho_release`` when
-    that is > 0 (rho0 with the P = 0 hold: it is released at the pressure it was held at, not at the
-    stale density of its marking); unless ``marked_only``, a free particle with lambda < ``lambda_hold`` is
-    held; with ``floored`` (``surface_hold.detected_floor``) every particle not held is FLOORED where
-    lambda < ``lambda_hold``, FREE elsewhere. Returns (released, newly held)."""
-    released = 0
-    held = 0
-    for a in range(p_fixed.shape[0]):
-        if p_fixed[a] == HELD:
-            if lam[a] >= lambda_release:
-                p_fixed[a] = FREE
-                released += 1
-                if rho_release > 0.0:
-                    rho[a] = rho_release
-        elif not marked_only and lam[a] < lambda_hold:
-            p_fixed[a] = HELD
-            held += 1
-        elif floored:
-            p_fixed[a] = FLOORED if lam[a] < lambda_hold else FREE
-    return released, held
 
 
 def free_surface_height(case) -> float:

@@ -27,43 +27,31 @@ A new override (e.g. a shifting or a density clamp) belongs here, in its place i
 from __future__ import annotations
 
 from rbcsph.physics.eos import tait_pressure
-from rbcsph.physics.free_surface import FLOORED, hold_surface_density, hold_surface_floor
+from rbcsph.physics.free_surface import hold_surface_density
 from rbcsph.jit import pnjit, prange
 from rbcsph.physics.tension import hold_at_tension_limit, limit_tension
 
 
 @pnjit
-def update_pressure(rho, p_fixed, rho0, b, gamma, p_min, p, surface_floor=False):
-    """p = Tait(rho) (:func:`rbcsph.physics.eos.tait_pressure`), then 1a: 0 for the held free-surface particles
-    (``surface_floor``: max(p, 0) for them, ``solver.surface_hold.pressure = "floor"``), 1b: not below
-    ``p_min`` (-inf: no floor)."""
+def update_pressure(rho, p_fixed, rho0, b, gamma, p_min, p):
+    """p = Tait(rho) (:func:`rbcsph.physics.eos.tait_pressure`), then 1a: 0 for the held free-surface particles,
+    1b: not below ``p_min`` (-inf: no floor)."""
     for a in prange(rho.shape[0]):
         if p_fixed[a] == 1:
-            p[a] = max(tait_pressure(rho[a], rho0, b, gamma), 0.0) if surface_floor else 0.0
-        elif p_fixed[a] == 2:  # on the detected surface, not held (surface_hold.detected_floor): no tension
-            p[a] = max(tait_pressure(rho[a], rho0, b, gamma), 0.0)
+            p[a] = 0.0
         else:
             p[a] = limit_tension(tait_pressure(rho[a], rho0, b, gamma), p_min)
 
 
-def modify_rates(drho, dh, rho, p_fixed, hold_surface: bool, rho_min: float, surface_floor: float = 0.0,
-                 detected_floor: float = 0.0) -> None:
-    """Overrides 2a (``hold_surface``: ``solver.free_surface_zero_pressure``; ``surface_floor`` > 0, the
-    density rho0 of ``surface_hold.pressure = "floor"``: not stretched below it instead of held) and 2b
-    (``rho_min > 0``: a tension limit is set) of the density and smoothing-length rates computed at density
-    ``rho``."""
-    if hold_surface and surface_floor > 0.0:
-        hold_surface_floor(drho, dh, rho, p_fixed, surface_floor)
-    elif hold_surface:
+def modify_rates(drho, dh, rho, p_fixed, hold_surface: bool, rho_min: float) -> None:
+    """Overrides 2a (``hold_surface``: ``solver.free_surface_zero_pressure``) and 2b (``rho_min > 0``: a
+    tension limit is set) of the density and smoothing-length rates computed at density ``rho``."""
+    if hold_surface:
         hold_surface_density(drho, dh, rho, rho, p_fixed)
-    if detected_floor > 0.0:  # surface_hold.detected_floor: rho0, the same rule for the detected surface
-        hold_surface_floor(drho, dh, rho, p_fixed, detected_floor, FLOORED)
     if rho_min > 0.0:
         hold_at_tension_limit(drho, dh, rho, rho_min)
 
 
-def modify_filtered_density(drho, dh, rho, rho_filtered, p_fixed, surface_floor: bool = False) -> None:
-    """Override 3: the marked free-surface particles keep ``rho`` in ``rho_filtered`` (and no rates);
-    nothing with ``surface_floor`` (their density is not held)."""
-    if not surface_floor:
-        hold_surface_density(drho, dh, rho, rho_filtered, p_fixed)
+def modify_filtered_density(drho, dh, rho, rho_filtered, p_fixed) -> None:
+    """Override 3: the marked free-surface particles keep ``rho`` in ``rho_filtered`` (and no rates)."""
+    hold_surface_density(drho, dh, rho, rho_filtered, p_fixed)

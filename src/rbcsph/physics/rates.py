@@ -160,13 +160,10 @@ RateParams = namedtuple("RateParams", [
     "tait_b",       # Tait coefficient B [Pa] (the hydrostatic density of the Fourtakas form)
     "hydro_gx", "hydro_gy", "hydro_gz",  # gravity of the hydrostatic reference [m/s^2] (0 in the modified form)
     "hydro_ref",    # g . x_s, x_s a point of the initial free surface [m^2/s^2]
-    "pair_gamma",   # 1: the continuity pair sum sum_b m_b (v_a / gamma_a - v_b / gamma_b) . grad W_ab, the
-                    # energy-consistent counterpart of the momentum sums divided by gamma_a
-                    # (solver.continuity_pairs = "energy-consistent"); 0: (1 / gamma_a) sum_b m_b v_ab . grad W_ab
     "grad_scale",   # the kernel gradient's factor 1 / M_1^s in the pair sums and the wall terms
                     # (solver.gradient_normalisation = "lattice"; 1: off), not where L^-1 corrects it
     "enabled",      # bit set of the terms summed (TERM_NAMES, CONTINUITY_TERM_NAMES; ALL_TERMS in a step)
-], defaults=(MOLTENI, 1.0, 0.0, 0.0, 0.0, 0.0, 0, 1.0, ALL_TERMS))
+], defaults=(MOLTENI, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, ALL_TERMS))
 
 #: The particle arrays the rates read (internal order): positions (N, 3) [m], velocities (N, 3) [m/s],
 #: densities (N,) [kg/m^3], masses (N,) [kg], smoothing lengths (N,) [m], pressures (N,) [Pa] (P_mod in the
@@ -362,7 +359,6 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
     diffusion_on = prm.delta > 0.0 and prm.enabled & DIFFUSION_BIT != 0
     fourtakas = prm.diffusion == FOURTAKAS
     wall_continuity_on = prm.enabled & WALL_CONTINUITY_BIT != 0
-    pair_gamma_on = prm.pair_gamma != 0 and prm.wall_bi != 0
     for i in prange(rows.shape[0]):
         a = rows[i]
         # --- 1. kernel-gradient correction (identity where not asked, or where L is near singular)
@@ -371,8 +367,6 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
             m = correction_matrix(a, pos, rho, mass, h, offsets, indices, prm.kid, prm.support)
         flag = m[9]
         corrected_out[a] = 1 if flag > 0.0 else 0
-        # the energy-consistent continuity pairs, where this particle's sums are divided by gamma_a
-        pair_gamma = pair_gamma_on and flag == 0.0
         gs = prm.grad_scale if flag == 0.0 else 1.0  # L^-1 normalises a corrected gradient already
         symmetric = (prm.form == STANDARD_SYMMETRIC or prm.form == MODIFIED_SYMMETRIC
                      or (prm.form == STANDARD_DIFFERENCE and flag == 0.0))
@@ -427,12 +421,7 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
             xdotg = dx * gx + dy * gy + dz * gz
             if continuity:
                 if continuity_on:
-                    if pair_gamma:  # v_a - (gamma_a / gamma_b) v_b: divided by gamma_a below
-                        ratio = gamma[a] / gamma[b] if correct[b] == 0 else gamma[a]
-                        sdrho += continuity_pair(mb, vxa - ratio * vel[b, 0], vya - ratio * vel[b, 1],
-                                                 vza - ratio * vel[b, 2], gx, gy, gz)
-                    else:
-                        sdrho += continuity_pair(mb, vbx, vby, vbz, gx, gy, gz)
+                    sdrho += continuity_pair(mb, vbx, vby, vbz, gx, gy, gz)
                 if diffusion_on:
                     if fourtakas:
                         sdrho += fourtakas_diffusion(prm.delta, hab, prm.c0, dyn_a, terms[b, DYNAMIC_RHO], mb,

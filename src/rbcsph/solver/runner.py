@@ -187,8 +187,6 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
         sim, resume_step = _load_for_resume(case, out_dir)
     else:
         sim = Simulation.from_case(case)
-        sim.settle()
-        sim.pack()
         resume_step = -1
     out_dir.mkdir(parents=True, exist_ok=True)  # only once the case is set up: a refused one leaves nothing
     t_end = case.solver.t_end if t_end is None else t_end

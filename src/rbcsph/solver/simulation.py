@@ -55,7 +55,7 @@ from rbcsph.physics.rates import (BOTH, CONTINUITY, FOURTAKAS, MODIFIED, MODIFIE
                               N_TERMS, NO_CACHE, REUSE, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC, STORE, Neighbours, PairCache,
                               WALL_CONTINUITY, Particles, RateArrays, RateParams, WallFields, compute_rates)
 from rbcsph.errors import CollisionError, SimulationError
-from rbcsph.physics.free_surface import density_sweep_needs_correction, detect_free_surface, follow_surface, free_surface_height
+from rbcsph.physics.free_surface import density_sweep_needs_correction, free_surface_height
 from rbcsph.solver.integrators import kick, kick_density, kick_scalar, kick_velocity, predict
 from rbcsph.physics.modifiers import modify_filtered_density, modify_rates, update_pressure
 from rbcsph.walls.motion import PER_WALL, TANK_FRAME, WallMotion, wall_integral_mode
@@ -104,37 +104,8 @@ def rate_params(case: Case, const: Constants) -> RateParams:
         hydro_gx=gx if s.formulation == "standard" else 0.0, hydro_gy=gy if s.formulation == "standard" else 0.0,
         hydro_gz=gz if s.formulation == "standard" else 0.0,
         hydro_ref=gz * free_surface_height(case) if s.formulation == "standard" else 0.0,
-        pair_gamma=1 if s.continuity_pairs == "energy-consistent" else 0,
         grad_scale=(1.0 / lattice_first_moment(const.kid, const.support, const.spacing / const.h0)
                     if s.gradient_normalisation == "lattice" else 1.0))
-
-
-def _settling_walls(case: Case) -> tuple[np.ndarray, np.ndarray]:
-    """Temporary walls that hold the fluid block of ``case`` during settling: planes (normal into the
-    block) on the faces of the block that are not on the tank walls, except its top, and the block's box
-    clipped to the tank (for the wall integrals, open at the top)."""
-    if len(case.fluid) != 1:
-        raise SimulationError(f"solver.settle_time > 0 needs one fluid block, the case has {len(case.fluid)}")
-    block = case.fluid[0]
-    lo_t = np.asarray(case.tank.origin, dtype=float)
-    hi_t = lo_t + np.asarray(case.tank.size, dtype=float)
-    lo = np.maximum(np.asarray(block.lo, dtype=float), lo_t)
-    hi = np.minimum(np.asarray(block.hi, dtype=float), hi_t)
-    tol = 1e-9 * float(np.max(hi_t - lo_t))
-    rows = []
-    for k in range(3):
-        normal = np.zeros(3)
-        normal[k] = 1.0
-        if lo[k] > lo_t[k] + tol:
-            point = np.zeros(3)
-            point[k] = lo[k]
-            rows.append(np.concatenate([point, normal]))
-        if k < 2 and hi[k] < hi_t[k] - tol:
-            point = np.zeros(3)
-            point[k] = hi[k]
-            rows.append(np.concatenate([point, -normal]))
-    gates = np.array(rows, dtype=float).reshape(-1, 6)
-    return gates, np.concatenate([lo, hi])
 
 
 @dataclass
@@ -232,10 +203,6 @@ class Simulation:
         planes, boxes = wall_arrays(case)
         state = initial_particles(case, const, planes, boxes)
         geometry = WallGeometry.from_case(case) if case.solver.wall_model == "boundary-integral" else None
-        if case.solver.free_surface_zero_pressure and case.solver.surface_hold.pressure == "floor":
-            # the held particles start at P = 0 (rho0): the fluid's hydrostatic density on its exposed faces
-            # would otherwise push them out at t = 0 with rho0 g (H - z), where the surface is at rest at P = 0
-            state.rho[state.p_fixed == 1] = case.physics.rho0
         motion = WallMotion.from_case(case, planes, boxes)
         if motion is not None:  # the fluid starts at rest relative to the tank
             state.vel[:] = motion.tank_velocity(state.pos, 0.0)
@@ -316,22 +283,12 @@ class Simulation:
         ``p`` (default the state's)."""
         st = self.state
         update_pressure(rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma,
-                        self.const.p_min, st.p if p is None else p, self._surface_floor > 0.0)
+                        self.const.p_min, st.p if p is None else p)
 
-    def _flags(self, h: np.ndarray, correct: np.ndarray | None = None, p: np.ndarray | None = None) -> None:
+    def _flags(self, h: np.ndarray, correct: np.ndarray | None = None) -> None:
         """Which particles get the kernel-gradient correction, into ``correct`` (default the state's;
-        nothing to do when the correction is off). With ``surface_hold.pressure = "floor"`` the held
-        particles at P = 0 only (of pressure ``p``, default the state's): a held particle pressed to P > 0
-        is summed as one inside the fluid, with the wall terms (measured: with the correction and without
-        the wall terms it ran into the box of SPHERIC test 2 and read 200 kPa, docs/validation.md)."""
+        nothing to do when the correction is off)."""
         st = self.state
-        held = st.p_fixed
-        if self._surface_floor > 0.0:
-            held = st.scratch("held_at_zero", st.p_fixed)
-            np.logical_and(st.p_fixed == 1, (st.p if p is None else p) <= 0.0, out=held, casting="unsafe")
-        elif self.case.solver.surface_hold.detected_floor:  # the floored ones (code 2) are not corrected
-            held = st.scratch("held_at_zero", st.p_fixed)
-            np.equal(st.p_fixed, 1, out=held, casting="unsafe")
         mode = CORRECTION_MODE[self.case.solver.kernel_correction]
         if correct is None:
             correct = st.correct
@@ -340,7 +297,7 @@ class Simulation:
                     correct[:] = 0
                     self._flags_cleared = st.n
                 return
-        correction_flags(mode, st.pos, h, self.const.support, self.planes, self.boxes, held, correct)
+        correction_flags(mode, st.pos, h, self.const.support, self.planes, self.boxes, st.p_fixed, correct)
 
     def _pressure_and_flags(self, rho: np.ndarray, h: np.ndarray) -> None:
         self._pressure(rho)
@@ -389,8 +346,7 @@ class Simulation:
         if mode != MOMENTUM:
             if self.per_wall:
                 self._add_wall_flux(out, rho, h, walls_now, self._wall_flux)
-            modify_rates(st.drho, st.dh, rho, st.p_fixed, s.free_surface_zero_pressure, self.const.rho_min,
-                         self._surface_floor, self._detected_floor)
+            modify_rates(st.drho, st.dh, rho, st.p_fixed, s.free_surface_zero_pressure, self.const.rho_min)
         if mode != CONTINUITY:
             for observe in self.force_observers:
                 observe(self, vel, rho, h)
@@ -415,7 +371,7 @@ class Simulation:
         if self.per_wall:
             self._add_wall_flux(out, part.rho, part.h, walls_now, self._wall_flux)
         modify_rates(out.drho, out.dh, part.rho, st.p_fixed, self.case.solver.free_surface_zero_pressure,
-                     self.const.rho_min, self._surface_floor, self._detected_floor)
+                     self.const.rho_min)
         order = np.argsort(st.ids, kind="stable")
         return Rates(acceleration=out.acc[order], density_rate=out.drho[order],
                      smoothing_length_rate=out.dh[order], pressure=part.p[order],
@@ -438,7 +394,7 @@ class Simulation:
         p = np.empty(st.n)
         self._pressure(rho, p)
         correct = np.zeros(st.n, dtype=np.uint8)
-        self._flags(h, correct, p)
+        self._flags(h, correct)
         part = Particles(st.pos, vel, rho, st.mass, h, p, correct)
         return part, self.neighbours_covering(h), self.wall_terms(h, own=True)
 
@@ -647,7 +603,7 @@ class Simulation:
             else:
                 shepard_filter(st.pos, st.rho, st.mass, st.h, nb.offsets, nb.indices, self.const.kid,
                                self.const.support, out)
-            modify_filtered_density(st.drho, st.dh, st.rho, out, st.p_fixed, self._surface_floor > 0.0)
+            modify_filtered_density(st.drho, st.dh, st.rho, out, st.p_fixed)
             before = self.energy.internal(self) if self.energy is not None else 0.0
             st.rho[:] = out
             if self.energy is not None:
@@ -673,41 +629,6 @@ class Simulation:
             self.energy.record_stage("shifting", before, self.energy.total(self))
         if settings.surface == "detected":
             np.less(st.work["shift_lambda"], settings.lambda_surface, out=st.p_fixed, casting="unsafe")
-
-    @property
-    def _surface_floor(self) -> float:
-        """rho0 with ``solver.surface_hold.pressure = "floor"`` (the density the held particles are not
-        stretched below), else 0 (the paper's hold at P = 0)."""
-        s = self.case.solver
-        return self.case.physics.rho0 if s.free_surface_zero_pressure and s.surface_hold.pressure == "floor" else 0.0
-
-    @property
-    def _detected_floor(self) -> float:
-        """rho0 with ``solver.surface_hold.detected_floor`` (the density the floored particles are not
-        stretched below), else 0."""
-        s = self.case.solver
-        return self.case.physics.rho0 if s.free_surface_zero_pressure and s.surface_hold.detected_floor else 0.0
-
-    def _follow_surface(self) -> None:
-        """``solver.surface_hold.follow`` "released" or "tracked" (beyond the paper), every
-        ``surface_hold.every`` steps: the surface detected at the present positions (lambda of the
-        wall-completed renormalisation matrix, :func:`rbcsph.physics.free_surface.detect_free_surface`), and the held
-        set updated from it (:func:`rbcsph.physics.free_surface.follow_surface`). Nothing with "marked"."""
-        s = self.case.solver
-        rule = s.surface_hold
-        if ((rule.follow == "marked" and not rule.detected_floor) or not s.free_surface_zero_pressure
-                or self.step_count % rule.every):
-            return
-        st = self.state
-        nb = self.neighbours
-        lam, _, _ = detect_free_surface(st.pos, st.mass, st.rho, st.h, nb.offsets, nb.indices, self.const.kid,
-                                        self.const.support, self.wall_terms(st.h, own=True), self.planes,
-                                        self.boxes)
-        rho_release = self.case.physics.rho0 if rule.pressure == "zero" else 0.0
-        # "marked" (with detected_floor only): the marked particles are held for the whole run
-        release = math.inf if rule.follow == "marked" else rule.lambda_release
-        follow_surface(st.p_fixed, lam, st.rho, rule.follow != "tracked", rule.lambda_hold, release, rho_release,
-                       rule.detected_floor)
 
     def _drift(self) -> None:
         st = self.state
@@ -784,7 +705,6 @@ class Simulation:
         st = self.state
         t0 = _time.perf_counter()
         self._refresh_neighbours()
-        self._follow_surface()
         t1 = _time.perf_counter()
         self._shepard()
         self._flags(st.h)
@@ -826,7 +746,6 @@ class Simulation:
         t2 = _time.perf_counter()
         self.step_count += 1
         self._refresh_neighbours()
-        self._follow_surface()
         t3 = _time.perf_counter()
         vel_p = st.scratch("vel_pred", st.vel)
         rho_p = st.scratch("rho_pred", st.rho)
@@ -854,47 +773,6 @@ class Simulation:
         self.timers.other += other
 
     # ----------------------------------------------------------------------------------------------
-    def settle(self, duration: float | None = None) -> int:
-        """Damped settling before t = 0 (``solver.settle_time`` unless given): steps with the velocities
-        damped by exp(-dt/tau), tau = 2 H/(pi c0) (a quarter of the slowest acoustic period over pi/2, H the
-        fluid height), each fluid block confined by temporary walls on its faces that lie inside the tank
-        (its top face, the free surface, stays free). Afterwards the velocities are 0, the clock is at
-        t = 0 and the walls are the case's again. Returns the number of settling steps."""
-        duration = self.case.solver.settle_time if duration is None else duration
-        n_steps = int(round(duration / self.dt))
-        if n_steps <= 0:
-            return 0
-        if self.step_count != 0:
-            raise SimulationError("settling is only possible before the first step (t = 0)")
-        gates, box = _settling_walls(self.case)
-        planes, geometry = self.planes, self.wall_geometry
-        self.planes = np.ascontiguousarray(np.vstack([planes, gates]))
-        if geometry is not None:
-            self.wall_geometry = WallGeometry(box[:3], box[3:], True, geometry.boxes, geometry.planes)
-        tau = 2.0 * max(self.const.fluid_height, self.const.spacing) / (math.pi * self.const.c0)
-        damping = math.exp(-self.dt / tau)
-        st = self.state
-        try:
-            for _ in range(n_steps):
-                self.step()
-                st.vel *= damping
-        finally:
-            self.planes, self.wall_geometry = planes, geometry
-        st.vel[:] = 0.0
-        self.step_count = 0
-        self._rates_fresh = False
-        self.neighbours.invalidate()
-        return n_steps
-
-    def pack(self, iterations: int | None = None) -> float:
-        """Packing before t = 0 (``solver.pack_iterations`` unless given; :mod:`rbcsph.solver.packing`): returns
-        the largest residual left [m/s^2] (0 without packing)."""
-        from rbcsph.solver.packing import pack
-        iterations = self.case.solver.pack_iterations if iterations is None else iterations
-        if self.step_count != 0:
-            raise SimulationError("packing is only possible before the first step (t = 0)")
-        return pack(self, iterations)
-
     def run(self, t_end: float | None = None, callbacks: Iterable[Callable[["Simulation"], None]] = (),
             progress: Callable[["Simulation"], None] | None = None) -> None:
         """Step until ``t_end`` (default: the case's), calling each callback after every step."""
@@ -916,7 +794,7 @@ class Simulation:
         speed = np.sqrt(np.einsum("ij,ij->i", st.vel, st.vel))
         p = np.empty_like(st.rho)
         update_pressure(st.rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma,
-                        self.const.p_min, p, self._surface_floor > 0.0)
+                        self.const.p_min, p)
         out = {
             "velocity": st.vel[order], "speed": speed[order], "density": st.rho[order],
             "smoothing_length": st.h[order], "free_surface": st.p_fixed[order].astype(np.int32),

@@ -367,8 +367,7 @@ def motion_from_config(cfg, where: str) -> RigidMotion | None:
 
 def check_motion_support(case) -> None:
     """Refuse, with one line, the moving walls this version cannot do exactly (see docs/moving-walls.md):
-    a tank moving vertically with the modified pressure form and settling (``solver.settle_time > 0``) with
-    moving walls. The collisions take every rigid motion of every wall (:func:`rbcsph.walls.collisions.collide_rotating`
+    a tank moving vertically with the modified pressure form. The collisions take every rigid motion of every wall (:func:`rbcsph.walls.collisions.collide_rotating`
     for the rotating ones); with ``solver.wall_model = "boundary-integral"`` what :func:`wall_integral_mode`
     refuses (a rotating plane of its own, a rotating tank with walls that do not move with it, a rotating
     obstacle too close to another wall, a wall that accelerates with the modified form)."""
@@ -381,9 +380,6 @@ def check_motion_support(case) -> None:
     rigid = {key: motion_from_config(cfg, key) for key, cfg in moving}  # reads the tables: their errors first
     key = moving[0][0]
     s = case.solver
-    if s.settle_time > 0:
-        raise InputError(f"{key} with solver.settle_time = {s.settle_time!r}: settling with moving walls is not "
-                         "yet supported; set solver.settle_time = 0")
     tank = rigid.get("tank.motion")
     if tank is not None and s.formulation == "modified" and _moves_vertically(tank.translation):
         raise InputError('tank.motion: a tank moving vertically with solver.formulation = "modified": the modified '
@@ -457,15 +453,11 @@ def wall_integral_mode(case, rigid: dict | None = None) -> str | None:
             continue  # refused below, with the other walls that do not turn with the tank
         own_turn.append(int(key[len("obstacles["):key.index("]")]))
     turned = own_turn or (turning_tank and case.obstacles)
-    hold = s.surface_hold
-    if turned and (s.shifting.enabled or hold.follow != "marked" or hold.detected_floor):
+    if turned and s.shifting.enabled:
         which = (f"obstacles[{own_turn[0]}] rotates on its own" if own_turn else
                  "the obstacles turn with the rotating tank")
-        raise InputError(f"{which}, with solver.shifting.enabled = {s.shifting.enabled} and "
-                         f"solver.surface_hold.follow = {hold.follow!r}, detected_floor = {hold.detected_floor}: "
-                         "the shifting and the surface detection take the boxes axis-aligned in the lab; set "
-                         "solver.shifting.enabled = false, surface_hold.follow = 'marked' and detected_floor = "
-                         "false")
+        raise InputError(f"{which}, with solver.shifting.enabled = true: the shifting and its surface detection "
+                         "take the boxes axis-aligned in the lab; set solver.shifting.enabled = false")
     if turning_tank:
         apart = [key.rsplit(".", 1)[0] for key, cfg in items[1:] if not _with_the_tank(cfg, tank_cfg)]
         if apart:
