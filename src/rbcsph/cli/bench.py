@@ -1,4 +1,5 @@
-"""``rbcsph bench``: the dam-break step loop at several sizes and thread counts."""
+"""``rbcsph bench``: the step loop at several sizes and thread counts, and ``--compare KEY=A,B``: the cost of
+one value of any case key against another, in alternated runs (the measurement: :mod:`rbcsph.solver.bench`)."""
 
 from __future__ import annotations
 
@@ -10,71 +11,152 @@ import typer
 
 from rbcsph.cli._common import user_errors
 
+DEFAULT_SIZES = [4000, 32000, 256000, 1000000]
+COMPARE_SIZE = 32000  # the paper's dam break
+
 
 def register(app: typer.Typer) -> None:
     @app.command("bench")
     @user_errors
     def bench(
-        sizes: list[int] = typer.Option([4000, 32000, 256000, 1000000], "--sizes",
-                                        help="particle counts (repeatable)"),
-        steps: int = typer.Option(20, "--steps", help="timed steps per size"),
-        warmup: int = typer.Option(5, "--warmup", help="untimed steps first"),
+        compare: list[str] = typer.Option(
+            [], "--compare", metavar="KEY=A,B",
+            help="time the case with KEY=A against KEY=B (any --set key; two or more values, split at the "
+                 "commas outside brackets and quotes), the runs alternated A, B, A, B ...; prints each one's "
+                 "median time per step and the ratio of medians B/A. Repeatable: the i-th values of all "
+                 "--compare options make the i-th variant"),
+        repeat: Optional[int] = typer.Option(
+            None, "--repeat", min=1, help="rounds of alternated runs (default 5 with --compare or --wall-model, "
+                                          "else 1)"),
+        case: str = typer.Option("dam-break", "--case", help="built-in case or case file to time"),
+        set_: list[str] = typer.Option([], "--set", metavar="KEY=VALUE",
+                                       help="override a key of the case for every run (repeatable)"),
+        sizes: list[int] = typer.Option(
+            [], "--sizes", help="particle counts of the dam break (repeatable; default 4000 32000 256000 "
+                                "1000000, with --compare 32000); another --case runs at its own spacing"),
+        spacing: Optional[float] = typer.Option(None, "--spacing",
+                                                help="particle spacing in m for every fluid block, instead of --sizes"),
+        steps: int = typer.Option(20, "--steps", min=1, help="timed steps per run"),
+        warmup: int = typer.Option(5, "--warmup", min=1, help="untimed steps first"),
         threads: list[int] = typer.Option([], "--threads", help="thread counts to compare (repeatable; default: all)"),
         json_out: Optional[Path] = typer.Option(None, "--json", help="write the results to this JSON file"),
-        cold: bool = typer.Option(True, "--cold/--no-cold", help="also measure a start with an empty Numba cache"),
-        wall_models: list[str] = typer.Option([], "--wall-model", help="collisions | boundary-integral "
-                                              "(repeatable; both: also their cost ratio; default: the case's)"),
+        cold: bool = typer.Option(True, "--cold/--no-cold",
+                                  help="also measure a start with an empty Numba cache (not with --compare)"),
+        wall_models: list[str] = typer.Option(
+            [], "--wall-model", help="collisions | boundary-integral: the case with that wall model's recipe "
+                                     "(repeatable: two or more are compared as with --compare)"),
     ) -> None:
-        """Time the dam-break step (the built-in case's settings) and report particle-steps per second.
+        """Time the step loop: particle-steps per second, phases, memory, start-up.
 
-        Example: 'rbcsph bench --sizes 32000 --steps 50 --wall-model collisions --wall-model boundary-integral'
-        times the paper dam break with both wall models in one run and prints the ratio of their medians.
+        \b
+        Examples:
+          rbcsph bench --sizes 32000 --threads 1
+            the built-in dam break, 32,000 particles, one thread
+          rbcsph bench --compare solver.pair_cache=float32,float64
+            the same with each pair cache, 5 runs of each alternated;
+            prints each one's median step and the ratio B/A
+          rbcsph bench --case towed-box --compare solver.skin=0.2,0.4
+            another case, at its own spacing (or --spacing)
+
+        Each run is a fresh process. The machine's load varies: compare
+        only what one command measured side by side.
         """
         from rich.console import Console
         from rich.table import Table
 
-        from rbcsph.solver.bench import cold_start, run_worker, wall_model_ratios
-        from rbcsph.config.case_files import wall_recipe
+        from rbcsph.errors import InputError
+        from rbcsph.solver.bench import (BENCH_CASE, check_variants, cold_start, comparison, parse_compare,
+                                         run_worker, wall_model_variants)
 
-        for model in wall_models:
-            wall_recipe(model)  # refuse a wrong name before measuring anything
+        if compare and wall_models:
+            raise InputError("give --compare or --wall-model, not both (--wall-model NAME is the recipe of "
+                             "that wall model: --compare solver.recipe=paper,rbcsph)")
+        variants = parse_compare(compare) if compare else wall_model_variants(wall_models)
+        if spacing is not None and sizes:
+            raise InputError("give --sizes (the dam break's particle count) or --spacing, not both")
+        if sizes and case != BENCH_CASE:
+            raise InputError(f"--sizes sizes the dam break's water column; for --case {case} give --spacing "
+                             "or --set fluid[0].spacing=...")
+        check_variants(case, set_, variants, spacing)  # a wrong key or value fails here, before any run
+        comparing = len(variants) > 1
+        size_list: list[Optional[int]]
+        if spacing is not None or case != BENCH_CASE:
+            size_list = [None]
+        else:
+            size_list = list(sizes) or ([COMPARE_SIZE] if comparing else DEFAULT_SIZES)
+        rounds = repeat if repeat is not None else (5 if comparing else 1)
 
         console = Console()
         if not console.is_terminal and console.width < 215:
             console = Console(width=215)
-        results = []
+        results, comparisons = [], []
         thread_list = threads or [None]
-        model_list = wall_models or [None]
-        for n in sizes:
+        plan = variants or [None]
+        for n in size_list:
             for t in thread_list:
-                for model in model_list:
-                    console.print(f"measuring {n} particles, threads = {t or 'all'}, wall model = "
-                                  f"{model or 'as the case'} ...")
-                    try:
-                        results.append(run_worker(n, steps, warmup, t, wall_model=model))
-                    except RuntimeError as exc:  # keep what was measured; say what failed
-                        console.print(f"[red]failed[/]: {str(exc).splitlines()[0]}")
-        compile_s = cold_start(thread_list[0]) if cold else None
-        table = Table(title="rbcsph bench: dam-break step loop")
-        for col in ("particles", "wall model", "threads", "step (ms) median (min-max)", "particle-steps/s",
-                    "neighbours", "loops", "wall integrals", "collisions", "other", "one build (ms)", "peak MB", "B/particle", "start-up (s)"):
-            table.add_column(col, justify="right")
-        for r in results:
-            s = r["phase_share"]
-            table.add_row(f"{r['particles']:,}", r["wall_model"], str(r["threads"]),
-                          f"{r['step_median_s'] * 1e3:.2f} ({r['step_min_s'] * 1e3:.2f}-{r['step_max_s'] * 1e3:.2f})",
-                          f"{r['particle_steps_per_s']:,.0f}", f"{s['neighbours']:.0%}", f"{s['rates']:.0%}",
-                          f"{s['wall_integrals']:.0%}", f"{s['collisions']:.0%}", f"{s['other']:.0%}", f"{r['neighbour_build_median_s'] * 1e3:.1f}",
-                          f"{r['peak_memory_MB']:.0f}",
-                          f"{r['bytes_per_particle']:.0f}", f"{r['startup_to_first_step_s']:.1f}")
-        console.print(table)
-        ratios = wall_model_ratios(results)
-        for q in ratios:
-            each = ", ".join(f"{x:.3f}" for x in q["repeat_ratios"])
-            console.print(f"{q['particles']:,} particles, {q['threads']} thread(s): boundary-integral / collisions "
-                          f"= {q['ratio']:.3f} (medians of this run's step times; each repeat: {each})")
+                runs = [[] for _ in plan]
+                for k in range(rounds):
+                    for v, variant in enumerate(plan):
+                        what = f"{n:,} particles" if n is not None else case
+                        label = f", {_letter(v)} {variant.label}" if variant is not None else ""
+                        console.print(f"measuring {what}, threads = {t or 'all'}{label}"
+                                      f"{f', round {k + 1} of {rounds}' if rounds > 1 else ''} ...")
+                        try:
+                            r = run_worker(n, steps, warmup, t, case=case,
+                                           overrides=(*set_, *(variant.overrides if variant else ())),
+                                           spacing=spacing)
+                        except RuntimeError as exc:  # keep what was measured; say what failed
+                            console.print(f"[red]failed[/]: {str(exc).splitlines()[0]}")
+                            continue
+                        r["variant"] = variant.label if variant is not None else None
+                        r["variant_index"] = v
+                        results.append(r)
+                        runs[v].append(r)
+                if comparing and all(len(r) == rounds for r in runs):
+                    comparisons.append(comparison(runs, variants))
+        compile_s = cold_start(thread_list[0]) if cold and not comparing else None
+        _print_runs(console, Table, results, comparing)
+        for c in comparisons:
+            _print_comparison(console, c)
         if compile_s is not None:
             console.print(f"first-ever start (empty Numba cache, compilation included): {compile_s:.1f} s")
         if json_out:
-            json_out.write_text(json.dumps({"results": results, "wall_model_ratios": ratios,
+            json_out.write_text(json.dumps({"results": results, "comparisons": comparisons,
                                             "cold_start_s": compile_s}, indent=2))
+
+
+def _letter(k: int) -> str:
+    return chr(ord("A") + k) if k < 26 else f"#{k + 1}"
+
+
+def _print_runs(console, Table, results: list[dict], comparing: bool) -> None:
+    table = Table(title=f"rbcsph bench: {results[0]['case'] if results else ''} step loop")
+    cols = (["variant"] if comparing else []) + [
+        "particles", "wall model", "threads", "step (ms) median (min-max)", "CPU (ms)", "particle-steps/s",
+        "neighbours", "loops", "wall integrals", "collisions", "other", "one build (ms)", "peak MB", "B/particle",
+        "start-up (s)"]
+    for col in cols:
+        table.add_column(col, justify="right")
+    for r in results:
+        s = r["phase_share"]
+        row = [_letter(r["variant_index"])] if comparing else []
+        row += [f"{r['particles']:,}", r["wall_model"], str(r["threads"]),
+                f"{r['step_median_s'] * 1e3:.2f} ({r['step_min_s'] * 1e3:.2f}-{r['step_max_s'] * 1e3:.2f})",
+                f"{r['step_cpu_median_s'] * 1e3:.2f}", f"{r['particle_steps_per_s']:,.0f}", f"{s['neighbours']:.0%}",
+                f"{s['rates']:.0%}", f"{s['wall_integrals']:.0%}", f"{s['collisions']:.0%}", f"{s['other']:.0%}",
+                f"{r['neighbour_build_median_s'] * 1e3:.1f}", f"{r['peak_memory_MB']:.0f}",
+                f"{r['bytes_per_particle']:.0f}", f"{r['startup_to_first_step_s']:.1f}"]
+        table.add_row(*row)
+    console.print(table)
+
+
+def _print_comparison(console, c: dict) -> None:
+    console.print(f"{c['case']}, {c['particles']:,} particles, {c['threads']} thread(s), {c['rounds']} run(s) of "
+                  "each, alternated; median over the runs of each run's median step:")
+    for k, v in enumerate(c["variants"]):
+        each = ", ".join(f"{m * 1e3:.2f}" for m in v["runs_step_median_s"])
+        console.print(f"  {_letter(k)} {v['label']}: {v['step_median_s'] * 1e3:.2f} ms per step "
+                      f"(runs {each}; CPU {v['step_cpu_median_s'] * 1e3:.2f} ms)")
+    for k, q in enumerate(c["ratios"], start=1):
+        each = ", ".join(f"{x:.3f}" for x in q["round_ratios"])
+        console.print(f"  {_letter(k)} / A = {q['ratio']:.3f} (each round: {each}; CPU {q['cpu_ratio']:.3f})")
