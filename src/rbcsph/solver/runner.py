@@ -12,7 +12,9 @@
 - ``summary.json``: inputs (every key, resolved), the recipe and which of its keys came from it, the case's
   warnings, steps, wall time, particle-steps per second, the case's checks and, when it has probes, each
   probe's statistics (``probes``: peak, time of peak, impulse, 5 and 10 ms moving averages; see
-  :func:`rbcsph.analysis.probes.pressure_summary`);
+  :func:`rbcsph.analysis.probes.pressure_summary`), and the share of isolated particles (``isolated_share``:
+  fewer than 5 others within 2.4 initial spacings, :mod:`rbcsph.diagnostics.isolated`; at the end, and its
+  largest over the snapshots with its time);
 - the figures of the case kind (see :mod:`rbcsph.cases.analysis`).
 
 A NaN or a blow-up stops the run with a :class:`~rbcsph.errors.SimulationError` naming the step, the time and
@@ -32,6 +34,7 @@ from rbcsph import __version__
 from rbcsph.config.case_files import case_warnings, check_step_counts, recipe_provenance
 from rbcsph.cases.analysis import analysis_for
 from rbcsph.config.models import Case
+from rbcsph.diagnostics.isolated import isolated_share, isolated_summary
 from rbcsph.diagnostics.energy import ENERGY_COMMENTS, EnergyBudget, energy_columns, energy_summary, plot_energy
 from rbcsph.errors import InputError, RbcsphError
 from rbcsph.io import ParaViewSeries, SnapshotFile, TimeSeriesWriter, write_walls_vtk
@@ -65,6 +68,7 @@ class Recorder:
     probes: TimeSeriesWriter | None = None
     wall_series: ParaViewSeries | None = None
     energy: EnergyBudget | None = None
+    isolated: list[tuple[float, float]] = field(default_factory=list)  # (t, share) at each snapshot
 
     def __post_init__(self):
         case = self.sim.case
@@ -104,6 +108,11 @@ class Recorder:
             self.rows = [{k: data[k][i] for k in columns} for i in range(n)]
             if self.energy is not None and self.rows:
                 self.energy.restore(self.rows[-1])
+            if self.snapshots is not None:  # the shares of the snapshots kept from before
+                for step in self.snapshots.steps():
+                    attrs = self.snapshots.snapshot_attrs(step)
+                    if "isolated_share" in attrs:
+                        self.isolated.append((attrs["time"], attrs["isolated_share"]))
             if self.series is not None:  # the series keeps entries before t0 only: write t0 again
                 fields = self.sim.fields()
                 self.series.write(t0, fields.pop("position"), fields)
@@ -128,6 +137,8 @@ class Recorder:
             self.write_snapshot(sim)
 
     def write_snapshot(self, sim: Simulation) -> None:
+        share = isolated_share(sim.state.pos, sim.const.spacing)
+        self.isolated.append((sim.time, share))
         fields = sim.fields()
         if self.series is not None:
             pos = fields.pop("position")
@@ -135,7 +146,7 @@ class Recorder:
         self._write_walls(sim)
         if self.snapshots is not None:
             arrays = sim.snapshot_arrays()
-            self.snapshots.write_snapshot(sim.step_count, sim.time, arrays)
+            self.snapshots.write_snapshot(sim.step_count, sim.time, arrays, attrs={"isolated_share": share})
 
     def _write_walls(self, sim: Simulation) -> None:
         """Moving walls: the tank, boxes and extra planes where they are now, into ``walls.pvd``."""
@@ -219,6 +230,7 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
                 "setup_s": t_setup, "wall_time_s": wall,
                 "particle_steps_per_s": sim.state.n * steps / wall if wall > 0 and steps else None,
                 "neighbour_builds": sim.neighbours.n_builds, "phase_times_s": sim.timers.as_dict()},
+        "isolated_share": isolated_summary(recorder.isolated),
         "error": error,
         "probes_csv": str(out_dir / PROBES) if recorder.probes is not None else None,
     }
