@@ -374,7 +374,7 @@ def _generate(name: str, rng: random.Random) -> list[Mutation]:
 
     steps = ("steps of solver.dt", "more than the 1,000,000,000")
     for loc in (("output", "snapshot_every"), ("output", "timeseries_every"), ("probes", "every"),
-                ("solver", "t_end"), ("solver", "settle_time")):
+                ("solver", "t_end")):
         for value in (1e308, 1e12):
             extreme(loc, value, refuse=(f"{_dotted(loc)} = {value:g} s", steps))
     extreme(("solver", "dt"), 1e-300, refuse=("solver.t_end = ", "solver.dt = 1e-300", steps))

@@ -176,7 +176,6 @@ def test_motion_key_errors_are_one_line(setting, expected):
 
 
 @pytest.mark.parametrize("settings, expected", [
-    (["tank.motion={kind='linear', velocity=[0.1, 0, 0]}", "solver.settle_time=0.01"], "settle_time = 0.01"),
     (["tank.motion={kind='sine', amplitude=[0, 0, 0.01], period=1.0}", "solver.formulation=modified",
       "solver.artificial_pressure.enabled=false"],
      "a tank moving vertically"),

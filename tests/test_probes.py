@@ -453,3 +453,26 @@ def test_statistics_of_a_dry_or_coarse_probe():
     coarse = pressure_summary(np.arange(10) * 0.01, np.ones(10))
     assert coarse["peak_Pa"] == 1.0 and math.isnan(coarse["avg_5ms_peak_Pa"])   # 10 ms samples: no 5 ms average
     assert coarse["impulse_Pa_s"] == pytest.approx(0.09)
+
+
+def test_probe_above_the_water_reads_the_air():
+    """The hydrostatic probe rule carries a particle's pressure to the point by its weight; above the
+    particle's own hydrostatic surface (P_b + rho g.(x - x_b) < 0 with P_b >= 0) it reads the air, 0, not a
+    tension: a probe just above still water reads 0, one below the top still reads the hydrostatic value,
+    and a particle in tension keeps its own (negative) pressure."""
+    from rbcsph.diagnostics.probes import pressure_at
+    dx, g, rho0 = 0.1, 9.81, 1000.0
+    idx = np.stack(np.meshgrid(*[np.arange(6)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+    pos = dx * (idx + 0.5)
+    top = pos[:, 2].max()
+    p = rho0 * g * (top - pos[:, 2])
+    vol = np.full(len(pos), dx ** 3)
+    h = np.full(len(pos), 1.2 * dx)
+    rho = np.full(len(pos), rho0)
+    above = pressure_at([0.3, 0.3, top + 0.5 * dx], pos, p, vol, h, "cubic", density=rho, gravity=[0, 0, -g])
+    assert above == 0.0
+    inside = pressure_at([0.3, 0.3, 0.25], pos, p, vol, h, "cubic", density=rho, gravity=[0, 0, -g])
+    assert inside == pytest.approx(rho0 * g * (top - 0.25), rel=1e-9)
+    tension = pressure_at([0.3, 0.3, top + 0.5 * dx], pos, p - 5000.0, vol, h, "cubic", density=rho,
+                          gravity=[0, 0, -g])
+    assert -5000.0 <= tension < -4000.0  # the particles' own tension (the top layers' -5000 Pa), not more

@@ -87,9 +87,8 @@ def test_uniform_lattice_is_not_shifted(still_block):
     top = z > z.max() - 1e-9
     free = np.linalg.norm(raw[top], axis=1).max()
     assert free > 1e-3 * dx
-    # by the walls the lattice's sums differ from the wall integrals by a few per cent (the settling of
-    # solver.settle_time is for the same reason): measured 0.089 of the free-surface shift, at 1.5 dx from
-    # a face (0.05 on the wall layer)
+    # by the walls the lattice's sums differ from the wall integrals by a few per cent: measured 0.089 of
+    # the free-surface shift, at 1.5 dx from a face (0.05 on the wall layer)
     assert size[by_walls].max() < 0.15 * free
     # without the walls' part (grad gamma) the particles by the walls would be pushed onto them
     n = sim.state.n

@@ -37,11 +37,9 @@ def test_surface_bad_keys_are_refused_in_one_line(surface, message):
     assert "\n" not in str(err.value) and str(err.value).startswith("fluid[0]") and "surface" in str(err.value)
 
 
-def test_surface_refused_with_the_modified_form_settling_and_above_the_tank():
+def test_surface_refused_with_the_modified_form_and_above_the_tank():
     with pytest.raises(InputError, match='surface with solver.formulation = "modified"'):
         case_from_dict(_tank({"kind": "cosine", "amplitude": 0.01}, formulation="modified"))
-    with pytest.raises(InputError, match="surface with solver.settle_time"):
-        case_from_dict(_tank({"kind": "cosine", "amplitude": 0.01}, settle_time=0.01))
     data = _tank({"kind": "cosine", "amplitude": 0.04})
     data["tank"]["size"][2] = 0.32
     with pytest.raises(InputError, match="surface reaches z = 0.34 m, above the tank's top z = 0.32 m"):

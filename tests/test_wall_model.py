@@ -47,7 +47,7 @@ from rbcsph.config.models import with_spacing
 from rbcsph.physics.rates import STANDARD_SYMMETRIC, Particles, RateArrays, RateParams, WallFields, compute_rates
 from rbcsph.physics.kernels import KERNELS
 from rbcsph.solver.neighbours import VerletList
-from rbcsph.solver.simulation import Simulation, _settling_walls
+from rbcsph.solver.simulation import Simulation
 from rbcsph.walls.integrals import WallGeometry, wall_tables
 
 RHO0 = 1000.0
@@ -267,19 +267,3 @@ def test_free_surface_correction_puts_the_surface_layer_in_equilibrium():
     assert np.abs(az_fs[top]).max() < 0.075, np.abs(az_fs[top]).max()
     below = layer < n - 3                                     # beyond the surface layer's support
     np.testing.assert_array_equal(az_fs[below], az_off[below])
-
-
-def test_settling_restarts_the_clock_and_removes_the_gates():
-    case = with_spacing(load_case("dam-break", ["solver.wall_model=boundary-integral", "solver.settle_time=0.003"]),
-                        0.0228)
-    gates, box = _settling_walls(case)
-    assert gates.shape == (1, 6) and gates[0, 0] == pytest.approx(0.114) and gates[0, 3] == -1.0
-    assert box[5] == pytest.approx(0.228)
-    sim = Simulation.from_case(case)
-    planes = sim.planes.copy()
-    x0 = sim.state.pos.copy()
-    assert sim.settle() == 30
-    assert sim.step_count == 0 and np.all(sim.state.vel == 0.0)
-    assert np.array_equal(sim.planes, planes)
-    assert np.all(sim.state.pos[:, 0] <= 0.114 - 0.5 * 0.0228 + 1e-12)  # held by the gate
-    assert not np.array_equal(sim.state.pos, x0)  # it did move

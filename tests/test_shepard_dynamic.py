@@ -1,14 +1,12 @@
-"""Still water in the standard form: the packing of the initial lattice against the wall integrals
-(rbcsph.solver.packing) and the Shepard filter of the dynamic density (corrections.shepard_filter_dynamic)."""
+"""Still water in the standard form: the Shepard filter of the dynamic density
+(corrections.shepard_filter_dynamic) keeps the hydrostatic lattice, where the plain filter does not."""
 
 import numpy as np
 import pytest
 
-from rbcsph.walls import collisions as walls
 from rbcsph.config.case_files import load_case
 from rbcsph.config.models import with_spacing
 from rbcsph.physics.corrections import shepard_density, shepard_filter_dynamic
-from rbcsph.solver.packing import own_pressure_residual
 from rbcsph.solver.simulation import Simulation
 
 
@@ -19,7 +17,7 @@ def still_water(n, *overrides):
 
 @pytest.fixture(scope="module")
 def lattice():
-    return still_water(8, "solver.pack_iterations=0")
+    return still_water(8)
 
 
 def hydrostatic_density(sim):
@@ -59,26 +57,3 @@ def test_shepard_of_the_dynamic_density_is_the_plain_filter_at_rho0(lattice):
     plain = shepard_density(st.pos, rho, st.mass, st.h, nb.offsets, nb.indices, lattice.const.kid,
                             lattice.const.support)
     assert np.allclose(out, plain, rtol=1e-12)
-
-
-def test_packing_reduces_the_wall_residual_and_keeps_clearance():
-    sim = still_water(6, "solver.pack_iterations=0")
-    free = sim.state.p_fixed == 0
-    before = np.linalg.norm(own_pressure_residual(sim)[free], axis=1)
-    held = sim.state.pos[~free].copy()
-    sim.pack(40)
-    after = np.linalg.norm(own_pressure_residual(sim)[free], axis=1)
-    assert np.sqrt(np.mean(after ** 2)) < 0.5 * np.sqrt(np.mean(before ** 2))
-    assert np.array_equal(sim.state.pos[~free], held)  # the particles held at P = 0 stay
-    assert len(walls.clearance_violations(sim.state.pos, sim.const.radius * (1 - 1e-9), sim.planes, sim.boxes)) == 0
-    # the density follows the pressure carried hydrostatically to the new place
-    rho_h = hydrostatic_density(sim)
-    assert np.allclose(sim.state.rho[free], rho_h[free], rtol=1e-9)
-    assert np.all(sim.state.vel == 0.0)
-
-
-def test_no_packing_with_the_papers_walls():
-    sim = still_water(6, "solver.recipe=paper")
-    pos = sim.state.pos.copy()
-    assert sim.pack(50) == 0.0
-    assert np.array_equal(sim.state.pos, pos)
