@@ -1,4 +1,5 @@
-"""``rbcsph cases`` and ``rbcsph case show``: list the built-in cases and print their TOML files.
+"""``rbcsph cases``, ``rbcsph case show`` and ``rbcsph case reference``: list the built-in cases, print their
+TOML files, and print the reference of every case key (docs/case-files.md, :mod:`rbcsph.config.reference`).
 
 The files document themselves (every key with its meaning, unit, default and the paper's value; the keys
 a case takes from its recipe, ``solver.recipe``, as comment lines with their value and
@@ -13,6 +14,7 @@ the recipe's keys as comment lines that say so.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
@@ -23,7 +25,8 @@ from rbcsph.config.case_files import builtin_cases, case_to_toml, load_case, par
 from rbcsph.cli._common import fail, user_errors
 from rbcsph.errors import InputError
 
-case_app = typer.Typer(name="case", help="Show a built-in case file (rbcsph case show NAME > my.toml).",
+case_app = typer.Typer(name="case", help="Show a built-in case file (rbcsph case show NAME > my.toml), or the "
+                                        "reference of every case key (rbcsph case reference).",
                        no_args_is_help=True, add_completion=False)
 
 
@@ -70,6 +73,26 @@ def show(
     except OSError as exc:
         raise InputError(f"cannot read the built-in case {name}: {exc}") from None
     typer.echo(text, nl=False)
+
+
+@case_app.command("reference")
+@user_errors
+def reference(
+    check: Annotated[Optional[Path], typer.Option(
+        "--check", metavar="FILE", help="instead of printing it, exit 1 if FILE (docs/case-files.md) differs "
+                                        "from it")] = None,
+) -> None:
+    """Print the case-file reference (Markdown: every key with its type, unit, meaning, default and allowed
+    values, the recipes, the built-in cases and the checks across keys), generated from the models:
+    'rbcsph case reference > docs/case-files.md' in a source checkout."""
+    from rbcsph.config.reference import render
+
+    text = render()
+    if check is None:
+        typer.echo(text, nl=False)
+        return
+    if not check.is_file() or check.read_text(encoding="utf-8") != text:
+        fail(f"{check} is out of date: run rbcsph case reference > {check}", code=1)
 
 
 def register(app: typer.Typer) -> None:
