@@ -25,19 +25,17 @@
   one of 15 % of it.
 - The continuity wall term: fluid translating rigidly towards a wall is compressed at the energy-consistent
   rate -2 rho (d gamma/dt)/gamma, d gamma/dt from a finite difference of gamma itself.
-- wall_model = "collisions" gives the paper dam break of the previous version to round-off (1e-12 relative;
-  tests/data, made by tools/make_collisions_reference.py at commit d05fc13 on another machine).
+- The paper's recipe (wall_model = "collisions") resumed from a snapshot is the same run, bit for bit.
 - Still water in the standard form (gravity, Tait): the coarse reservoir stays closer to hydrostatic
-  (RMS error 3 % of rho0 g H at 10^3 after 0.15 s, against 25 % with the paper's walls).
+  (RMS error 0.17 % of rho0 g H at 10^3 after 0.15 s, against 23 % with the paper's walls).
 - Settling: the clock and velocities start at 0, the temporary walls are gone afterwards.
 - The free surface (solver.kernel_correction = "free-surface"): on the still-water lattice at t = 0 the
   layer held at P = 0 feels only half its neighbours' pressure gradient in the symmetric form (it falls at
   about g/2: measured a_z -4.94 m/s^2 on average at 20^3, -4.98 to -4.64); with its kernel gradient corrected
   it is in equilibrium (+0.029 m/s^2 on average, at most 0.049), the bulk is untouched, and the wall terms
-  are not applied to it (`python tools/free_surface_equilibrium.py` prints these figures).
+  are not applied to it.
 """
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -190,32 +188,28 @@ def test_rigid_motion_into_a_wall_compresses():
     np.testing.assert_array_equal(drho_bi[bulk], 0.0)
 
 
-# the stored reference against a run here: relative round-off, and a floor for the velocities near 0 (m/s)
-REFERENCE_RTOL = 1e-12
-REFERENCE_VEL_ATOL = 1e-12
-
-
-def test_collisions_model_reproduces_the_stored_reference_to_round_off():
-    """The paper's recipe (dam-break-paper, 22.8 mm, 500 particles) after 300 Euler steps against the state
-    stored by commit d05fc13, the last version before the wall integrals (tests/data, made by
-    tools/make_collisions_reference.py), to within round-off: 1e-12 relative, velocities also 1e-12 m/s
-    absolute (they start at 0; the smallest is 1.5e-6 m/s). The floats were stored on another machine, and
-    another CPU's vector code rounds differently: here (AMD EPYC, numba 0.68.1, numpy 2.4.6) positions differ
-    by up to 2.8e-16 m (1.8e-14 relative), velocities 2.4e-14 m/s, densities 1.7e-12 kg/m^3 (1.7e-15
-    relative), so an equality test fails; that round-off is 1/40 of these bounds. A real change is caught:
-    gravity 1e-11 relative larger gives 3-4 times the bound on positions and velocities, the viscosity 1e-6
-    larger 2-4 times, the float64 pair cache 2,000 times (measured). A bit-for-bit check belongs between two
-    code paths run in one process, on the same machine (e.g. the budget's rates against the step's, a resumed
-    run against one made in one go: tests/test_budget.py, tests/test_dam_break_case.py)."""
-    ref = np.load(Path(__file__).parent / "data" / "dam_break_22mm_300steps_d05fc13.npz")
-    sim = Simulation.from_case(with_spacing(load_case("dam-break-paper"), 0.0228))
+def test_paper_recipe_resumed_from_a_snapshot_is_the_same_run():
+    """The paper's recipe (dam-break-paper: the walls act through the collisions only; 22.8 mm, 500
+    particles): 300 Euler steps in one go, and 150 steps, a new Simulation from their snapshot arrays and
+    150 more, end in the same state bit for bit. Two code paths on one machine, so it holds on any machine;
+    a change of the results themselves is found by comparing two builds on one machine
+    (``python tools/compare_builds.py --ref CHECKOUT``), not by floats stored on another one."""
+    case = with_spacing(load_case("dam-break-paper"), 0.0228)
+    whole = Simulation.from_case(case)
     for _ in range(300):
-        sim.step()
-    st = sim.state
-    order = np.argsort(st.ids)
-    for key, now in (("pos", st.pos), ("vel", st.vel), ("rho", st.rho), ("h", st.h)):
-        atol = REFERENCE_VEL_ATOL if key == "vel" else 0.0
-        np.testing.assert_allclose(now[order], ref[key], rtol=REFERENCE_RTOL, atol=atol, err_msg=key)
+        whole.step()
+    first = Simulation.from_case(case)
+    for _ in range(150):
+        first.step()
+    arrays = {k: v.copy() for k, v in first.snapshot_arrays().items()}
+    resumed = Simulation.from_snapshot(case, first.step_count, arrays)
+    for _ in range(150):
+        resumed.step()
+    a, b = whole.snapshot_arrays(), resumed.snapshot_arrays()
+    assert sorted(a) == sorted(b) and resumed.step_count == whole.step_count == 300
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert np.abs(whole.state.vel).max() > 0.1  # it did flow
 
 
 def _hydro_rms(overrides, t_end, n=10):
@@ -235,10 +229,13 @@ PAPER_WALLS = ["solver.wall_model=collisions", "solver.kernel_correction=off"]
 
 @pytest.mark.slow
 def test_standard_form_still_water_is_closer_to_hydrostatic():
-    """10^3 particles, 0.15 s, RMS pressure error / (rho0 g H): the paper's walls (collisions only) 0.21;
-    the wall integrals without the free-surface correction 0.077, with it (the built-in case) 0.030 (measured)."""
+    """10^3 particles, 0.15 s, RMS pressure error / (rho0 g H), measured 2026-12-25 (this project's recipe,
+    1 thread): the built-in case (the wall integrals, the free-surface correction) 0.00168; without the
+    free-surface correction 0.0666; the paper's walls (collisions only) 0.228. The bound on the built-in
+    case, 0.0035, is 2.1 times its measured error: an error grown past that fails (round-off between
+    machines moves it by far less)."""
     ours = _hydro_rms([], 0.15)
-    assert ours <= 0.035, ours
+    assert ours <= 0.0035, ours
     assert _hydro_rms(["solver.kernel_correction=off"], 0.15) > ours
     assert _hydro_rms(PAPER_WALLS, 0.15) > 0.15
 
@@ -256,7 +253,7 @@ def _surface_start(correction, n=20):
 
 def test_free_surface_correction_puts_the_surface_layer_in_equilibrium():
     """a_z of the surface layer at t = 0 (20^3): measured mean -4.94 m/s^2 without the correction, +0.029
-    with it (largest |a_z| 0.049); bounds 0.045 and 0.075 (`python tools/free_surface_equilibrium.py`)."""
+    with it (largest |a_z| 0.049); bounds 0.045 and 0.075."""
     n = 20
     layer, az_off, _, _ = _surface_start("off", n)
     _, az_fs, correct, p_fixed = _surface_start("free-surface", n)
