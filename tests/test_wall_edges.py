@@ -8,8 +8,7 @@ and corners alike. By the divergence theorem that is H_a = -gamma_a g - int_Omeg
 Gauss-Legendre quadrature over the fluid region (the tank less the UNION of the obstacles, whose indicator
 is constant on the cells between the faces of all boxes: no inclusion-exclusion, nothing shared with the
 tables but the kernel). The residual acceleration (H_a - H_ref)/gamma_a is bounded at 1 % of g (measured:
-far below it; before the moments were integrated, one nearest point per face gave 1.5 m/s^2 at a
-floor-wall edge: ``python tools/wall_edge_balance.py``).
+far below it).
 
 gamma and grad gamma of overlapping and touching obstacles are checked against the same quadrature; an
 inclined plane that meets the tank is refused (the integrals superpose it), and a plane normal to an axis,

@@ -3,8 +3,7 @@
 The reference integrates W and grad W over the fluid region (tank box less obstacle boxes, relative to the
 particle, clipped to the support cube) with tensor Gauss-Legendre rules split at the particle, so that it
 shares nothing with the tables but the kernel. Measured largest error over these cases and the three kernels
-(`python tools/wall_integral_error.py`, which also checks that 64 nodes instead of 48 move it by less than
-3e-7): 8.0e-6 of the kernel's integral (1) for gamma, 7.7e-6 of G_1(0) (the whole-plane integral, the scale
+(64 nodes instead of 48 move it by less than 3e-7): 8.0e-6 of the kernel's integral (1) for gamma, 7.7e-6 of G_1(0) (the whole-plane integral, the scale
 of |grad gamma| h) for the gradient, both quintic. Bound: 1.5e-5 for each, about twice that.
 """
 
