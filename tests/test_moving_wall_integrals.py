@@ -12,7 +12,9 @@ import pytest
 from rbcsph.config.case_files import load_case
 from rbcsph.config.models import Case
 from rbcsph.errors import InputError
-from rbcsph.solver.simulation import Simulation, rate_params
+from rbcsph.solver.setup import rate_params
+from rbcsph.solver.simulation import Simulation
+from rbcsph.walls.system import MovingTank, MovingWalls, TurningWalls, WallsAtRest, wall_system
 
 ACC = (1.962, 0.4, 0.0)  # 0.2 g along x, a little along y [m/s^2]
 SMALL = ["tank.size=[0.4, 0.2, 0.3]", "fluid[0].hi=[0.4, 0.2, 0.15]", "fluid[0].spacing=0.05", "solver.dt=5e-4",
@@ -46,7 +48,7 @@ def _relative(sim):
 
 def test_a_tank_at_constant_velocity_gives_the_fields_at_rest_to_round_off():
     rest, moving = _pair("{kind='linear', velocity=[0.5, 0.2, 0.0]}")
-    assert moving.tank_frame is not None and rest.tank_frame is None
+    assert isinstance(moving.walls, MovingTank) and isinstance(rest.walls, WallsAtRest)
     for _ in range(15):
         rest.step()
         moving.step()
@@ -60,7 +62,7 @@ def test_a_tank_at_constant_velocity_gives_the_fields_at_rest_to_round_off():
 def _tilted_gravity(sim_rest, sim_moving):
     """The rest tank's Fourtakas reference through the same surface point as the moving tank's frame (the
     tank's centre at the initial free-surface height), so that the two differ by round-off only."""
-    sim_moving._tank_frame_now()
+    sim_moving._frame_now()
     sim_rest.params = sim_rest.params._replace(hydro_ref=sim_moving.params.hydro_ref)
 
 
@@ -73,7 +75,7 @@ def test_an_accelerated_tank_has_the_rates_of_the_tank_at_rest_under_g_minus_a()
     np.testing.assert_allclose(b.acceleration - np.array(ACC), a.acceleration, rtol=0, atol=1e-9)
     np.testing.assert_allclose(b.density_rate, a.density_rate, rtol=0, atol=1e-7)
     # and not by chance: the wall pressure without the tank's acceleration gives other rates
-    moving._frame = (moving._frame[0], moving._frame[1], g)
+    moving.walls._gravity = g  # (the frame of this step is kept: its effective gravity replaced)
     c = moving.rates()
     assert np.max(np.abs(c.acceleration - np.array(ACC) - a.acceleration)) > 0.1
 
@@ -97,7 +99,7 @@ def test_an_accelerated_tank_steps_as_the_tank_at_rest_under_g_minus_a():
 
 
 def test_a_rotating_tank_is_taken_alone_and_in_the_standard_form():
-    from rbcsph.walls.motion import wall_integral_mode
+    from rbcsph.walls.refusals import wall_integral_mode
 
     turn = "tank.motion={kind='sine', angle_amplitude=5.0, period=1.0}"
     assert wall_integral_mode(load_case("dam-break-obstacle", [turn, "obstacles=[]"])) == "per-wall"
@@ -116,7 +118,7 @@ def test_a_rotating_tank_is_taken_alone_and_in_the_standard_form():
      "tank-frame"),
 ])
 def test_how_the_wall_integrals_take_the_moving_walls(settings, mode):
-    from rbcsph.walls.motion import wall_integral_mode
+    from rbcsph.walls.refusals import wall_integral_mode
 
     case = load_case("dam-break-obstacle", settings)
     assert case.solver.wall_model == "boundary-integral" and wall_integral_mode(case) == mode
@@ -146,7 +148,7 @@ def test_the_surface_fit_of_the_uniform_acceleration_check_finds_a_tilted_plane(
 
 
 # ------------------------------------------------------------------------------------------------------
-# Walls that move relative to each other (rbcsph.walls.motion.PER_WALL): each face with its own wall's motion
+# Walls that move relative to each other (rbcsph.walls.refusals.PER_WALL): each face with its own wall's motion
 # ------------------------------------------------------------------------------------------------------
 def test_the_per_wall_fields_of_a_tank_moving_with_its_box_are_those_of_its_frame():
     """A tank and its obstacle accelerating together: the per-wall path (the lab frame, each face with the
@@ -156,8 +158,9 @@ def test_the_per_wall_fields_of_a_tank_moving_with_its_box_are_those_of_its_fram
                                                f"obstacles=[{{lo=[0.225, 0.05, 0.0], hi=[0.3, 0.15, 0.1], "
                                                f"motion={motion}}}]"])
     frame, lab = Simulation.from_case(case), Simulation.from_case(case)
-    assert frame.tank_frame is not None and not frame.per_wall
-    lab.tank_frame, lab.per_wall = None, True
+    assert isinstance(frame.walls, MovingTank)
+    w = lab.walls  # the same walls taken one by one
+    lab.walls = MovingWalls(lab.case, lab.const, w.planes, w.boxes, lab.params, w.motion, w.geometry)
     for sim in (frame, lab):  # somewhere into the run: the walls moved and the water moves
         sim.step_count = 40
         sim.planes, sim.boxes = sim.wall_motion.walls_at(sim.time)
@@ -234,7 +237,7 @@ def test_a_piston_and_a_towed_box_with_the_wall_integrals():
     from rbcsph.walls.collisions import clearance_violations
 
     sim = Simulation.from_case(_piston_and_box())
-    assert sim.per_wall and sim.wall_motion.tank is None
+    assert isinstance(sim.walls, MovingWalls) and sim.wall_motion.tank is None
     first = sim.fields()
     front = (first["position"][:, 0] < 0.1) & (first["position"][:, 2] < 0.1)
     seen, rise = [], []
@@ -259,7 +262,7 @@ def test_a_rotated_tank_has_the_rates_of_the_tank_at_rest_under_the_rotated_grav
     table.write_text("t,dx,dy,dz,angle\n" + "\n".join(f"{a:.17g},0,0,0,{b:.17g}" for a, b in zip(t, angle)) + "\n")
     motion = f"{{kind='table', table='{table}', centre=[0.2, 0.1, 0.15], axis=[0, 1, 0]}}"
     rest, moving = _pair(motion, None, "solver.delta_sph.delta=0", "fluid[0].hi=[0.4, 0.2, 0.1]")
-    assert moving.per_wall and moving.wall_motion.rotates
+    assert isinstance(moving.walls, TurningWalls) and moving.wall_motion.rotates
     moving.step_count = int(round(1.0 / moving.dt))
     moving.planes, moving.boxes = moving.wall_motion.walls_at(moving.time)
     pose = moving.wall_motion.tank_pose(moving.time)
@@ -268,6 +271,7 @@ def test_a_rotated_tank_has_the_rates_of_the_tank_at_rest_under_the_rotated_grav
     rest.case = Case.model_validate({**rest.case.model_dump(), "physics": {
         **rest.case.physics.model_dump(), "gravity": tuple(np.array(rest.case.physics.gravity) @ rot)}})
     rest.params = rate_params(rest.case, rest.const)
+    rest.walls = wall_system(rest.case, rest.const, rest.planes, rest.boxes, rest.params)  # under that gravity
     rest.state.vel[:] = 0.05 * np.sin(9.0 * rest.state.pos)
     moving.state.pos[:] = pose.place(rest.state.pos)
     moving.state.vel[:] = rest.state.vel @ rot.T
@@ -286,7 +290,7 @@ def test_a_rocking_tank_with_the_wall_integrals_keeps_its_water_inside_and_with_
 
     motion = "{kind='sine', angle_amplitude=5.0, period=0.5, centre=[0.2, 0.1, 0.15], axis=[0, 1, 0]}"
     sim = Simulation.from_case(load_case("galilean-tank", SMALL + ["fluid[0].spacing=0.025", f"tank.motion={motion}"]))
-    assert sim.per_wall and sim.wall_motion.rotates
+    assert isinstance(sim.walls, TurningWalls) and sim.wall_motion.rotates
     wall_speed = 0.0
     for _ in range(100):
         sim.step()
@@ -339,7 +343,7 @@ def test_a_rotated_tank_with_its_box_and_plane_has_the_rates_of_the_tank_at_rest
         f"obstacles=[{{lo=[0.31, 0.05, 0.0], hi=[0.38, 0.15, 0.06], motion={motion}}}]",
         f"planes=[{{point=[0.38, 0.0, 0.0], normal=[-1.0, 0.0, 0.0], motion={motion}}}]"])
     moving = Simulation.from_case(case)
-    assert moving.per_wall and moving.wall_motion.tank.rotates and not moving.turning_boxes
+    assert isinstance(moving.walls, TurningWalls) and moving.wall_motion.tank.rotates and not moving.walls.turning_boxes
     moving.step_count = int(round(1.0 / moving.dt))
     moving.planes, moving.boxes = moving.wall_motion.walls_at(moving.time)
     pose = moving.wall_motion.tank_pose(moving.time)
@@ -356,7 +360,7 @@ def test_a_rotated_tank_with_its_box_and_plane_has_the_rates_of_the_tank_at_rest
     np.testing.assert_allclose(b.acceleration, a.acceleration @ rot.T, rtol=0, atol=1e-9)
     np.testing.assert_allclose(b.density_rate, a.density_rate, rtol=0, atol=1e-7)
     # and the box counts: the same tank turned without it has other rates next to it
-    moving.wall_geometry.union_boxes = moving.wall_geometry.union_boxes[:0]
+    moving.walls.geometry.union_boxes = moving.walls.geometry.union_boxes[:0]
     c = moving.rates()
     assert np.max(np.abs(c.acceleration - b.acceleration)[near_box]) > 0.02  # (1e7 times the tolerance above)
 
@@ -504,7 +508,7 @@ def test_a_box_turned_on_its_own_by_90_degrees_has_the_rates_of_the_box_at_rest_
     6.1 m/s^2, 5.6e-3 of 3927 kg/m^3/s; with the lattice gradient of the recipe, whose half-plane sums are a
     table too: 1.2e-5 of the largest acceleration)."""
     moving = Simulation.from_case(_paddle_case(tmp_path))
-    assert moving.per_wall and moving.turning_boxes == (0,)
+    assert isinstance(moving.walls, TurningWalls) and moving.walls.turning_boxes == (0,)
     moving.step_count = int(round(1.0 / moving.dt))
     data = moving.case.model_dump()
     data["obstacles"][0].update(lo=(0.27, 0.16, 0.13), hi=(0.33, 0.24, 0.17), motion=None)
@@ -525,7 +529,7 @@ def test_a_box_rotating_on_its_own_too_close_to_another_wall_is_refused(tmp_path
     """The superposition of a rotating box's fields on the other walls' is exact only where no particle's
     support meets both: refused at load, one line naming the obstacle, the wall and the distance, when the
     box comes closer than 2 kappa h0 + a spacing (0.116 m here) over its motion; a box far enough is taken."""
-    from rbcsph.walls.motion import PER_WALL, wall_integral_mode
+    from rbcsph.walls.refusals import PER_WALL, wall_integral_mode
 
     assert wall_integral_mode(_paddle_case(tmp_path)) == PER_WALL
     with pytest.raises(InputError) as error:   # 0.1 m from the lid
@@ -536,7 +540,7 @@ def test_a_box_rotating_on_its_own_too_close_to_another_wall_is_refused(tmp_path
     with pytest.raises(InputError) as error:   # a long paddle turning towards the wall y = 0.4
         _paddle_case(tmp_path, box="lo=[0.1, 0.17, 0.13], hi=[0.5, 0.23, 0.17]")
     assert "the tank wall y = 0.4" in str(error.value)
-    with pytest.raises(InputError, match="the shifting and the surface detection take the boxes axis-aligned"):
+    with pytest.raises(InputError, match="the shifting and its surface detection take the boxes axis-aligned"):
         _paddle_case(tmp_path, more=["solver.shifting.enabled=true"])
     still = "{lo=[0.4, 0.3, 0.13], hi=[0.45, 0.35, 0.2]}"   # a box at rest that the turning one sweeps near
     with pytest.raises(InputError, match=r"obstacles\[0\] rotates on its own .* from obstacles\[1\]"):
@@ -583,7 +587,7 @@ def test_a_rocking_tank_with_its_box_keeps_its_water_inside_and_out_of_the_box()
         "fluid[0].spacing=0.025", f"tank.motion={motion}", "fluid[0].hi=[0.3, 0.2, 0.15]",
         f"obstacles=[{{lo=[0.3125, 0.05, 0.0], hi=[0.3625, 0.15, 0.05], motion={motion}}}]"])
     sim, rest = Simulation.from_case(case), Simulation.from_case(_at_rest(case))
-    assert sim.per_wall and sim.wall_motion.tank.rotates and not sim.turning_boxes
+    assert isinstance(sim.walls, TurningWalls) and sim.wall_motion.tank.rotates and not sim.walls.turning_boxes
     m = sim.wall_motion
     wall_speed = 0.0
     for _ in range(100):
@@ -601,12 +605,12 @@ def test_a_rocking_tank_with_its_box_keeps_its_water_inside_and_out_of_the_box()
 
 
 def test_the_distance_between_two_turned_boxes_is_that_of_their_closest_points():
-    """rbcsph.walls.integrals.oriented_box_distance (corners to boxes and the 144 edge pairs, the clearance of
+    """rbcsph.walls.geometry.oriented_box_distance (corners to boxes and the 144 edge pairs, the clearance of
     a rotating obstacle) against the least distance between dense samples of the two boxes' surfaces, for
     random pairs of turned boxes: never above it, and within the samples' spacing of it; 0 for boxes that
     overlap."""
     from rbcsph.walls.motion import rotation_matrix
-    from rbcsph.walls.integrals import box_corners, oriented_box_distance
+    from rbcsph.walls.geometry import box_corners, oriented_box_distance
 
     rng = np.random.default_rng(7)
 

@@ -1,4 +1,4 @@
-"""The collision engine with moving walls (rbcsph.walls.collisions.collide_moving_walls): contact and response in the
+"""The collision engine with moving walls (rbcsph.walls.collisions_moving.collide_moving_walls): contact and response in the
 wall's frame. Laws for all inputs (hypothesis): no centre behind a wall or inside a box at the end of any
 step, for translating planes and boxes and a rotating tank; the speed relative to the walls does not grow
 (CR = 1, CF = 0 keeps it); with walls at rest the moving engine is the engine at rest, bit for bit.
@@ -15,7 +15,8 @@ from hypothesis import strategies as st
 
 from rbcsph.walls.geometry import make_boxes, tank_planes
 from rbcsph.walls.motion import LinearProfile, RigidMotion, SineProfile, ZeroProfile
-from rbcsph.walls.collisions import clearance_violations, collide_moving_walls, collide_particles
+from rbcsph.walls.collisions import clearance_violations, collide_particles
+from rbcsph.walls.collisions_moving import collide_moving_walls
 
 R = 0.01
 DT = 0.05

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from rbcsph.walls import collisions as walls
+from rbcsph.walls.collisions_moving import collide_moving_walls
 from rbcsph.config.case_files import load_case
 from rbcsph.cases.analysis import GenericAnalysis
 from rbcsph.config.models import with_spacing
@@ -22,7 +23,7 @@ def _step(pos, vel, shift, dt=0.01, radius=0.01, cr=1.0):
     before = vel.copy()
     boxes1 = BOX0 + np.concatenate([shift, shift])[None, :]
     ncoll = np.zeros(len(pos), dtype=np.int32)
-    bad = walls.collide_moving_walls(pos, vel, dt, radius, PLANES, PLANES, BOX0.copy(), boxes1, cr, 0.0, 64, ncoll)
+    bad = collide_moving_walls(pos, vel, dt, radius, PLANES, PLANES, BOX0.copy(), boxes1, cr, 0.0, 64, ncoll)
     assert bad < 0
     mass = np.full(len(pos), 2.0)
     return mass, before, vel, pos, ncoll, boxes1

@@ -1,4 +1,4 @@
-"""The collision engine with rotating walls (rbcsph.walls.collisions.collide_rotating: every plane, box and the tank's
+"""The collision engine with rotating walls (rbcsph.walls.collisions_turning.collide_rotating: every plane, box and the tank's
 planes with its own translation and rotation over the step, contact and response in each wall's frame).
 
 Laws for all inputs (hypothesis): no centre behind a plane or inside a box at the end of any step, where the
@@ -19,8 +19,9 @@ from hypothesis import strategies as st
 
 from rbcsph.walls.geometry import make_boxes, tank_planes
 from rbcsph.walls.motion import LinearProfile, RigidMotion, SineProfile, ZeroProfile, rotation_matrix
-from rbcsph.walls.collisions import (clearance_violations, collide_moving_walls, collide_rotating_walls, still_frames,
-                          trace_rotating_step)
+from rbcsph.walls.collisions import clearance_violations
+from rbcsph.walls.collisions_moving import collide_moving_walls
+from rbcsph.walls.collisions_turning import collide_rotating_walls, still_frames, trace_rotating_step
 
 R = 0.01
 DT = 0.02
@@ -396,7 +397,7 @@ import sys
 import numpy as np
 sys.path.insert(0, sys.argv[2])
 from test_rotating_walls import _spin_inputs
-from rbcsph.walls.collisions import collide_rotating_walls
+from rbcsph.walls.collisions_turning import collide_rotating_walls
 args = _spin_inputs()
 collide_rotating_walls(*args)
 np.savez(sys.argv[1], pos=args[0], vel=args[1], ncoll=args[-1])

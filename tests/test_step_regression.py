@@ -12,7 +12,8 @@ import tracemalloc
 
 from rbcsph.config.case_files import load_case
 from rbcsph.config.models import with_spacing
-from rbcsph.solver.simulation import REORDER_EVERY, Simulation
+from rbcsph.solver.search import REORDER_EVERY
+from rbcsph.solver.simulation import Simulation
 
 
 def coarse_sim(skin: float | None = None) -> Simulation:
@@ -61,13 +62,13 @@ def test_results_do_not_depend_on_the_skin(monkeypatch):
     (SKIN_LOOKAHEAD = 0), through rebuilds at different steps and a re-sort."""
     import numpy as np
 
-    from rbcsph.solver import simulation
+    from rbcsph.solver import search
 
     steps = 130
     speed_skin = coarse_sim(skin=0.01)  # a thin smallest skin, so that the lists are rebuilt often
     for _ in range(steps):
         speed_skin.step()
-    monkeypatch.setattr(simulation, "SKIN_LOOKAHEAD", 0.0)
+    monkeypatch.setattr(search, "SKIN_LOOKAHEAD", 0.0)
     uniform = coarse_sim(skin=0.01)
     for _ in range(steps):
         uniform.step()

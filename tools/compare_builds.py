@@ -41,9 +41,9 @@ CASES = {
     "hydrostatic": ("hydrostatic", 0.1, ["solver.formulation=standard"]),
     "sloshing-forced": ("sloshing-forced", 0.02, []),         # a moving tank: the tank's frame
     "uniform-acceleration": ("uniform-acceleration", 0.02, []),
-    "piston-wavemaker": ("piston-wavemaker", 0.02, []),       # walls that move one by one
-    "towed-box": ("towed-box", 0.02, []),
-    "flap-wavemaker": ("flap-wavemaker", 0.02, []),           # a rotating plane
+    "piston-wavemaker": ("piston-wavemaker", None, []),       # walls that move one by one
+    "towed-box": ("towed-box", None, []),
+    "flap-wavemaker": ("flap-wavemaker", None, []),           # a rotating plane
     "paddle-paper": ("hydrostatic", None, ["solver.recipe=paper", *_PADDLE]),  # rotating box and flap
     "paddle": ("hydrostatic", None, [*_PADDLE[:-1], "fluid[0].spacing=0.025", "solver.dt=4e-4"]),  # the wall integrals of a box turning on its own
     "rocking-tank": ("galilean-tank", None, [  # a rotating tank with the wall integrals, in its own frame

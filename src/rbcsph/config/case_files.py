@@ -560,7 +560,7 @@ def validate_case(case: Case) -> None:
     - ``solver.artificial_pressure.delta_p``, when set, inside the kernel support at the initial h (the term
       divides by W(delta_p));
     - ``solver.dt`` at most the stability limit (:func:`rbcsph.solver.setup.check_stability`);
-    - moving walls (``motion``) only where supported (:func:`rbcsph.walls.motion.check_motion_support`), each
+    - moving walls (``motion``) only where supported (:func:`rbcsph.walls.refusals.check_motion_support`), each
       motion table readable and at rest at t = 0.
 
     A case that passes but was measured to fail, or whose physics is far from any fluid, is not refused: each
@@ -688,9 +688,9 @@ def validate_case(case: Case) -> None:
 def _check_motion(case: Case) -> None:
     """Moving walls: refuse what is not yet supported, and read each motion table (its errors now, not at
     the first step); :mod:`rbcsph.walls.motion`."""
-    from rbcsph.walls import motion
+    from rbcsph.walls import refusals
 
-    motion.check_motion_support(case)  # (it reads every motion table)
+    refusals.check_motion_support(case)  # (it reads every motion table)
 
 
 def check_step_counts(case: Case, t_end: float | None = None) -> None:

@@ -306,7 +306,7 @@ def to_tank_frame(pose, x: np.ndarray) -> np.ndarray:
 def tank_frame_view(pose, pos: np.ndarray, planes: np.ndarray, boxes: np.ndarray):
     """``(pos, planes, boxes)`` in the tank's reference frame (:func:`to_tank_frame`): each plane's point
     carried back and its normal turned back (``R^T n``), each box moved back by the tank's translation (a
-    rotating tank has no boxes: :func:`rbcsph.walls.motion.check_motion_support`); ``pose`` None: unchanged."""
+    rotating tank has no boxes: :func:`rbcsph.walls.refusals.check_motion_support`); ``pose`` None: unchanged."""
     if pose is None:
         return pos, planes, boxes
     pos_t = np.ascontiguousarray(to_tank_frame(pose, pos))

@@ -473,3 +473,18 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
         acc_out[a, 0] = sx
         acc_out[a, 1] = sy
         acc_out[a, 2] = sz
+
+
+def add_wall_flux(out: RateArrays, rho: np.ndarray, h: np.ndarray, gamma: np.ndarray, flux: np.ndarray,
+                  grad_scale: float, variable_h: bool) -> None:
+    """The continuity wall term of walls that move, in place: the rate loop has
+    -2 rho_a v_a . grad gamma_a / gamma_a; the walls' velocities add 2 rho_a sum_w v_w . grad gamma_a,w /
+    gamma_a (``flux``, from :meth:`rbcsph.walls.system.WallSystem.fields`; :data:`WALL_CONTINUITY`), so the term
+    is that of the velocity relative to each wall, to the particles that got the wall terms (not those whose
+    kernel gradient was corrected), times the lattice gradient normalisation ``grad_scale``, and its share of
+    dh/dt with a variable h."""
+    extra = np.where(out.corrected == 0, grad_scale * WALL_CONTINUITY * rho * flux / gamma, 0.0)
+    drho, dh = out.drho, out.dh  # (in place: out is a named tuple)
+    drho += extra
+    if variable_h:
+        dh -= h / (3.0 * rho) * extra

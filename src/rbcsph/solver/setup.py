@@ -26,7 +26,10 @@ from rbcsph.errors import InputError
 from rbcsph.physics.free_surface import free_surface_height, mark_free_surface
 from rbcsph.physics.kernels import kernel_info
 from rbcsph.solver.state import ParticleState
+from rbcsph.physics.rates import (FOURTAKAS, MODIFIED, MODIFIED_SYMMETRIC, MOLTENI, STANDARD_DIFFERENCE,
+                                  STANDARD_SYMMETRIC, RateParams)
 from rbcsph.physics.tension import tension_floor
+from rbcsph.walls.integrals import lattice_first_moment
 
 # Courant number above which the run is refused: dt <= COURANT_MAX * h / c0 (section "stability" of
 # docs/formulation.md: the Euler scheme was seen to blow up above about 0.5 in the dam break).
@@ -182,3 +185,32 @@ def initial_particles(case: Case, const: Constants, planes: np.ndarray, boxes: n
 def hydrostatic_reference(case: Case, pos: np.ndarray, const: Constants) -> np.ndarray:
     """rho0 g (H - z), H from :func:`free_surface_height` [Pa]."""
     return case.physics.rho0 * const.g * (free_surface_height(case) - pos[:, 2])
+
+
+def rate_params(case: Case, const: Constants) -> RateParams:
+    """The constants of the rate loop, from the case."""
+    s = case.solver
+    if s.formulation == "modified":
+        form = MODIFIED if s.pressure_gradient == "difference" else MODIFIED_SYMMETRIC
+    elif s.pressure_gradient == "difference":
+        form = STANDARD_DIFFERENCE
+    else:
+        form = STANDARD_SYMMETRIC
+    ap = s.artificial_pressure
+    gx, gy, gz = case.physics.gravity
+    return RateParams(
+        kid=const.kid, support=const.support, form=form, rho0=case.physics.rho0, c0=const.c0,
+        gamma=s.gamma, nu=case.physics.nu, gx=gx, gy=gy, gz=gz,
+        alpha=s.artificial_viscosity.alpha, beta=s.artificial_viscosity.beta,
+        ap_epsilon=ap.epsilon if ap.enabled else 0.0, ap_n=ap.n,
+        ap_dp=ap.delta_p if ap.delta_p is not None else const.spacing,
+        delta=s.delta_sph.delta, variable_h=1 if s.variable_h else 0,
+        wall_bi=1 if s.wall_model == "boundary-integral" else 0,
+        diffusion=FOURTAKAS if s.delta_sph.form == "fourtakas" else MOLTENI, tait_b=const.b,
+        # the hydrostatic reference of the Fourtakas form: P^H = rho0 g.(x - x_s), x_s on the initial free
+        # surface; none in the modified form, whose density carries no hydrostatic part (it starts at rho0)
+        hydro_gx=gx if s.formulation == "standard" else 0.0, hydro_gy=gy if s.formulation == "standard" else 0.0,
+        hydro_gz=gz if s.formulation == "standard" else 0.0,
+        hydro_ref=gz * free_surface_height(case) if s.formulation == "standard" else 0.0,
+        grad_scale=(1.0 / lattice_first_moment(const.kid, const.support, const.spacing / const.h0)
+                    if s.gradient_normalisation == "lattice" else 1.0))

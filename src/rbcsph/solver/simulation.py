@@ -1,111 +1,70 @@
-"""The time loop: one SPH step in the paper's order, and a run with callbacks.
+"""The time loop: one SPH step as a pipeline of stages, and a run with callbacks.
 
-One step of the paper's scheme (:meth:`Simulation.step`, integrator ``euler``):
+A :class:`Simulation` holds the case, the particle state (:mod:`rbcsph.solver.state`), the neighbour list and
+the walls (:mod:`rbcsph.walls.system`: one regime, chosen at set-up). The paper's step
+(:meth:`Simulation.step`, integrator ``euler``) is these stages, each a method that names its inputs:
 
-1. neighbour list (cell-linked list; rebuilt only when a particle has used up its skin);
-2. Shepard density renormalisation, every ``shepard_every`` steps (the held free surface keeps its
-   density: :mod:`rbcsph.physics.modifiers`);
-3. which particles get the kernel-gradient correction (``solver.kernel_correction``); no pressure yet,
-   the continuity sweep does not use it;
-4. with ``solver.wall_model = "boundary-integral"``: the wall fields gamma, grad gamma and the hydrostatic
-   wall moment of every particle at its present position (:mod:`rbcsph.walls.integrals`), used by both
-   sweeps; with a moving tank (it translates, every wall with it: :func:`rbcsph.walls.motion.tank_frame_motion`)
-   the rates are taken in the tank's frame (:meth:`Simulation._tank_frame_now`): the wall fields of the
-   positions relative to the tank, the velocities relative to it, the wall pressure and the hydrostatic
-   reference of the density diffusion with the effective gravity g - a_w; with walls that move relative to
-   each other (a piston, a towed box; ``PER_WALL``) each face of the wall fields with its own wall's
-   velocity and acceleration (:func:`rbcsph.walls.integrals.wall_fields_moving`), the continuity wall term
-   then with the wall flux sum_w v_w . grad gamma_w (:meth:`Simulation._add_wall_flux`); a rotating tank's
-   walls, and the part of an obstacle that rotates on its own, in their own frame
-   (:func:`rbcsph.walls.integrals.rigid_body_fields`);
-5. continuity and smoothing-length rates (a gather loop, which keeps each pair's kernel gradient and
-   artificial-pressure factor: ``solver.pair_cache``), then the rate modifiers (free-surface hold, tension
-   hold: :mod:`rbcsph.physics.modifiers`); rho advanced by dt;
-6. pressure of the new density from the Tait equation with its holds (zero for the free-surface particles
-   marked at t = 0, the tension floor); momentum rates (standard or modified form, a second gather loop
-   over the same pairs, reading the kept kernel values; :mod:`rbcsph.physics.rates`);
-7. kick: v advanced by dt; then h (with ``pair_cache = "off"``, h is advanced in 5 and the second loop
-   evaluates the kernel again with the new h);
-8. with ``solver.shifting.enabled`` (beyond the paper): particle shifting, a position correction computed
-   at the step's positions with its wall fields (:mod:`rbcsph.physics.shifting`, :meth:`Simulation._shift`); then
-   the drift with the reflective boundary conditions: the collision engine moves every centre and reflects
-   it at the walls (paper section 2); moving walls (:mod:`rbcsph.walls.motion`) go from their place at t_n to
-   t_n+1 in it, the rules applied in each wall's frame;
-9. checks: no NaN, no blow-up; the time advances.
+1. **neighbours** (:mod:`rbcsph.solver.search`): the Verlet list, rebuilt only when a particle has used up its
+   skin, the particles re-sorted by cell every ``REORDER_EVERY`` steps;
+2. **modifiers before the rates**: the Shepard filter every ``shepard_every`` steps (the held free surface
+   keeps its density: :mod:`rbcsph.physics.modifiers`); which particles get the kernel-gradient correction;
+3. **walls**: the walls' frame at t_n (a moving tank's) and, with the wall integrals, the wall fields gamma,
+   grad gamma and the hydrostatic moment of every particle (:meth:`rbcsph.walls.system.WallSystem.fields`);
+4. **rates**: the continuity and smoothing-length rates (the gather loop of :mod:`rbcsph.physics.rates`, which
+   keeps each pair's kernel gradient: ``solver.pair_cache``) and their modifiers (free-surface hold,
+   tension hold); rho advanced by dt; the pressure of the new density from the Tait equation with its holds;
+   the momentum rates (a second gather loop over the same pairs);
+5. **integration**: v advanced by dt, then h (:mod:`rbcsph.solver.integrators`); particle shifting where
+   ``solver.shifting`` asks for it (:mod:`rbcsph.physics.shifting`);
+6. **collisions**: the drift with the reflective boundary conditions, the walls going from t_n to t_n+1
+   (:meth:`rbcsph.walls.system.WallSystem.collide`; paper section 2);
+7. **checks**: no NaN, no blow-up; the time advances. Output is the runner's (:mod:`rbcsph.solver.runner`), from
+   :meth:`Simulation.fields`.
 
-The ``symplectic`` integrator splits 7 into two half kicks around 8 (see :mod:`rbcsph.solver.integrators`) and
-evaluates both rates in one sweep; its shift comes last, at the positions where those rates were
-evaluated. :meth:`Simulation.rates` gives the rates of a state without stepping.
+The ``symplectic`` integrator splits 5 into two half kicks around 6 and evaluates both rates in one sweep
+at the predicted state; its Shepard filter and shift come last. :meth:`Simulation.rates` gives the rates of
+a state without stepping.
 """
 
 from __future__ import annotations
 
 import math
 import time as _time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Callable, Iterable
 
 import numpy as np
 
-from rbcsph.walls import collisions as walls
 from rbcsph.config.models import Case
-from rbcsph.physics.corrections import (CORRECTION_MODE, correction_flags, hydrostatic_densities, shepard_filter,
-                               shepard_filter_dynamic)
-from rbcsph.physics.rates import (BOTH, CONTINUITY, FOURTAKAS, MODIFIED, MODIFIED_SYMMETRIC, MOLTENI, MOMENTUM,
-                              N_TERMS, NO_CACHE, REUSE, STANDARD_DIFFERENCE, STANDARD_SYMMETRIC, STORE, Neighbours, PairCache,
-                              WALL_CONTINUITY, Particles, RateArrays, RateParams, WallFields, compute_rates)
 from rbcsph.errors import CollisionError, SimulationError
-from rbcsph.physics.free_surface import density_sweep_needs_correction, free_surface_height
-from rbcsph.solver.integrators import kick, kick_density, kick_scalar, kick_velocity, predict
+from rbcsph.physics.corrections import CORRECTION_MODE, correction_flags, hydrostatic_densities, shepard_filter, \
+    shepard_filter_dynamic
+from rbcsph.physics.free_surface import density_sweep_needs_correction
 from rbcsph.physics.modifiers import modify_filtered_density, modify_rates, update_pressure
-from rbcsph.walls.motion import PER_WALL, TANK_FRAME, WallMotion, wall_integral_mode
-from rbcsph.solver.neighbours import VerletList, cell_order, speed_skin
+from rbcsph.physics.rates import (BOTH, CONTINUITY, FOURTAKAS, MOMENTUM, N_TERMS, NO_CACHE, REUSE, STORE, Neighbours,
+                                  PairCache, Particles, RateArrays, RateParams, WallFields, add_wall_flux,
+                                  compute_rates)
 from rbcsph.physics.shifting import shift_particles, shift_work
-from rbcsph.solver.setup import Constants, check_stability, derived_constants, initial_particles, wall_arrays
+from rbcsph.solver.output import particle_fields
+from rbcsph.solver.integrators import kick, kick_density, kick_scalar, kick_velocity, predict
+from rbcsph.solver.neighbours import VerletList
+from rbcsph.solver.search import ensure_neighbours, neighbours_covering, refresh_neighbours
+from rbcsph.solver.setup import (Constants, check_stability, derived_constants, initial_particles, rate_params,
+                                 wall_arrays)
 from rbcsph.solver.state import ParticleState, fastest, first_invalid
-from rbcsph.walls.integrals import (FAR, WallGeometry, lattice_first_moment, lattice_moment_correction, lattice_tables,
-                                   moving_wall_arrays, rigid_body_fields, wall_fields_moving, wall_tables)
+from rbcsph.walls.motion import WallMotion
+from rbcsph.walls.system import WallSystem, wall_system
 
-#: Particles are re-sorted by cell (memory locality) every this many steps.
-REORDER_EVERY = 100
-#: A particle's neighbour-list skin lasts about this many steps at its speed at the build (fast particles
-#: get a wider skin, so that a few droplets do not force a rebuild every other step; which pairs are listed
-#: never changes a result, but the periodic re-sort uses the build's cell size, so the order of the sums,
-#: hence the round-off, moves with the skin: docs/performance.md) ...
-SKIN_LOOKAHEAD = 5
-#: ... up to this many initial spacings.
-SKIN_MAX = 1.0
+
+def _new_array(name: str, like: np.ndarray, shape: tuple | None = None) -> np.ndarray:
+    """A new work array shaped like ``like`` or ``shape`` (the allocator of :meth:`Simulation.wall_terms`
+    with ``own=True``; the run's kept arrays are :meth:`rbcsph.solver.state.ParticleState.scratch`)."""
+    return np.empty(like.shape if shape is None else shape, dtype=like.dtype)
+
+
 #: A particle faster than this many times c0 means the run has blown up.
 BLOWUP_SPEED = 2.0
-
-
-def rate_params(case: Case, const: Constants) -> RateParams:
-    """The constants of the rate loop, from the case."""
-    s = case.solver
-    if s.formulation == "modified":
-        form = MODIFIED if s.pressure_gradient == "difference" else MODIFIED_SYMMETRIC
-    elif s.pressure_gradient == "difference":
-        form = STANDARD_DIFFERENCE
-    else:
-        form = STANDARD_SYMMETRIC
-    ap = s.artificial_pressure
-    gx, gy, gz = case.physics.gravity
-    return RateParams(
-        kid=const.kid, support=const.support, form=form, rho0=case.physics.rho0, c0=const.c0,
-        gamma=s.gamma, nu=case.physics.nu, gx=gx, gy=gy, gz=gz,
-        alpha=s.artificial_viscosity.alpha, beta=s.artificial_viscosity.beta,
-        ap_epsilon=ap.epsilon if ap.enabled else 0.0, ap_n=ap.n,
-        ap_dp=ap.delta_p if ap.delta_p is not None else const.spacing,
-        delta=s.delta_sph.delta, variable_h=1 if s.variable_h else 0,
-        wall_bi=1 if s.wall_model == "boundary-integral" else 0,
-        diffusion=FOURTAKAS if s.delta_sph.form == "fourtakas" else MOLTENI, tait_b=const.b,
-        # the hydrostatic reference of the Fourtakas form: P^H = rho0 g.(x - x_s), x_s on the initial free
-        # surface; none in the modified form, whose density carries no hydrostatic part (it starts at rho0)
-        hydro_gx=gx if s.formulation == "standard" else 0.0, hydro_gy=gy if s.formulation == "standard" else 0.0,
-        hydro_gz=gz if s.formulation == "standard" else 0.0,
-        hydro_ref=gz * free_surface_height(case) if s.formulation == "standard" else 0.0,
-        grad_scale=(1.0 / lattice_first_moment(const.kid, const.support, const.spacing / const.h0)
-                    if s.gradient_normalisation == "lattice" else 1.0))
 
 
 @dataclass
@@ -119,6 +78,15 @@ class StepTimers:
     wall_integrals: float = 0.0
     collisions: float = 0.0
     other: float = 0.0
+
+    @contextmanager
+    def phase(self, name: str):
+        """Time the block into phase ``name``."""
+        t0 = _time.perf_counter()
+        try:
+            yield
+        finally:
+            setattr(self, name, getattr(self, name) + _time.perf_counter() - t0)
 
     def as_dict(self) -> dict:
         return dict(neighbours=self.neighbours, rates=self.rates, wall_integrals=self.wall_integrals,
@@ -151,11 +119,11 @@ class Simulation:
 
     case: Case
     const: Constants
-    planes: np.ndarray
-    boxes: np.ndarray
     state: ParticleState
     params: RateParams
     neighbours: VerletList
+    #: the walls: their regime's collisions, wall fields and frame (:mod:`rbcsph.walls.system`)
+    walls: WallSystem
     step_count: int = 0
     timers: StepTimers = field(default_factory=StepTimers)
     _rates_fresh: bool = False  # symplectic: rates of the current state are in state.acc/drho/dh
@@ -163,26 +131,7 @@ class Simulation:
     _pair_f: np.ndarray | None = None   # pair cache of the Euler step (kernel-gradient factor F) ...
     _pair_ap: np.ndarray | None = None  # ... and artificial-pressure factor, per neighbour-list entry
     _wall_seconds: float = 0.0  # time in the wall integrals since the last step's accounting
-    wall_geometry: WallGeometry | None = None  # boundary-integral wall model: the walls for the integrals
-    #: the prescribed motion of the walls (None: all at rest); ``planes``, ``boxes`` are then those at
-    #: ``time``, moved in the drift of every step (rbcsph.walls.motion, walls.collide_moving_walls)
-    wall_motion: WallMotion | None = None
-    #: the boundary-integral model with moving walls: the tank's motion (:class:`rbcsph.walls.motion.RigidMotion`;
-    #: it translates, every wall moves with it), the rates then taken in its frame (:meth:`_tank_frame_now`)
-    tank_frame: object | None = None
-    _params_rest: RateParams | None = None  # the rate constants of the tank at rest (tank_frame)
-    _frame_step: int = -1   # the step of _frame (tank_frame)
-    _frame: tuple | None = None  # (shift d, velocity v_w, effective gravity g - a_w) of the tank at that step
-    #: the boundary-integral model with walls that move relative to each other (rbcsph.walls.motion.PER_WALL):
-    #: each face of the wall fields with its own wall's motion, in the lab frame (:meth:`_per_wall_arrays`)
-    per_wall: bool = False
-    _per_wall_step: int = -1
-    _per_wall: tuple | None = None
-    _per_wall_gravity: np.ndarray | None = None  # g - a of the tank (per_wall): the lattice moment's gravity
-    _wall_flux: np.ndarray | None = None  # sum_w v_w . grad gamma_w of the last wall fields (per_wall)
-    #: the obstacles that rotate on their own (per_wall, the tank not rotating): their part of the wall
-    #: fields in their own frame, added to the other walls' (:meth:`_add_rotating_obstacles`)
-    turning_boxes: tuple = ()
+    _wall_flux: np.ndarray | None = None  # sum_w v_w . grad gamma_w of the last wall fields (moving walls)
     #: called as ``observer(sim, vel, rho, h)`` right after every evaluation of the momentum rates (with
     #: the arrays they used; ``state.acc`` holds the result, ``state.pos`` the positions): diagnostics
     #: such as the force budget (:mod:`rbcsph.diagnostics.budget_recorder`) that must see the forces of the step
@@ -197,27 +146,18 @@ class Simulation:
     # ----------------------------------------------------------------------------------------------
     @classmethod
     def from_case(cls, case: Case) -> "Simulation":
-        """Set up a case at t = 0 (refusing unstable time steps and particles outside the domain)."""
+        """Set up a case at t = 0 (refusing unstable time steps, particles outside the domain and moving walls
+        this version cannot take)."""
         const = derived_constants(case)
         check_stability(case, const)
         planes, boxes = wall_arrays(case)
         state = initial_particles(case, const, planes, boxes)
-        geometry = WallGeometry.from_case(case) if case.solver.wall_model == "boundary-integral" else None
-        motion = WallMotion.from_case(case, planes, boxes)
-        if motion is not None:  # the fluid starts at rest relative to the tank
-            state.vel[:] = motion.tank_velocity(state.pos, 0.0)
-        # the wall integrals with moving walls: a translating tank with all its walls in the tank's frame,
-        # else each wall face with its own motion (rbcsph.walls.motion.wall_integral_mode; the rest is refused)
-        mode = wall_integral_mode(case) if geometry is not None and motion is not None else None
-        frame = motion.tank if mode == TANK_FRAME else None
         params = rate_params(case, const)
-        turning = ()
-        if mode == PER_WALL and not (motion.tank is not None and motion.tank.rotates):
-            turning = tuple(j for j, m in enumerate(motion.box_motions) if m is not None and m.rotates)
-        return cls(case=case, const=const, planes=planes, boxes=boxes, state=state, params=params,
-                   neighbours=VerletList(skin=case.solver.skin * const.spacing), wall_geometry=geometry,
-                   wall_motion=motion, tank_frame=frame, _params_rest=params if mode is not None else None,
-                   per_wall=mode == PER_WALL, turning_boxes=turning)
+        walls = wall_system(case, const, planes, boxes, params)
+        if walls.motion is not None:  # the fluid starts at rest relative to the tank
+            state.vel[:] = walls.motion.tank_velocity(state.pos, 0.0)
+        return cls(case=case, const=const, state=state, params=params,
+                   neighbours=VerletList(skin=case.solver.skin * const.spacing), walls=walls)
 
     @classmethod
     def from_snapshot(cls, case: Case, step: int, arrays: dict) -> "Simulation":
@@ -225,11 +165,34 @@ class Simulation:
         sim = cls.from_case(case)
         sim.state = ParticleState.from_arrays(arrays)
         sim.step_count = int(step)
-        if sim.wall_motion is not None:
-            sim.planes, sim.boxes = sim.wall_motion.walls_at(sim.time)
+        sim.walls.move_to(sim.time)
         sim._rates_fresh = sim.case.solver.integrator == "symplectic" and step > 0
         sim.neighbours.invalidate()
         return sim
+
+    # ----------------------------------------------------------------------------------------------
+    @property
+    def planes(self) -> np.ndarray:
+        """The wall planes where they are now ``(P, 6)`` (:attr:`rbcsph.walls.system.WallSystem.planes`)."""
+        return self.walls.planes
+
+    @planes.setter
+    def planes(self, value: np.ndarray) -> None:
+        self.walls.planes = value
+
+    @property
+    def boxes(self) -> np.ndarray:
+        """The box obstacles where they are now ``(B, 6)`` (a turning box: its bounding box)."""
+        return self.walls.boxes
+
+    @boxes.setter
+    def boxes(self, value: np.ndarray) -> None:
+        self.walls.boxes = value
+
+    @property
+    def wall_motion(self) -> WallMotion | None:
+        """The walls' prescribed motion (None: all at rest)."""
+        return self.walls.motion
 
     # ----------------------------------------------------------------------------------------------
     @property
@@ -247,36 +210,11 @@ class Simulation:
 
     # ----------------------------------------------------------------------------------------------
     def _refresh_neighbours(self) -> None:
-        st = self.state
-        nb = self.neighbours
-        # pairs within the support of their own h_ab = (h_a + h_b)/2: reach = support h / 2 per particle
-        reach = st.scratch("reach", st.h)
-        if self.step_count % REORDER_EVERY == 0:
-            # the build's own cell size, so that rows come out sorted without work; the schedule depends
-            # on the step number only, so that a resumed run re-sorts exactly when the original did
-            np.multiply(st.h, 0.5 * self.const.support, out=reach)
-            skin = self._particle_skin()
-            st.permute(cell_order(st.pos, 2.0 * float(np.max(reach + 0.5 * skin))))
-            nb.invalidate()
-        self._ensure_neighbours(st.h)
+        refresh_neighbours(self.neighbours, self.state, self.step_count, self.const.support, self.dt,
+                           self.const.spacing)
 
     def _ensure_neighbours(self, h: np.ndarray) -> None:
-        """Make the list hold every pair within the support of ``h`` (the smoothing lengths the next loop
-        uses: they may have moved since the last check), rebuilding it if the skin no longer covers them."""
-        st = self.state
-        reach = st.scratch("reach", st.h)
-        np.multiply(h, 0.5 * self.const.support, out=reach)
-        if self.neighbours.needs_rebuild(st.pos, reach=reach):
-            self.neighbours.update(st.pos, reach=reach, skin=self._particle_skin())
-
-    def _particle_skin(self) -> np.ndarray:
-        """Skin of each particle for the next build: enough for SKIN_LOOKAHEAD steps at its present speed,
-        at least ``solver.skin`` and at most SKIN_MAX spacings (:func:`rbcsph.solver.neighbours.speed_skin`)."""
-        st = self.state
-        skin = st.scratch("skin", st.h)
-        smin = self.neighbours.skin
-        speed_skin(st.vel, self.dt, SKIN_LOOKAHEAD, smin, max(smin, SKIN_MAX * self.const.spacing), skin)
-        return skin
+        ensure_neighbours(self.neighbours, self.state, h, self.const.support, self.dt, self.const.spacing)
 
     def _pressure(self, rho: np.ndarray, p: np.ndarray | None = None) -> None:
         """Pressure of density ``rho`` by the Tait equation with its holds (:mod:`rbcsph.physics.modifiers`) into
@@ -331,9 +269,10 @@ class Simulation:
         s = self.case.solver
         terms = st.scratch("rate_terms", st.acc, shape=(st.n, N_TERMS))
         vel_rates = vel
-        if self.tank_frame is not None:  # the velocities relative to the tank
+        v_w = self._frame_now()
+        if v_w is not None:  # the velocities relative to the tank
             vel_rates = st.scratch("vel_tank_frame", st.vel)
-            np.subtract(vel, self._tank_frame_now()[1], out=vel_rates)
+            np.subtract(vel, v_w, out=vel_rates)
         walls_now = self.wall_terms(h, refresh=mode != MOMENTUM)
         correct = st.correct
         if mode == CONTINUITY and not density_sweep_needs_correction(s.kernel_correction):
@@ -344,8 +283,9 @@ class Simulation:
                       out, mode, terms=terms, cache=self._pair_cache(cache), walls=walls_now,
                       rows=self._all_rows())
         if mode != MOMENTUM:
-            if self.per_wall:
-                self._add_wall_flux(out, rho, h, walls_now, self._wall_flux)
+            if walls_now is not None and self._wall_flux is not None:
+                add_wall_flux(out, rho, h, walls_now.gamma, self._wall_flux, self.params.grad_scale,
+                              self.case.solver.variable_h)
             modify_rates(st.drho, st.dh, rho, st.p_fixed, s.free_surface_zero_pressure, self.const.rho_min)
         if mode != CONTINUITY:
             for observe in self.force_observers:
@@ -368,8 +308,9 @@ class Simulation:
         n = st.n
         out = RateArrays(np.empty(n), np.empty((n, 3)), np.empty(n), np.zeros(n, dtype=np.uint8))
         compute_rates(part, nbr, self.params, out, BOTH, walls=walls_now)
-        if self.per_wall:
-            self._add_wall_flux(out, part.rho, part.h, walls_now, self._wall_flux)
+        if walls_now is not None and self._wall_flux is not None:
+            add_wall_flux(out, part.rho, part.h, walls_now.gamma, self._wall_flux, self.params.grad_scale,
+                          self.case.solver.variable_h)
         modify_rates(out.drho, out.dh, part.rho, st.p_fixed, self.case.solver.free_surface_zero_pressure,
                      self.const.rho_min)
         order = np.argsort(st.ids, kind="stable")
@@ -384,11 +325,13 @@ class Simulation:
         :class:`~rbcsph.physics.rates.Particles` with the pressure of ``rho`` (with its holds) and the
         kernel-correction flags, a neighbour list covering ``h``, and the wall fields (None with collisions
         only). Used by :meth:`rates` and the force budget (:mod:`rbcsph.diagnostics.budget`). With a moving tank
-        (``tank_frame``) the velocities are those relative to the tank and ``params`` those of its frame now."""
+        (:class:`rbcsph.walls.system.MovingTank`) the velocities are those relative to the tank and ``params``
+        those of its frame now."""
         st = self.state
         vel = st.vel if vel is None else vel
-        if self.tank_frame is not None:
-            vel = vel - self._tank_frame_now()[1]
+        v_w = self._frame_now()
+        if v_w is not None:
+            vel = vel - v_w
         rho = st.rho if rho is None else rho
         h = st.h if h is None else h
         p = np.empty(st.n)
@@ -401,189 +344,37 @@ class Simulation:
     def neighbours_covering(self, h: np.ndarray) -> Neighbours:
         """The run's neighbour list if it holds every pair within the support of ``h`` at the present
         positions (it does inside a step), else a fresh one; the run's list is not touched."""
-        reach = 0.5 * self.const.support * h
-        if not self.neighbours.needs_rebuild(self.state.pos, reach=reach):
-            return Neighbours(self.neighbours.offsets, self.neighbours.indices)
-        own = VerletList(skin=0.0)
-        own.update(self.state.pos, reach=reach)
-        return Neighbours(own.offsets, own.indices)
+        return neighbours_covering(self.neighbours, self.state.pos, h, self.const.support)
+
+    def _frame_now(self) -> np.ndarray | None:
+        """Bring ``params`` to the walls' frame of the present step (a moving tank's effective gravity in the
+        Fourtakas reference: :meth:`rbcsph.walls.system.WallSystem.frame`); returns the velocity the rates take
+        the particles' velocities relative to (None: the lab's)."""
+        frame = self.walls.frame(self.step_count, self.time)
+        if frame.params is not None:
+            self.params = frame.params
+        return frame.velocity
 
     def wall_terms(self, h: np.ndarray | None = None, refresh: bool = True, own: bool = False):
         """The :class:`~rbcsph.physics.rates.WallFields` (gamma, grad gamma, hydrostatic moment) of every
         particle at the present positions, for the boundary-integral wall model (None with collisions
-        only). ``refresh=False`` returns those of the last call (the force sweep of the Euler step, at the
-        positions and h of the density sweep); ``own=True`` computes them into new arrays (the run's work
-        arrays untouched)."""
-        if self.wall_geometry is None:
+        only), from the wall system (:meth:`rbcsph.walls.system.WallSystem.fields`; with moving walls their
+        wall flux is kept for the continuity wall term). ``refresh=False`` returns those of the last call (the
+        force sweep of the Euler step, at the positions and h of the density sweep); ``own=True`` computes
+        them into new arrays (the run's work arrays untouched)."""
+        if not self.walls.integrals:
             return None
         st = self.state
-        if own:
-            fields = WallFields(np.empty(st.n), np.empty((st.n, 3)), np.empty((st.n, 3)))
-        else:
-            fields = WallFields(st.scratch("wall_gamma", st.rho), st.scratch("wall_grad", st.acc),
-                                st.scratch("wall_hydro", st.acc))
+        alloc = _new_array if own else st.scratch
+        fields = WallFields(alloc("wall_gamma", st.rho), alloc("wall_grad", st.acc), alloc("wall_hydro", st.acc))
         if refresh or own:
             t0 = _time.perf_counter()
-            tank = self.wall_motion.tank if self.wall_motion is not None else None
-            if self.per_wall and tank is not None and tank.rotates:  # a rotating tank and its walls, its frame
-                self._wall_flux = self._rotating_tank_fields(st.h if h is None else h, fields, own)
-            elif self.per_wall:  # each face with its own wall's motion, and the wall flux
-                flux = np.empty(st.n) if own else st.scratch("wall_flux", st.rho)
-                arrays = self._per_wall_arrays()
-                tab = self._wall_tables()
-                wall_fields_moving(st.pos, st.h if h is None else h, *arrays, tab, *fields, flux)
-                if tab.moment_s > 0.0:  # the lattice moment for the gravity all faces share
-                    lattice_moment_correction(st.pos, st.h if h is None else h, arrays[0], arrays[3], arrays[4],
-                                              tab, self._per_wall_gravity, fields[0],
-                                              np.empty((st.n, 9)) if own else
-                                              st.scratch("wall_moment_work", st.acc, shape=(st.n, 9)), fields[2])
-                self._add_rotating_obstacles(st.h if h is None else h, fields, flux, own)
-                self._wall_flux = flux
-            elif self.tank_frame is None:
-                self.wall_geometry.fields(st.pos, st.h if h is None else h,
-                                          self._wall_tables(),
-                                          self.case.physics.gravity, *fields)
-            else:  # the walls where the tank is now, the wall pressure with its acceleration
-                shift, _, gravity = self._tank_frame_now()
-                self.wall_geometry.fields(st.pos, st.h if h is None else h,
-                                          self._wall_tables(), gravity, *fields,
-                                          shift=shift)
+            self._frame_now()
+            self._wall_flux = self.walls.fields(st.pos, st.h if h is None else h, self.step_count, self.time,
+                                                fields, alloc)
             if not own:
                 self._wall_seconds += _time.perf_counter() - t0
         return fields
-
-    def _tank_frame_now(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(d, v_w, g - a_w)``: the tank's displacement, velocity and the effective gravity of its frame at
-        the present time (``tank_frame``: a translating tank, every wall moving with it). The rates are taken
-        in that frame: the wall fields of the positions relative to the tank (the walls moved by d), the
-        velocities relative to it (the pair terms see only differences; the continuity wall term then
-        has v_a - v_w), the wall pressure P_w = P_a + rho (g - a_w).(x_w - x_a) (the hydrostatic wall moment
-        with g - a_w), and the hydrostatic reference of the Fourtakas diffusion P^H = rho0 (g - a_w).(x - d -
-        x_s), x_s at the initial free surface above the tank's centre: it tilts with the tank's
-        acceleration. The gravity term stays g: the lab acceleration is the tank frame's, g - a_w plus the
-        pair and wall terms, with a_w added back. Also sets ``params`` to those of the frame."""
-        if self._frame_step != self.step_count:
-            tank = self.wall_motion.tank
-            d, v_w, a_w = tank.translation(self.time) if tank is not None else (np.zeros(3),) * 3
-            gravity = np.asarray(self.case.physics.gravity, dtype=float) - a_w
-            self._frame = (np.asarray(d, dtype=float), np.asarray(v_w, dtype=float), gravity)
-            self._frame_step = self.step_count
-            base = self._params_rest
-            if self.case.solver.formulation == "standard" and tank is not None:
-                lo = np.asarray(self.case.tank.origin, dtype=float)
-                ref = np.array([lo[0] + 0.5 * self.case.tank.size[0], lo[1] + 0.5 * self.case.tank.size[1],
-                                free_surface_height(self.case)]) + d
-                self.params = base._replace(hydro_gx=float(gravity[0]), hydro_gy=float(gravity[1]),
-                                            hydro_gz=float(gravity[2]), hydro_ref=float(gravity @ ref))
-            else:  # the tank at rest; or no hydrostatic reference (the modified form, no acceleration)
-                self.params = base
-        return self._frame
-
-    def _per_wall_arrays(self) -> tuple:
-        """The walls as :func:`rbcsph.walls.integrals.wall_fields_moving` takes them at the present time
-        (``per_wall``): the tank box where the tank is, clipped by the extra planes normal to an axis (a
-        piston: that face with the plane's motion), the obstacles' union, each face with its wall's velocity
-        and effective gravity g - a_w (:func:`rbcsph.walls.integrals.moving_wall_arrays`; computed once a
-        step). Also brings ``params`` to the present time (the Fourtakas reference in a moving tank)."""
-        if self._per_wall_step != self.step_count:
-            self._tank_frame_now()
-            m, t, case = self.wall_motion, self.time, self.case
-            zero = np.zeros(3)
-
-            def rates_of(motion):
-                if motion is None:
-                    return zero, zero
-                pose = motion.pose(t)
-                return pose.velocity, pose.acceleration
-
-            tank_v, tank_a = rates_of(m.tank)
-            shift = np.zeros(3) if m.tank is None else m.tank.pose(t).origin - m.tank.centre
-            n_tank = len(m.planes0) - len(case.planes)
-            planes = self.planes[n_tank:]
-            plane_rates = [rates_of(m.plane_motions[n_tank + k]) for k in range(len(case.planes))]
-            # (an obstacle that rotates on its own is not among them: _add_rotating_obstacles)
-            kept = [j for j in range(len(m.box_motions)) if j not in self.turning_boxes]
-            box_rates = [rates_of(m.box_motions[j]) for j in kept]
-
-            def stacked(rates, k):
-                return np.array([r[k] for r in rates]).reshape(-1, 3)
-
-            self._per_wall = moving_wall_arrays(
-                m.tank_lo + shift, m.tank_hi + shift, case.tank.open_top, tank_v, tank_a, planes,
-                stacked(plane_rates, 0), stacked(plane_rates, 1), self.boxes[kept].reshape(-1, 6),
-                stacked(box_rates, 0), stacked(box_rates, 1), case.physics.gravity)
-            self._per_wall_gravity = np.asarray(case.physics.gravity, dtype=float) - np.asarray(tank_a, dtype=float)
-            self._per_wall_step = self.step_count
-        return self._per_wall
-
-    def _wall_tables(self):
-        """The kernel's wall tables (:func:`rbcsph.walls.integrals.wall_tables`), with the particle spacing
-        and the lattice sums where the wall gradient or the hydrostatic wall moment is the lattice-consistent
-        one (``solver.wall_gradient``, ``solver.wall_moment`` = "lattice")."""
-        gradient = self.case.solver.wall_gradient == "lattice"
-        moment = self.case.solver.wall_moment == "lattice"
-        if gradient or moment:
-            return lattice_tables(self.const.kid, self.const.support, self.const.spacing / self.const.h0,
-                                  gradient, moment)
-        return wall_tables(self.const.kid, self.const.support)
-
-    def _rigid_work(self, own: bool) -> np.ndarray:
-        st = self.state
-        return np.empty((st.n, 12)) if own else st.scratch("wall_rigid_work", st.acc, shape=(st.n, 12))
-
-    def _rotating_tank_fields(self, h: np.ndarray, fields: WallFields, own: bool) -> np.ndarray:
-        """The wall fields of a rotating tank with its obstacles and extra planes (each given the tank's own
-        motion table, so at rest in its frame), into ``fields``, and their wall flux (returned): the walls
-        of the case in the tank's own frame (the tank box clipped by the planes normal to an axis, less the
-        obstacles' union: :class:`rbcsph.walls.integrals.WallGeometry`, exact there), each particle taken
-        into it, x' = R^T (x - o) + c, with its effective gravity g - a_w(x_a) turned in, grad gamma and the
-        hydrostatic moment turned back, the flux of the rigid motion oint v_w(y) . n W dS exact
-        (:func:`rbcsph.walls.integrals.rigid_body_fields`; the wall pressure takes the wall's acceleration at
-        the particle, which differs from that at each wall point by a term of order rho omega^2 (kappa h)^2
-        only)."""
-        st = self.state
-        self._tank_frame_now()  # params of the present time
-        pose = self.wall_motion.tank_pose(self.time)
-        geometry = self.wall_geometry
-        flux = np.empty(st.n) if own else st.scratch("wall_flux", st.rho)
-        rigid_body_fields(st.pos, h, geometry.tank, geometry.union_boxes, geometry.union_signs, pose.origin,
-                          pose.centre, pose.rotation, pose.velocity, pose.omega, pose.acceleration, pose.alpha,
-                          np.asarray(self.case.physics.gravity, dtype=float),
-                          self._wall_tables(), 0, self._rigid_work(own), *fields, flux)
-        return flux
-
-    def _add_rotating_obstacles(self, h: np.ndarray, fields: WallFields, flux: np.ndarray, own: bool) -> None:
-        """Add the part of each obstacle that rotates on its own (``turning_boxes``) to ``fields`` and
-        ``flux``: its box as the case gives it, in its own frame (:func:`rbcsph.walls.integrals.
-        rigid_body_fields`, the particles within the support of it only). The superposition on the other
-        walls' fields is exact where no particle's support meets both, which the case was checked for over
-        its motion (:func:`rbcsph.walls.motion.rotating_obstacle_refusal`)."""
-        if not self.turning_boxes:
-            return
-        st = self.state
-        m = self.wall_motion
-        free = np.array([-FAR, -FAR, -FAR, FAR, FAR, FAR])
-        gravity = np.asarray(self.case.physics.gravity, dtype=float)
-        tab = self._wall_tables()
-        work = self._rigid_work(own)
-        for j in self.turning_boxes:
-            pose = m.box_motions[j].pose(self.time)
-            rigid_body_fields(st.pos, h, free, np.ascontiguousarray(m.boxes0[j:j + 1]), np.ones(1), pose.origin,
-                              pose.centre, pose.rotation, pose.velocity, pose.omega, pose.acceleration,
-                              pose.alpha, gravity, tab, 1, work, *fields, flux)
-
-    def _add_wall_flux(self, out: RateArrays, rho: np.ndarray, h: np.ndarray, walls: WallFields,
-                       flux: np.ndarray) -> None:
-        """The continuity wall term of walls that move (``per_wall``): the rate loop has
-        -2 rho_a v_a . grad gamma_a / gamma_a; the walls' velocities add 2 rho_a sum_w v_w . grad gamma_a,w /
-        gamma_a (``flux``; :data:`rbcsph.physics.rates.WALL_CONTINUITY`), so the term is that of the velocity
-        relative to each wall, to the particles that got the wall terms (not those whose kernel gradient was
-        corrected), and its share of dh/dt with a variable h."""
-        extra = np.where(out.corrected == 0, self.params.grad_scale * WALL_CONTINUITY * rho * flux / walls.gamma, 0.0)
-        drho, dh = out.drho, out.dh  # (in place: out is a named tuple)
-        drho += extra
-        if self.case.solver.variable_h:
-            dh -= h / (3.0 * rho) * extra
 
     def _shepard(self) -> None:
         st = self.state
@@ -637,11 +428,7 @@ class Simulation:
             self.energy.before_drift(self)
         for observer in self.drift_observers:
             observer.before_drift(self)
-        if self.wall_motion is not None:
-            bad = self._drift_moving()
-        else:
-            bad = walls.collide_particles(st.pos, st.vel, self.dt, self.const.radius, self.planes, self.boxes,
-                                          s.cr, s.cf, s.max_collision_passes, st.ncoll)
+        bad = self.walls.collide(st.pos, st.vel, self.dt, self.time, (self.step_count + 1) * self.dt, st.ncoll)
         if self.energy is not None:
             self.energy.after_drift(self)
         for observer in self.drift_observers:
@@ -651,31 +438,6 @@ class Simulation:
                 f"particle {st.ids[bad]} needed more than {s.max_collision_passes} collision passes in step "
                 f"{self.step_count + 1} (t = {self.time + self.dt:.6g} s) at {st.pos[bad].tolist()}: "
                 "the step is too long for the domain (reduce solver.dt)")
-
-    def _drift_moving(self) -> int:
-        """The drift with moving walls: from their place at t_n to t_n+1 (walls.collide_moving_walls);
-        ``planes``, ``boxes`` are then those at t_n+1."""
-        st = self.state
-        s = self.case.solver
-        motion = self.wall_motion
-        t1 = (self.step_count + 1) * self.dt
-        planes1, boxes1 = motion.walls_at(t1)
-        if motion.any_rotates and not motion.tank_alone_rotates:  # each wall in its own turning frame
-            plane_frames, box_frames = motion.step_frames(self.time, t1)
-            bad = walls.collide_rotating_walls(st.pos, st.vel, self.dt, self.const.radius, motion.planes0,
-                                               plane_frames, motion.boxes0, box_frames, s.cr, s.cf,
-                                               s.max_collision_passes, st.ncoll)
-            self.planes, self.boxes = planes1, boxes1
-            return bad
-        if motion.rotates:
-            turn = (motion.tank_pose(self.time), motion.tank_pose(t1))
-            planes0, boxes0 = motion.planes0, motion.boxes0
-        else:
-            turn, planes0, boxes0 = None, self.planes, self.boxes
-        bad = walls.collide_moving_walls(st.pos, st.vel, self.dt, self.const.radius, planes0, planes1, boxes0,
-                                         boxes1, s.cr, s.cf, s.max_collision_passes, st.ncoll, rotation=turn)
-        self.planes, self.boxes = planes1, boxes1
-        return bad
 
     def _check(self) -> None:
         st = self.state
@@ -702,75 +464,71 @@ class Simulation:
         self._check()
 
     def _step_euler(self) -> None:
-        st = self.state
-        t0 = _time.perf_counter()
-        self._refresh_neighbours()
-        t1 = _time.perf_counter()
-        self._shepard()
-        self._flags(st.h)
-        t2 = _time.perf_counter()
-        if self.case.solver.pair_cache == "off":
-            self._rates(st.vel, st.rho, st.h, CONTINUITY)  # drho, dh at t_n (no pressure needed)
-            kick_density(st.rho, st.h, st.drho, st.dh, self.dt)
-            self._ensure_neighbours(st.h)                # the list must cover h_{n+1} too
-            self._pressure_and_flags(st.rho, st.h)       # pressure of the new density
-            self._rates(st.vel, st.rho, st.h, MOMENTUM)    # acceleration with rho_{n+1}, h_{n+1}
-            t3 = _time.perf_counter()
-            kick_velocity(st.vel, st.acc, self.dt)
-        else:
-            self._rates(st.vel, st.rho, st.h, CONTINUITY, STORE)  # drho, dh at t_n; kernel values kept
-            kick_scalar(st.rho, st.drho, self.dt)
-            self._pressure_and_flags(st.rho, st.h)       # pressure of the new density
-            self._rates(st.vel, st.rho, st.h, MOMENTUM, REUSE)  # acceleration with rho_{n+1}, h_n
-            t3 = _time.perf_counter()
-            kick_velocity(st.vel, st.acc, self.dt)
-            kick_scalar(st.h, st.dh, self.dt)
-        self._shift()
-        t4 = _time.perf_counter()
-        self._drift()
-        t5 = _time.perf_counter()
+        """The paper's step (forward Euler; the module docstring gives its stages)."""
+        st, dt, phase = self.state, self.dt, self.timers.phase
+        with phase("neighbours"):
+            self._refresh_neighbours()
+        with phase("other"):
+            self._shepard()
+            self._flags(st.h)
+        with phase("rates"):
+            if self.case.solver.pair_cache == "off":
+                self._rates(st.vel, st.rho, st.h, CONTINUITY)  # drho, dh at t_n (no pressure needed)
+                kick_density(st.rho, st.h, st.drho, st.dh, dt)
+                self._ensure_neighbours(st.h)                 # the list must cover h_{n+1} too
+                self._pressure_and_flags(st.rho, st.h)        # pressure of the new density
+                self._rates(st.vel, st.rho, st.h, MOMENTUM)   # acceleration with rho_{n+1}, h_{n+1}
+            else:
+                self._rates(st.vel, st.rho, st.h, CONTINUITY, STORE)  # drho, dh at t_n; kernel values kept
+                kick_scalar(st.rho, st.drho, dt)
+                self._pressure_and_flags(st.rho, st.h)        # pressure of the new density
+                self._rates(st.vel, st.rho, st.h, MOMENTUM, REUSE)  # acceleration with rho_{n+1}, h_n
+        with phase("other"):
+            kick_velocity(st.vel, st.acc, dt)
+            if self.case.solver.pair_cache != "off":
+                kick_scalar(st.h, st.dh, dt)
+            self._shift()
+        with phase("collisions"):
+            self._drift()
         self.step_count += 1
-        self._account(t1 - t0, t3 - t2, t5 - t4, (t2 - t1) + (t4 - t3))
+        self._account_walls()
 
     def _step_symplectic(self) -> None:
-        st = self.state
-        dt = self.dt
-        t0 = _time.perf_counter()
-        if not self._rates_fresh:  # first step: rates of the initial state
-            self._refresh_neighbours()
-            self._pressure_and_flags(st.rho, st.h)
-            self._rates(st.vel, st.rho, st.h)
-        kick(st.vel, st.rho, st.h, st.acc, st.drho, st.dh, 0.5 * dt)
-        t1 = _time.perf_counter()
-        self._drift()
-        t2 = _time.perf_counter()
+        """The symplectic step: half kick, drift with the collisions, the rates at the predicted state in
+        one sweep, half kick, then the Shepard filter and the shift."""
+        st, dt, phase = self.state, self.dt, self.timers.phase
+        with phase("other"):
+            if not self._rates_fresh:  # first step: rates of the initial state
+                self._refresh_neighbours()
+                self._pressure_and_flags(st.rho, st.h)
+                self._rates(st.vel, st.rho, st.h)
+            kick(st.vel, st.rho, st.h, st.acc, st.drho, st.dh, 0.5 * dt)
+        with phase("collisions"):
+            self._drift()
         self.step_count += 1
-        self._refresh_neighbours()
-        t3 = _time.perf_counter()
-        vel_p = st.scratch("vel_pred", st.vel)
-        rho_p = st.scratch("rho_pred", st.rho)
-        h_p = st.scratch("h_pred", st.h)
-        predict(st.vel, st.rho, st.h, st.acc, st.drho, st.dh, 0.5 * dt, vel_p, rho_p, h_p)
-        self._ensure_neighbours(h_p)  # the rates use the predicted h
-        self._pressure_and_flags(rho_p, h_p)
-        t4 = _time.perf_counter()
-        self._rates(vel_p, rho_p, h_p)
-        t5 = _time.perf_counter()
-        kick(st.vel, st.rho, st.h, st.acc, st.drho, st.dh, 0.5 * dt)
-        self._shepard()
-        self._shift()
+        with phase("neighbours"):
+            self._refresh_neighbours()
+        with phase("other"):
+            vel_p = st.scratch("vel_pred", st.vel)
+            rho_p = st.scratch("rho_pred", st.rho)
+            h_p = st.scratch("h_pred", st.h)
+            predict(st.vel, st.rho, st.h, st.acc, st.drho, st.dh, 0.5 * dt, vel_p, rho_p, h_p)
+            self._ensure_neighbours(h_p)  # the rates use the predicted h
+            self._pressure_and_flags(rho_p, h_p)
+        with phase("rates"):
+            self._rates(vel_p, rho_p, h_p)
+        with phase("other"):
+            kick(st.vel, st.rho, st.h, st.acc, st.drho, st.dh, 0.5 * dt)
+            self._shepard()
+            self._shift()
         self._rates_fresh = True
-        t6 = _time.perf_counter()
-        self._account(t3 - t2, t5 - t4, t2 - t1, (t1 - t0) + (t4 - t3) + (t6 - t5))
+        self._account_walls()
 
-    def _account(self, nb: float, rates: float, collisions: float, other: float) -> None:
-        """Add a step's phase times; the wall integrals, timed inside the rates, are taken out of them."""
+    def _account_walls(self) -> None:
+        """The wall integrals, timed inside the rates, are taken out of them."""
         wall, self._wall_seconds = self._wall_seconds, 0.0
-        self.timers.neighbours += nb
-        self.timers.rates += rates - wall
+        self.timers.rates -= wall
         self.timers.wall_integrals += wall
-        self.timers.collisions += collisions
-        self.timers.other += other
 
     # ----------------------------------------------------------------------------------------------
     def run(self, t_end: float | None = None, callbacks: Iterable[Callable[["Simulation"], None]] = (),
@@ -788,26 +546,6 @@ class Simulation:
 
     # ----------------------------------------------------------------------------------------------
     def fields(self) -> dict[str, np.ndarray]:
-        """Output fields in the original particle order (``ids`` 0..N-1), SI units."""
-        st = self.state
-        order = np.argsort(st.ids, kind="stable")
-        speed = np.sqrt(np.einsum("ij,ij->i", st.vel, st.vel))
-        p = np.empty_like(st.rho)
-        update_pressure(st.rho, st.p_fixed, self.case.physics.rho0, self.const.b, self.case.solver.gamma,
-                        self.const.p_min, p)
-        out = {
-            "velocity": st.vel[order], "speed": speed[order], "density": st.rho[order],
-            "smoothing_length": st.h[order], "free_surface": st.p_fixed[order].astype(np.int32),
-            "collisions": st.ncoll[order], "kernel_corrected": st.corrected[order].astype(np.int32),
-        }
-        pos = st.pos[order]
-        top = free_surface_height(self.case)
-        hydro = self.case.physics.rho0 * self.const.g * (top - pos[:, 2])
-        if self.case.solver.formulation == "modified":
-            out["modified_pressure"] = p[order]
-            out["pressure"] = p[order] + hydro
-        else:
-            out["pressure"] = p[order]
-            out["modified_pressure"] = p[order] - hydro
-        out["position"] = pos
-        return out
+        """Output fields in the original particle order (``ids`` 0..N-1), SI units
+        (:func:`rbcsph.solver.output.particle_fields`)."""
+        return particle_fields(self.state, self.case, self.const)

@@ -280,3 +280,145 @@ def as_planes(planes) -> np.ndarray:
     if p.ndim != 2 or p.shape[1] != 6:
         raise InputError(f"planes need rows [px, py, pz, nx, ny, nz]; got shape {p.shape}")
     return make_planes(p[:, :3], p[:, 3:])
+
+
+# --------------------------------------------------------------------------------------------------
+# Boxes placed by a rigid motion: their corners, the distance between two, and a turning box's clearance
+# of the other walls over a motion (where the wall integrals may superpose its fields on theirs)
+# --------------------------------------------------------------------------------------------------
+#: the most times at which a rotating obstacle's clearance is sampled over the run (one per step below it)
+CLEARANCE_SAMPLES = 2000
+#: the 12 edges of a box as pairs of :func:`box_corners` indices (corner i has bit 0: x, bit 1: y, bit 2: z)
+_BOX_EDGES = np.array([(i, i | (1 << k)) for i in range(8) for k in range(3) if not i & (1 << k)])
+
+
+def box_corners(box) -> np.ndarray:
+    """The 8 corners (8, 3) of the box [lo, hi] (6,); corner i takes hi along axis k where bit k of i is 1."""
+    box = np.asarray(box, dtype=float)
+    return np.array([[box[3 * ((i >> k) & 1) + k] for k in range(3)] for i in range(8)])
+
+
+def _point_box_distance(points, box) -> np.ndarray:
+    """Distance of ``points`` (..., 3) to the box [lo, hi] (0 inside it)."""
+    box = np.asarray(box, dtype=float)
+    gap = np.maximum(np.maximum(box[:3] - points, points - box[3:]), 0.0)
+    return np.sqrt(np.einsum("...i,...i->...", gap, gap))
+
+
+def segment_distance(p1, q1, p2, q2) -> np.ndarray:
+    """Distance between the segments [p1, q1] and [p2, q2] (arrays (..., 3), of positive length): the closest
+    points' parameters s, t in [0, 1] (Ericson, Real-Time Collision Detection, 5.1.9), vectorised."""
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a = np.einsum("...i,...i->...", d1, d1)
+    e = np.einsum("...i,...i->...", d2, d2)
+    b = np.einsum("...i,...i->...", d1, d2)
+    c = np.einsum("...i,...i->...", d1, r)
+    f = np.einsum("...i,...i->...", d2, r)
+    denom = a * e - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(denom > 1e-12 * a * e, np.clip((b * f - c * e) / denom, 0.0, 1.0), 0.0)
+        t = (b * s + f) / e
+        s = np.where(t < 0.0, np.clip(-c / a, 0.0, 1.0), np.where(t > 1.0, np.clip((b - c) / a, 0.0, 1.0), s))
+    t = np.clip(t, 0.0, 1.0)
+    gap = (p1 + s[..., None] * d1) - (p2 + t[..., None] * d2)
+    return np.sqrt(np.einsum("...i,...i->...", gap, gap))
+
+
+def _edges_meet_box(corners, box) -> np.ndarray:
+    """(T,) True where one of the 12 edges of the boxes with ``corners`` (T, 8, 3) (in the frame of ``box``)
+    passes through the box [lo, hi] (the slab test: the parameters along the edge inside each slab
+    overlap within [0, 1])."""
+    p, q = corners[:, _BOX_EDGES[:, 0]], corners[:, _BOX_EDGES[:, 1]]   # (T, 12, 3)
+    d = q - p
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = (box[:3] - p) / d
+        t2 = (box[3:] - p) / d
+    inside = (p >= box[:3]) & (p <= box[3:])   # an edge along a slab: inside it or never
+    low = np.where(d != 0.0, np.minimum(t1, t2), np.where(inside, -np.inf, np.inf))
+    high = np.where(d != 0.0, np.maximum(t1, t2), np.where(inside, np.inf, -np.inf))
+    enter = np.maximum(low.max(axis=2), 0.0)
+    leave = np.minimum(high.min(axis=2), 1.0)
+    return np.any(enter <= leave, axis=1)
+
+
+def oriented_box_distance(corners_a, frame_a, box_a, corners_b, frame_b, box_b) -> np.ndarray:
+    """Distance between two boxes, each at rest in its own frame and placed in the lab, at T instants:
+    ``corners_*`` (T, 8, 3) their lab corners, ``frame_*`` a function taking lab points (T, P, 3) to the box's
+    own frame, ``box_*`` (6,) the box there. Exact for convex polyhedra: 0 where they meet (an edge of one
+    passes through the other, which includes a corner inside it), else the least of the corners of each to
+    the other box and of the 144 edge pairs."""
+    in_b, in_a = frame_b(corners_a), frame_a(corners_b)
+    d = np.minimum(_point_box_distance(in_b, box_b).min(axis=1), _point_box_distance(in_a, box_a).min(axis=1))
+    e1, e2 = _BOX_EDGES[:, None, :], _BOX_EDGES[None, :, :]
+    pa, qa = corners_a[:, e1[..., 0]], corners_a[:, e1[..., 1]]   # (T, 12, 1, 3)
+    pb, qb = corners_b[:, e2[..., 0]], corners_b[:, e2[..., 1]]   # (T, 1, 12, 3)
+    pa, qa, pb, qb = np.broadcast_arrays(pa, qa, pb, qb)
+    d = np.minimum(d, segment_distance(pa, qa, pb, qb).reshape(len(d), -1).min(axis=1))
+    return np.where(_edges_meet_box(in_b, box_b) | _edges_meet_box(in_a, box_a), 0.0, d)
+
+
+def rotating_box_clearance(box, motion, times, tank_lo, tank_hi, open_top: bool, tank_motion, planes,
+                           plane_motions, boxes, box_motions, box_names=None):
+    """How close the obstacle ``box`` (6,), moving by ``motion`` (:class:`rbcsph.walls.motion.RigidMotion`, it
+    rotates), comes to every other wall at the instants ``times``: the tank's walls (the box
+    [tank_lo, tank_hi] with ``tank_motion``, translating or None; not an open top), the extra ``planes``
+    (P, 6) with ``plane_motions`` (translating or None), the other obstacles ``boxes`` (B, 6) with
+    ``box_motions`` (any, None at rest; the obstacle itself excluded by the caller), named ``box_names``. Returns
+    ``(distance, what, t)``, the least distance [m] (negative: a corner outside the tank or behind a plane;
+    0: it meets a box), the wall it is to (``'the tank wall x = 0'``, ``'planes[0]'``, ``'obstacles[1]'``) and
+    when; the distance is less the largest move of the walls between two instants (halved), so that it holds
+    between them too."""
+    times = np.asarray(times, dtype=float)
+    corners0 = box_corners(box)
+
+    def placed(reference, rigid):
+        """Lab corners (T, 8, 3) and the function into the body's frame at each instant."""
+        n = len(times)
+        if rigid is None:
+            return np.broadcast_to(reference, (n, 8, 3)).copy(), lambda x: x
+        poses = [rigid.pose(t) for t in times]
+        origin = np.array([p.origin for p in poses])
+        rot = np.array([p.rotation for p in poses])
+        centre = np.asarray(rigid.centre, dtype=float)
+        lab = origin[:, None, :] + np.einsum("tij,pj->tpi", rot, reference - centre)
+        return lab, lambda x: centre + np.einsum("tpi,tij->tpj", x - origin[:, None, :], rot)
+
+    def move(corners):
+        if len(corners) < 2:
+            return 0.0
+        return float(np.max(np.linalg.norm(np.diff(corners, axis=0), axis=2)))
+
+    corners, frame = placed(corners0, motion)
+    own = move(corners)
+    found = []   # (distances (T,), what)
+
+    def shift_of(rigid):
+        if rigid is None:
+            return np.zeros((len(times), 3)), 0.0
+        d = np.array([rigid.pose(t).origin - rigid.centre for t in times])
+        return d, (float(np.max(np.linalg.norm(np.diff(d, axis=0), axis=1))) if len(d) > 1 else 0.0)
+
+    d, moved = shift_of(tank_motion)
+    lo = np.asarray(tank_lo, dtype=float)[None, :] + d
+    hi = np.asarray(tank_hi, dtype=float)[None, :] + d
+    for k in range(3):
+        found.append(((corners[:, :, k] - lo[:, None, k]).min(axis=1) - 0.5 * (own + moved),
+                      f"the tank wall {'xyz'[k]} = {float(tank_lo[k]):.4g}"))
+        if not (open_top and k == 2):
+            found.append(((hi[:, None, k] - corners[:, :, k]).min(axis=1) - 0.5 * (own + moved),
+                          f"the tank wall {'xyz'[k]} = {float(tank_hi[k]):.4g}"))
+    planes = np.asarray(planes, dtype=float).reshape(-1, 6)
+    for m in range(planes.shape[0]):
+        d, moved = shift_of(plane_motions[m])
+        p = planes[m, :3][None, :] + d
+        n = planes[m, 3:]
+        found.append((np.einsum("tpi,i->tp", corners - p[:, None, :], n).min(axis=1) - 0.5 * (own + moved),
+                      f"planes[{m}]"))
+    boxes = np.asarray(boxes, dtype=float).reshape(-1, 6)
+    for j in range(boxes.shape[0]):
+        other, other_frame = placed(box_corners(boxes[j]), box_motions[j])
+        found.append((oriented_box_distance(corners, frame, box, other, other_frame, boxes[j])
+                      - 0.5 * (own + move(other)), box_names[j] if box_names else f"obstacles[{j}]"))
+    best = min(found, key=lambda item: float(item[0].min()))
+    k = int(np.argmin(best[0]))
+    return float(best[0][k]), best[1], float(times[k])

@@ -51,9 +51,7 @@ import numpy as np
 from rbcsph.errors import InputError
 
 __all__ = ["smooth_ramp", "SineProfile", "LinearProfile", "AccelerationProfile", "TableProfile", "ZeroProfile", "RigidMotion",
-           "Pose", "WallMotion", "rotation_matrix", "motion_from_config", "read_motion_table",
-           "check_motion_support", "tank_frame_motion", "wall_integral_mode", "rotating_obstacle_refusal",
-           "accelerates", "TANK_FRAME", "PER_WALL"]
+           "Pose", "WallMotion", "rotation_matrix", "motion_from_config", "read_motion_table"]
 
 #: The walls must start where the case file puts them: a table's displacement at t = 0 within this [m] ...
 TABLE_START_TOL = 1e-9
@@ -271,7 +269,7 @@ class RigidMotion:
 
     def step_frame(self, t0: float, t1: float) -> np.ndarray:
         """The frame row of this motion over the step ``t0 -> t1`` for the collision engine
-        (:data:`rbcsph.walls.collisions.FRAME_COLUMNS` numbers ``[c, k, o(t0), o(t1) - o(t0), theta(t0),
+        (:data:`rbcsph.walls.collisions_turning.FRAME_COLUMNS` numbers ``[c, k, o(t0), o(t1) - o(t0), theta(t0),
         theta(t1) - theta(t0)]``: the axis point and the angle linear in time over the step)."""
         d0, d1 = self.translation(float(t0))[0], self.translation(float(t1))[0]
         th0, th1 = float(self.angle(float(t0))[0][0]), float(self.angle(float(t1))[0][0])
@@ -365,189 +363,6 @@ def motion_from_config(cfg, where: str) -> RigidMotion | None:
     return RigidMotion(translation=translation, angle=angle, centre=centre, axis=axis)
 
 
-def check_motion_support(case) -> None:
-    """Refuse, with one line, the moving walls this version cannot do exactly (see docs/moving-walls.md):
-    a tank moving vertically with the modified pressure form. The collisions take every rigid motion of every wall (:func:`rbcsph.walls.collisions.collide_rotating`
-    for the rotating ones); with ``solver.wall_model = "boundary-integral"`` what :func:`wall_integral_mode`
-    refuses (a rotating plane of its own, a rotating tank with walls that do not move with it, a rotating
-    obstacle too close to another wall, a wall that accelerates with the modified form)."""
-    items = [("tank.motion", case.tank.motion)]
-    items += [(f"obstacles[{k}].motion", o.motion) for k, o in enumerate(case.obstacles)]
-    items += [(f"planes[{k}].motion", p.motion) for k, p in enumerate(case.planes)]
-    moving = [(key, cfg) for key, cfg in items if cfg is not None]
-    if not moving:
-        return
-    rigid = {key: motion_from_config(cfg, key) for key, cfg in moving}  # reads the tables: their errors first
-    key = moving[0][0]
-    s = case.solver
-    tank = rigid.get("tank.motion")
-    if tank is not None and s.formulation == "modified" and _moves_vertically(tank.translation):
-        raise InputError('tank.motion: a tank moving vertically with solver.formulation = "modified": the modified '
-                         "pressure carries rho0 g (H - z) with the free surface H fixed in the lab; use "
-                         'solver.formulation = "standard", or move the tank horizontally')
-    if s.wall_model == "boundary-integral":
-        wall_integral_mode(case, rigid)
-
-
-def _with_the_tank(cfg, tank_cfg) -> bool:
-    """True if a wall's ``motion`` table is the tank's (it moves with the tank)."""
-    return cfg is not None and tank_cfg is not None and cfg == tank_cfg
-
-
-#: How the wall integrals take moving walls (:func:`wall_integral_mode`): every wall moves with the tank, the
-#: rates taken in its frame ...
-TANK_FRAME = "tank-frame"
-#: ... or walls that move relative to each other, each face of the wall fields with its own wall's motion.
-PER_WALL = "per-wall"
-
-
-def wall_integral_mode(case, rigid: dict | None = None) -> str | None:
-    """How the wall integrals (``solver.wall_model = "boundary-integral"``) take the moving walls of
-    ``case``: None (no wall moves), :data:`TANK_FRAME` (a translating tank, each obstacle and extra plane
-    given the tank's own ``motion`` table, or none in the case: the rates in the tank's frame) or
-    :data:`PER_WALL`, in the lab frame: walls that move relative to each other, translating, each face of the
-    wall fields with its own wall's velocity and acceleration (:func:`rbcsph.walls.integrals.
-    wall_fields_moving`); a rotating tank, its obstacles and extra planes given its own ``motion`` table (or
-    none), the wall fields in its own frame (:func:`rbcsph.walls.integrals.rigid_body_fields`); an obstacle
-    that rotates on its own (in a tank at rest or translating), its part of the fields in its own frame,
-    added to the other walls' (:func:`rotating_obstacle_refusal`).
-
-    Refused (:class:`InputError`, one line): any wall that accelerates with ``solver.formulation =
-    "modified"`` (the modified wall pressure P_mod,w = P_mod,a has no place for the wall's acceleration); a
-    rotating plane of its own (a flap: it turns out of the axis directions and meets the tank walls, where
-    the integrals are not exact, :func:`rbcsph.walls.integrals.plane_refusal`); a rotating tank with an
-    obstacle or a plane that does not move with it; an obstacle that rotates on its own and comes closer
-    to another wall than the support's diameter and a spacing."""
-    tank_cfg = case.tank.motion
-    s = case.solver
-    note = f'solver.wall_model = "boundary-integral"{s.recipe_note("wall_model")}'
-    fix = 'set solver.wall_model = "collisions" (or solver.recipe = "paper")'
-    items = [("tank.motion", tank_cfg)]
-    items += [(f"obstacles[{k}].motion", o.motion) for k, o in enumerate(case.obstacles)]
-    items += [(f"planes[{k}].motion", p.motion) for k, p in enumerate(case.planes)]
-    if all(cfg is None for _, cfg in items):
-        return None
-    rigid = dict(rigid or {})
-    for key, cfg in items:
-        if cfg is not None and key not in rigid:
-            rigid[key] = motion_from_config(cfg, key)
-    tank = rigid.get("tank.motion")
-    turning_tank = tank is not None and tank.rotates
-    own_turn = []   # the obstacles that rotate on their own
-    for key, cfg in items:
-        motion = rigid.get(key)
-        if motion is None:
-            continue
-        if s.formulation == "modified" and (accelerates(motion.translation) or motion.rotates):
-            raise InputError(f"{key}: an accelerating wall (kind = {cfg.kind!r}) with solver.formulation = "
-                             f'"modified" and {note}: the modified wall pressure carries no wall acceleration; '
-                             'use solver.formulation = "standard", or kind = "linear" with ramp = 0')
-        if not motion.rotates or key == "tank.motion" or (turning_tank and _with_the_tank(cfg, tank_cfg)):
-            continue
-        if key.startswith("planes"):
-            raise InputError(f"{key}: a rotating plane (kind = {cfg.kind!r} with an angle, a flap) turns out of the "
-                             "axis directions and meets the tank walls inside the tank, where the wall integrals "
-                             f"of {note} are not exact (an inclined plane's half-space is superposed on the "
-                             'tank\'s box, refused as for a plane at rest); set solver.wall_model = "collisions"')
-        if turning_tank:
-            continue  # refused below, with the other walls that do not turn with the tank
-        own_turn.append(int(key[len("obstacles["):key.index("]")]))
-    turned = own_turn or (turning_tank and case.obstacles)
-    if turned and s.shifting.enabled:
-        which = (f"obstacles[{own_turn[0]}] rotates on its own" if own_turn else
-                 "the obstacles turn with the rotating tank")
-        raise InputError(f"{which}, with solver.shifting.enabled = true: the shifting and its surface detection "
-                         "take the boxes axis-aligned in the lab; set solver.shifting.enabled = false")
-    if turning_tank:
-        apart = [key.rsplit(".", 1)[0] for key, cfg in items[1:] if not _with_the_tank(cfg, tank_cfg)]
-        if apart:
-            raise InputError(f"tank.motion: a rotating tank with obstacles or extra planes that do not move with it "
-                             f"({', '.join(apart)}) and {note}: its walls are taken in its own frame; give each "
-                             f"the tank's own motion table, or remove them; or {fix}")
-        return PER_WALL
-    for j in own_turn:
-        why = rotating_obstacle_refusal(case, j, rigid)
-        if why:
-            raise InputError(why)
-    if tank is not None and all(_with_the_tank(cfg, tank_cfg) for _, cfg in items[1:]):
-        return TANK_FRAME
-    return PER_WALL
-
-
-def rotating_obstacle_refusal(case, j: int, rigid: dict | None = None) -> str:
-    """Why the wall integrals cannot take obstacle ``j``, which rotates on its own ('' if they can): its
-    part of gamma, grad gamma and the hydrostatic moment is computed in its own frame and added to the
-    other walls' fields, which is exact only where no particle's support meets both it and another wall;
-    so, over its prescribed motion up to ``solver.t_end`` (sampled at every step, at most
-    :data:`rbcsph.walls.integrals.CLEARANCE_SAMPLES` times), it must keep farther than the support's
-    diameter 2 kappa h0 (a particle between the two walls sees both below it) and a spacing from the tank's
-    walls, the extra planes and the other obstacles (:func:`rbcsph.walls.integrals.rotating_box_clearance`)."""
-    from rbcsph.solver.setup import derived_constants
-    from rbcsph.walls.integrals import CLEARANCE_SAMPLES, rotating_box_clearance
-
-    rigid = rigid or {}
-
-    def motion_of(key, cfg):
-        return rigid.get(key) if key in rigid else motion_from_config(cfg, key)
-
-    const = derived_constants(case)
-    need = 2.0 * const.support * const.h0 + const.spacing
-    s = case.solver
-    n = int(min(CLEARANCE_SAMPLES, max(1, math.ceil(s.t_end / s.dt - 1e-9))))
-    times = np.linspace(0.0, s.t_end, n + 1)
-    t = case.tank
-    lo = np.asarray(t.origin, dtype=float)
-    obstacle = case.obstacles[j]
-    others = [k for k in range(len(case.obstacles)) if k != j]
-    planes = np.array([list(p.point) + list(p.normal) for p in case.planes], dtype=float).reshape(-1, 6)
-    planes[:, 3:] /= np.maximum(np.linalg.norm(planes[:, 3:], axis=1), 1e-300)[:, None]
-    distance, what, when = rotating_box_clearance(
-        np.array(list(obstacle.lo) + list(obstacle.hi), dtype=float),
-        motion_of(f"obstacles[{j}].motion", obstacle.motion), times, lo, lo + np.asarray(t.size, dtype=float), t.open_top, motion_of("tank.motion", t.motion), planes,
-        [motion_of(f"planes[{k}].motion", p.motion) for k, p in enumerate(case.planes)],
-        np.array([list(case.obstacles[k].lo) + list(case.obstacles[k].hi) for k in others], dtype=float),
-        [motion_of(f"obstacles[{k}].motion", case.obstacles[k].motion) for k in others],
-        [f"obstacles[{k}]" for k in others])
-    if distance >= need:
-        return ""
-    where = (f"comes {distance:.4g} m from {what}" if distance > 0.0 else
-             f"reaches {what}" if distance == 0.0 else f"cuts {what} by {-distance:.4g} m")
-    return (f"obstacles[{j}].motion: obstacles[{j}] rotates on its own and {where} at "
-            f"t = {when:.4g} s, closer than the kernel support's diameter and a spacing, {need:.4g} m: with "
-            f'solver.wall_model = "boundary-integral"{s.recipe_note("wall_model")} its wall fields are added to '
-            "the other walls', exact only where no particle's support meets both; keep it farther from the "
-            'other walls, or set solver.wall_model = "collisions"')
-
-
-def tank_frame_motion(case, rigid: dict | None = None) -> "RigidMotion | None":
-    """The tank's motion if the wall integrals take the moving walls of ``case`` in the tank's frame
-    (:func:`wall_integral_mode` is :data:`TANK_FRAME`), else None."""
-    if wall_integral_mode(case, rigid) != TANK_FRAME:
-        return None
-    return (rigid or {}).get("tank.motion") or motion_from_config(case.tank.motion, "tank.motion")
-
-
-def accelerates(profile) -> bool:
-    """True if a translation profile ever has a non-zero second derivative (all but a constant rate
-    without a ramp, and no motion)."""
-    if isinstance(profile, ZeroProfile):
-        return False
-    if isinstance(profile, LinearProfile):
-        return profile.ramp > 0.0
-    return True
-
-
-def _moves_vertically(profile) -> bool:
-    """True if a translation profile has a z component."""
-    if isinstance(profile, SineProfile):
-        return bool(profile.amplitude[2] != 0.0)
-    if isinstance(profile, (LinearProfile, AccelerationProfile)):
-        return bool(profile.rate[2] != 0.0)
-    if isinstance(profile, TableProfile):
-        return bool(np.any(profile.values[:, 2] != 0.0))
-    return False
-
-
 class WallMotion:
     """The moving walls of a case: the reference planes and boxes (as :func:`rbcsph.solver.setup.wall_arrays`) and
     the motion of each (None: at rest). Planes ``0 .. n_tank - 1`` are the tank's, with the tank's motion."""
@@ -568,6 +383,8 @@ class WallMotion:
     def from_case(cls, case, planes0: np.ndarray, boxes0: np.ndarray) -> "WallMotion | None":
         """The walls' motion of ``case`` (None if no wall moves); ``planes0``, ``boxes0`` from
         :func:`rbcsph.solver.setup.wall_arrays` (the tank's planes first, then the extra planes, in order)."""
+        from rbcsph.walls.refusals import check_motion_support  # (it imports this module)
+
         check_motion_support(case)
         tank = motion_from_config(case.tank.motion, "tank.motion")
         extra = [motion_from_config(p.motion, f"planes[{k}].motion") for k, p in enumerate(case.planes)]
@@ -613,7 +430,7 @@ class WallMotion:
     def tank_alone_rotates(self) -> bool:
         """True if the tank rotates and is the only wall (no obstacles or extra planes): the collisions then
         take the step in the tank's frame against the engine at rest (:func:`rbcsph.walls.collisions.
-        collide_moving_walls`); other rotating walls go through :func:`rbcsph.walls.collisions.collide_rotating`."""
+        collide_moving_walls`); other rotating walls go through :func:`rbcsph.walls.collisions_turning.collide_rotating`."""
         return self.rotates and len(self.boxes0) == 0 and len(self.plane_motions) == self.n_tank
 
 
@@ -667,9 +484,9 @@ class WallMotion:
 
     def step_frames(self, t0: float, t1: float) -> tuple[np.ndarray, np.ndarray]:
         """The frame rows ``(P, 14)``, ``(B, 14)`` of the planes and boxes over the step ``t0 -> t1`` for
-        :func:`rbcsph.walls.collisions.collide_rotating_walls` (with the reference shapes ``planes0``, ``boxes0``; a wall
+        :func:`rbcsph.walls.collisions_turning.collide_rotating_walls` (with the reference shapes ``planes0``, ``boxes0``; a wall
         at rest has the identity row)."""
-        from rbcsph.walls.collisions import still_frames
+        from rbcsph.walls.collisions_turning import still_frames
 
         rows = []
         for motions in (self.plane_motions, self.box_motions):

@@ -1,0 +1,34 @@
+"""The per-particle output fields of a run (ParaView, HDF5, analyses), in the particles' original order."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rbcsph.physics.free_surface import free_surface_height
+from rbcsph.physics.modifiers import update_pressure
+
+
+def particle_fields(st, case, const) -> dict[str, np.ndarray]:
+    """Output fields of the state ``st`` in the original particle order (``ids`` 0..N-1), SI units: position,
+    velocity, speed, density, smoothing length, the free-surface mark, the collisions of the last step, the
+    kernel-correction flag, and both pressures: P and the modified P_mod = P - rho0 g (H - z), H the initial
+    free-surface height (the one of them the solver does not carry is derived from the other)."""
+    order = np.argsort(st.ids, kind="stable")
+    speed = np.sqrt(np.einsum("ij,ij->i", st.vel, st.vel))
+    p = np.empty_like(st.rho)
+    update_pressure(st.rho, st.p_fixed, case.physics.rho0, const.b, case.solver.gamma, const.p_min, p)
+    out = {
+        "velocity": st.vel[order], "speed": speed[order], "density": st.rho[order],
+        "smoothing_length": st.h[order], "free_surface": st.p_fixed[order].astype(np.int32),
+        "collisions": st.ncoll[order], "kernel_corrected": st.corrected[order].astype(np.int32),
+    }
+    pos = st.pos[order]
+    hydro = case.physics.rho0 * const.g * (free_surface_height(case) - pos[:, 2])
+    if case.solver.formulation == "modified":
+        out["modified_pressure"] = p[order]
+        out["pressure"] = p[order] + hydro
+    else:
+        out["pressure"] = p[order]
+        out["modified_pressure"] = p[order] - hydro
+    out["position"] = pos
+    return out
