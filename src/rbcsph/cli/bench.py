@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from rbcsph.cli._common import user_errors
+from rbcsph.cli._common import fail, user_errors
 
 DEFAULT_SIZES = [4000, 32000, 256000, 1000000]
 COMPARE_SIZE = 32000  # the paper's dam break
@@ -94,8 +94,9 @@ def register(app: typer.Typer) -> None:
         plan = variants or [None]
         for n in size_list:
             for t in thread_list:
-                runs = [[] for _ in plan]
+                complete = []  # the rounds in which every variant ran
                 for k in range(rounds):
+                    done = []
                     for v, variant in enumerate(plan):
                         what = f"{n:,} particles" if n is not None else case
                         label = f", {_letter(v)} {variant.label}" if variant is not None else ""
@@ -105,15 +106,23 @@ def register(app: typer.Typer) -> None:
                             r = run_worker(n, steps, warmup, t, case=case,
                                            overrides=(*set_, *(variant.overrides if variant else ())),
                                            spacing=spacing)
-                        except RuntimeError as exc:  # keep what was measured; say what failed
-                            console.print(f"[red]failed[/]: {str(exc).splitlines()[0]}")
+                        except RuntimeError as exc:  # keep what was measured; say what failed, and why
+                            lines = str(exc).strip().splitlines()
+                            console.print(f"[red]failed[/]: {lines[0]} {lines[-1] if len(lines) > 1 else ''}")
                             continue
                         r["variant"] = variant.label if variant is not None else None
                         r["variant_index"] = v
                         results.append(r)
-                        runs[v].append(r)
-                if comparing and all(len(r) == rounds for r in runs):
-                    comparisons.append(comparison(runs, variants))
+                        done.append(r)
+                    if len(done) == len(plan):
+                        complete.append(done)
+                if comparing and complete:
+                    comparisons.append(comparison([list(col) for col in zip(*complete)], variants))
+                if comparing and len(complete) < rounds:
+                    console.print(f"[red]{rounds - len(complete)} of {rounds} rounds incomplete[/]: compared over "
+                                  f"the {len(complete)} in which every variant ran")
+        if not results:
+            fail("no run finished (the failures are above)", code=1)
         compile_s = cold_start(thread_list[0]) if cold and not comparing else None
         _print_runs(console, Table, results, comparing)
         for c in comparisons:
