@@ -10,6 +10,7 @@ Each command group lives in its own module of this package and registers itself 
 - ``rbcsph budget CASE``        force budget of a set of particles during a run     -> ``cli/budget.py``
 - ``rbcsph cases`` / ``case``   list and print the built-in case files              -> ``cli/cases.py``
 - ``rbcsph study STUDY``        a parameter study on Dask (local or a cluster)      -> ``cli/study.py``
+- ``rbcsph report [--check]``   README's and docs/validation.md's results tables     -> ``cli/report.py``
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ app = typer.Typer(
 def _register() -> None:
     import importlib
 
-    for name in ("collide", "validate", "run", "bench", "budget", "cases", "study"):
+    for name in ("collide", "validate", "run", "bench", "budget", "cases", "study", "report"):
         try:
             module = importlib.import_module(f"rbcsph.cli.{name}")
         except ModuleNotFoundError as exc:  # a command group not written yet

@@ -2,6 +2,9 @@
 
 - ``rbcsph validate collisions [--out DIR]``: Tables I-IX and Figures 1-9 (section 2), the collision
   engine against the printed results; exit status 0 if every value and collision count matches.
+- ``rbcsph validate hydrostatic [--spacing DX] [--t-end T] [--set KEY=VALUE]``: still water in the standard form,
+  the pressure against rho0 g (H - z), the largest speed and the floor probe
+  (:mod:`rbcsph.validation.hydrostatic`).
 - ``rbcsph validate galilean [--set KEY=VALUE] [--out DIR]``: moving walls, still water in a tank at constant velocity against
   the tank at rest.
 - ``rbcsph validate uniform-acceleration [--spacing DX] [--set KEY=VALUE] [--out DIR]``: moving walls, a tank accelerated
@@ -12,6 +15,12 @@
   first mode's period against linear theory, and surge near resonance (:mod:`rbcsph.validation.sloshing`).
 - ``rbcsph validate spheric-test2 [--spacing DX] [--from-run DIR] [--out DIR] [--strict]``: SPHERIC test 2,
   the MARIN dam break against a box, against the experiment (:mod:`rbcsph.validation.spheric_test2`).
+- ``rbcsph validate piston-wavemaker``, ``flap-wavemaker``, ``towed-box``: moving walls
+  (:mod:`rbcsph.validation.wavemaker`, :mod:`rbcsph.validation.towed_box`).
+
+Every command takes ``--json PATH``: the stored result, the numbers against their targets with the commit,
+recipe, machine, date and command line (:mod:`rbcsph.validation.results`); docs/results/ keeps them and
+``rbcsph report`` builds the README's and docs/validation.md's tables from them.
 """
 
 from __future__ import annotations
@@ -35,6 +44,23 @@ def _vec(v, decimals: int = 2) -> str:
     return " ".join(f"{x:{width}.{decimals}f}" for x in v)
 
 
+#: The ``--json PATH`` option of every validate command.
+JsonOption = Annotated[Path | None, typer.Option(
+    "--json", help="Also write the stored result (the numbers against their targets, with the commit, recipe, "
+    "machine, date and command line) to this file, e.g. docs/results/NAME.json.")]
+
+
+def _store(path: Path | None, name: str, rows: list[dict], passed: bool, case=None, threads: int | None = None,
+           title: str = "", numbers: dict | None = None) -> None:
+    """Write the stored result of ``name`` to ``path`` (:func:`rbcsph.validation.results.store`), if given."""
+    if path is None:
+        return
+    from rbcsph.validation.results import store
+
+    store(path, name, rows, passed=passed, case=case, threads=threads, title=title, numbers=numbers)
+    _console().print(f"stored result: {path}", markup=False, highlight=False)
+
+
 def _console():
     from rich.console import Console
 
@@ -49,12 +75,13 @@ def _console():
 def collisions(
     out: Annotated[Path, typer.Option("--out", help="Directory for the figures fig01..fig09.")] = Path(
         "runs/validation/collisions"),
+    json_out: JsonOption = None,
 ) -> None:
     """Tables I-IX and Figures 1-9: one particle (r = 0.01 m) in a 0.5 m box, dt = 0.25 s, 5 steps."""
     from rich.markup import escape
     from rich.table import Table
 
-    from rbcsph.validation.collisions import MATCH_TOL, QUANTITIES, run_all, write_figures
+    from rbcsph.validation.collisions import MATCH_TOL, QUANTITIES, run_all, stored_checks, write_figures
 
     results = run_all()
     console = _console()
@@ -77,6 +104,8 @@ def collisions(
                   f"collision counts: {sum(s.collisions_match for r in results for s in r.steps)}"
                   f"/{sum(len(r.steps) for r in results)} steps as in the paper")
     console.print(f"figures: {len(figures)} PNG files in {out}")
+    _store(json_out, "collisions", stored_checks(results), n_ok == len(results), threads=1,
+           title="the collision engine against the paper's Tables I-IX")
     if n_ok == len(results):
         console.print(f"[green]all {len(results)} tables reproduced[/]")
         return
@@ -100,13 +129,19 @@ def dam_break(
     out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("runs/validation/dam-break"),
     t_end: Annotated[float | None, typer.Option("--t-end", help="End time in s (default: the case's).")] = None,
     reuse: Annotated[bool, typer.Option("--reuse/--no-reuse", help="Keep finished runs with the same inputs.")] = True,
+    json_out: JsonOption = None,
 ) -> None:
     """Resolution study of the dam break against Martin & Moyce (1952): runs, table, figures."""
-    from rbcsph.validation.dam_break_study import resolution_study
+    from rbcsph.config.case_files import load_case
+    from rbcsph.validation.dam_break_study import resolution_study, stored_checks
 
     results = resolution_study(list(cases), list(spacings), out, t_end=t_end, reuse=reuse)
     _console().print((out / "study.md").read_text())
     _console().print(f"figures and study.json in {out}/")
+    rows = stored_checks(results)
+    _store(json_out, "dam-break", rows, all(r["met"] is not False for r in rows), case=load_case(cases[0]),
+           title="the dam break against Martin & Moyce (1952)",
+           numbers={"runs": [{k: r[k] for k in ("case", "spacing", "particles", "wall_time_s")} for r in results]})
     if not all(r["finished"] for r in results):
         raise typer.Exit(1)
 
@@ -120,12 +155,13 @@ def galilean(
     formulation: Annotated[str | None, typer.Option("--formulation", help="'modified' (the case's) or 'standard'.")] = None,
     set_: Annotated[list[str], typer.Option("--set", help="KEY=VALUE override of the case, repeatable (e.g. --set "
                                             "solver.wall_moment=exact).")] = [],
+    json_out: JsonOption = None,
 ) -> None:
     """Moving walls, the Galilean check: still water in a tank moving at constant velocity (case galilean-tank)
     against the same tank at rest; exit status 1 if the largest speed relative to the tank reaches 0.01 m/s."""
     from rbcsph.config.case_files import load_case
     from rbcsph.config.models import with_spacing
-    from rbcsph.validation.galilean import run_check, write_outputs
+    from rbcsph.validation.galilean import run_check, stored_checks, write_outputs
 
     case = load_case("galilean-tank", ([f"solver.formulation={formulation}"] if formulation else []) + list(set_))
     if spacing is not None:
@@ -134,6 +170,10 @@ def galilean(
     write_outputs(result, out)
     _console().print((out / "galilean.md").read_text(), markup=False)
     _console().print(f"figure and galilean.json in {out}/", markup=False)
+    _store(json_out, "galilean", stored_checks(result), result["speed_target_met"], case=case,
+           title="still water in a tank moving at constant velocity against the tank at rest",
+           numbers={"particles": result["particles"], "t_end_s": result["t_end_s"],
+                    "step_cost_ratio": result["step_cost_ratio"]})
     if not result["speed_target_met"]:
         raise typer.Exit(1)
 
@@ -146,13 +186,14 @@ def uniform_acceleration(
                                                   "0.02); the time step is scaled with it.")] = None,
     set_: Annotated[list[str], typer.Option("--set", help="override a key of the case, e.g. --set "
                                             "solver.shifting.enabled=false (repeatable)")] = [],
+    json_out: JsonOption = None,
 ) -> None:
     """Moving walls: a closed tank accelerated horizontally at 0.2 g (case uniform-acceleration); the free
     surface's tilt, a plane fit in the tank's frame averaged over whole sloshing periods, against
     tan(theta) = a/g; exit status 1 if the angle is off by more than 2 %."""
     from rbcsph.config.case_files import load_case
     from rbcsph.config.models import with_spacing
-    from rbcsph.validation.uniform_acceleration import run_check, write_outputs
+    from rbcsph.validation.uniform_acceleration import run_check, stored_checks, write_outputs
 
     case = load_case("uniform-acceleration", list(set_))
     if spacing is not None:
@@ -162,6 +203,9 @@ def uniform_acceleration(
     write_outputs(result, out)
     _console().print((out / "uniform_acceleration.md").read_text(), markup=False)
     _console().print(f"figure and uniform_acceleration.json in {out}/", markup=False)
+    _store(json_out, "uniform-acceleration", stored_checks(result), result["target_met"], case=case,
+           title="the free surface of a tank accelerated at 0.2 g against tan(theta) = a/g",
+           numbers={"particles": result["particles"], "spacing_m": result["spacing_m"]})
     if not result["target_met"]:
         raise typer.Exit(1)
 
@@ -182,21 +226,37 @@ def spheric_test2(
     threads: Annotated[int | None, typer.Option("--threads", help="Number of threads (default: all cores).")] = None,
     strict: Annotated[bool, typer.Option("--strict", help="Exit 1 when a target is missed (default: only a "
                                          "failed run exits non-zero).")] = False,
+    json_out: JsonOption = None,
 ) -> None:
     """SPHERIC test 2 (MARIN dam break against a box): run, figures of H and P1-P4 against the experiment,
     errors against the targets."""
-    from rbcsph.validation.spheric_test2 import report_lines, validate
+    from rbcsph.config.case_files import load_case
+    from rbcsph.validation.spheric_test2 import report_lines, stored_checks, validate
 
     result = validate(out, spacing=spacing, from_run=from_run, t_end=t_end, threads=threads, overrides=overrides)
     console = _console()
     for line in report_lines(result):
         console.print(line, highlight=False, markup=False)
     console.print(f"figures and spheric_test2.json in {out}/", highlight=False, markup=False)
+    if not result["run_error"]:
+        rows = stored_checks(result)
+        _store(json_out, "spheric-test2", rows, all(r["met"] for r in rows),
+               case=load_case("spheric-test2", list(overrides)), threads=threads,
+               title=f"SPHERIC test 2 at {1e3 * spacing:g} mm against the MARIN experiment")
     if result["run_error"]:
         console.print(f"the run failed: {result['run_error']}", highlight=False, markup=False)
         raise typer.Exit(1)
     if strict and not all(c["pass"] for c in result["checks"].values()):
         raise typer.Exit(1)
+
+
+def _store_wavemaker(path: Path | None, name: str, result: dict, overrides: list[str], threads: int | None) -> None:
+    from rbcsph.config.case_files import load_case
+    from rbcsph.validation.wavemaker import stored_checks, targets_met
+
+    _store(path, name, stored_checks(result), targets_met(result), case=load_case(name, list(overrides)),
+           threads=threads, title=f"the {name.split('-')[0]} wave maker against the linear transfer function",
+           numbers={"particles": result["particles"], "spacing_m": result["spacing_m"]})
 
 
 @validate_app.command("piston-wavemaker")
@@ -210,6 +270,7 @@ def piston_wavemaker(
                                                   "case instead of running it.")] = None,
     overrides: Annotated[list[str], typer.Option("--set", help="KEY=VALUE override of the case, repeatable.")] = [],
     threads: Annotated[int | None, typer.Option("--threads", help="Number of threads (default: all cores).")] = None,
+    json_out: JsonOption = None,
 ) -> None:
     """Moving walls: a piston wave maker (case piston-wavemaker); the wave height and period at the gauge against
     the linear transfer function H/S = 2 (cosh 2kd - 1) / (sinh 2kd + 2kd); exit 1 if a target is missed."""
@@ -218,6 +279,7 @@ def piston_wavemaker(
     result = validate(out, spacing=spacing, from_run=from_run, overrides=overrides, threads=threads)
     _console().print(markdown(result), markup=False, highlight=False)
     _console().print(f"figure and wavemaker.json in {out}/", markup=False, highlight=False)
+    _store_wavemaker(json_out, "piston-wavemaker", result, overrides, threads)
     if not targets_met(result):
         raise typer.Exit(1)
 
@@ -233,6 +295,7 @@ def flap_wavemaker(
                                                   "case instead of running it.")] = None,
     overrides: Annotated[list[str], typer.Option("--set", help="KEY=VALUE override of the case, repeatable.")] = [],
     threads: Annotated[int | None, typer.Option("--threads", help="Number of threads (default: all cores).")] = None,
+    json_out: JsonOption = None,
 ) -> None:
     """Moving walls: a flap wave maker hinged at the floor (case flap-wavemaker); the wave height and period at
     the gauge against the linear transfer function H/S = 4 (sinh kd / kd)(kd sinh kd - cosh kd + 1) /
@@ -243,6 +306,7 @@ def flap_wavemaker(
                       case_name="flap-wavemaker")
     _console().print(markdown(result), markup=False, highlight=False)
     _console().print(f"figure and wavemaker.json in {out}/", markup=False, highlight=False)
+    _store_wavemaker(json_out, "flap-wavemaker", result, overrides, threads)
     if not targets_met(result):
         raise typer.Exit(1)
 
@@ -257,15 +321,20 @@ def towed_box(
     overrides: Annotated[list[str], typer.Option("--set", help="KEY=VALUE override of the case, repeatable.")] = [],
     threads: Annotated[int | None, typer.Option("--threads", help="Number of threads (default: all cores).")] = None,
     reuse: Annotated[bool, typer.Option("--reuse/--no-reuse", help="Keep finished runs in OUT.")] = False,
+    json_out: JsonOption = None,
 ) -> None:
     """Moving walls: a box towed through still water (case towed-box); the drag coefficient against the spacing
     (no target) and the hard check that no particle centre is inside the box at any step (exit 1 if one is,
     or a run failed)."""
-    from rbcsph.validation.towed_box import markdown, validate
+    from rbcsph.config.case_files import load_case
+    from rbcsph.validation.towed_box import markdown, stored_checks, validate
 
     result = validate(out, spacings=list(spacings), overrides=overrides, threads=threads, reuse=reuse)
     _console().print(markdown(result), markup=False, highlight=False)
     _console().print(f"figure and towed_box.json in {out}/", markup=False, highlight=False)
+    _store(json_out, "towed-box", stored_checks(result), result["inside_ok"] and result["runs_ok"],
+           case=load_case("towed-box", list(overrides)), threads=threads,
+           title="a box towed through still water: drag, and no particle inside the box")
     if not (result["inside_ok"] and result["runs_ok"]):
         raise typer.Exit(1)
 
@@ -280,14 +349,18 @@ def sloshing_decay(
     set_: Annotated[list[str], typer.Option("--set", help="Override a key of the case (repeatable).")] = [],
     reuse: Annotated[bool, typer.Option("--reuse/--no-reuse", help="Keep a finished run of the same case.")] = True,
     threads: Annotated[int | None, typer.Option("--threads", help="Number of threads (default: 1).")] = 1,
+    json_out: JsonOption = None,
 ) -> None:
     """Sloshing free decay (case sloshing-decay): period and damping of the first mode from the end-wall gauges;
     exit status 1 if the period is not within 2 % of the linear 2 pi / sqrt(g k tanh(k d))."""
-    from rbcsph.validation.sloshing import decay_markdown, validate_decay
+    from rbcsph.validation.sloshing import decay_case, decay_checks, decay_markdown, validate_decay
 
     result = validate_decay(out, spacing=spacing, t_end=t_end, overrides=list(set_), reuse=reuse, threads=threads)
     _console().print(decay_markdown(result), markup=False, highlight=False)
     _console().print(f"figures and sloshing_decay.json in {out}/", markup=False)
+    _store(json_out, "sloshing-decay", decay_checks(result), result["period_target_met"],
+           case=decay_case(spacing, list(set_)), threads=threads,
+           title="free sloshing: the first mode's period against linear theory")
     if not result["period_target_met"]:
         raise typer.Exit(1)
 
@@ -310,16 +383,52 @@ def sloshing_forced(
     threads: Annotated[int | None, typer.Option("--threads", help="Number of threads (default: 1).")] = 1,
     partial: Annotated[bool, typer.Option("--partial", help="Run nothing: compare the runs in OUT as far as they "
                                           "got (runs still going or stopped early).")] = False,
+    json_out: JsonOption = None,
 ) -> None:
     """Forced sloshing near resonance (case sloshing-forced): surge at 0.9 and 1.1 times the first natural
     frequency against linear potential-flow theory from rest; exit status 1 if the largest period amplitude at a
     gauge is not within 15 % of the theory's."""
-    from rbcsph.validation.sloshing import forced_markdown, validate_forced
+    from rbcsph.validation.sloshing import forced_case, forced_checks, forced_markdown, validate_forced
 
     result = validate_forced(out, ratios=tuple(ratios), amplitude=amplitude, large_amplitude=large or None,
                              spacing=spacing, overrides=list(set_), reuse=reuse, threads=threads, zeta=zeta,
                              partial=partial)
     _console().print(forced_markdown(result), markup=False, highlight=False)
     _console().print(f"figures and sloshing_forced.json in {out}/", markup=False)
+    _store(json_out, "sloshing-forced", forced_checks(result), result["target_met"],
+           case=forced_case(ratios[0], amplitude, spacing, list(set_)), threads=threads,
+           title="forced sloshing near resonance against linear theory from rest")
     if not result["target_met"]:
+        raise typer.Exit(1)
+
+
+@validate_app.command("hydrostatic")
+@user_errors
+def hydrostatic(
+    spacing: Annotated[float, typer.Option("--spacing", help="Particle spacing in m (0.05: 20^3 particles in the "
+                                           "1 m tank; 0.04: 25^3; 0.1: 10^3).")] = 0.05,
+    t_end: Annotated[float, typer.Option("--t-end", help="End time in s.")] = 0.5,
+    rms_target: Annotated[float, typer.Option("--rms-target", help="Target of the RMS pressure error over all "
+                                              "particles / (rho0 g H) (0.005 for 25^3 at 1 s).")] = 0.01,
+    out: Annotated[Path, typer.Option("--out", help="The run's folder.")] = Path("runs/validation/hydrostatic"),
+    from_run: Annotated[Path | None, typer.Option("--from-run", help="Measure an existing run folder of the case "
+                                                  "instead of running it.")] = None,
+    overrides: Annotated[list[str], typer.Option("--set", help="KEY=VALUE override of the case, repeatable.")] = [],
+    threads: Annotated[int | None, typer.Option("--threads", help="Number of threads (default: all cores).")] = None,
+    json_out: JsonOption = None,
+) -> None:
+    """Still water in the standard form (case hydrostatic, eq. 4, with a floor probe): the RMS pressure error
+    over all particles / (rho0 g H), the largest speed after 0.1 s and the floor probe against their targets
+    (1 %, 0.01 m/s, 1 %); exit status 1 if one is missed."""
+    from rbcsph.validation.hydrostatic import checks, markdown, validate
+
+    case, numbers = validate(out, spacing=spacing, t_end=t_end, overrides=list(overrides), threads=threads,
+                             from_run=from_run)
+    rows = checks(numbers, rms_target)
+    _console().print(markdown(numbers, rows), markup=False, highlight=False)
+    passed = all(r["met"] is not False for r in rows)
+    _store(json_out, "hydrostatic", rows, passed, case=case, threads=numbers["threads"],
+           title="still water in the standard form: hydrostatic pressure, nothing moves",
+           numbers={k: numbers[k] for k in ("particles", "spacing_m", "t_end_s", "wall_time_s")})
+    if not passed:
         raise typer.Exit(1)

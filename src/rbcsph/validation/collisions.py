@@ -174,3 +174,17 @@ def write_figures(results: list[CollisionTestResult], out_dir: Path | str, box=(
     """Write ``fig01_collision_test.png`` ... ``fig09_collision_test.png`` into ``out_dir``."""
     out = Path(out_dir)
     return [plot_test(r, out / f"fig{r.number:02d}_collision_test.png", box) for r in results]
+
+
+def stored_checks(results: list) -> list[dict]:
+    """The rows of the stored result (:mod:`rbcsph.validation.results`) of :func:`run_all`'s ``results``."""
+    from rbcsph.validation.results import check
+
+    steps = [s for r in results for s in r.steps]
+    same = sum(s.collisions_match for s in steps)
+    return [check("tables reproduced (every printed value and collision count)", sum(r.ok for r in results), "", 0,
+                  f"{len(results)} of {len(results)}", all(r.ok for r in results)),
+            check("largest difference from a printed value", max(r.max_diff for r in results), "", 4,
+                  f"<= {MATCH_TOL:.3f}", max(r.max_diff for r in results) <= MATCH_TOL),
+            check(f"steps with the paper's collision count (of {len(steps)})", same, "", 0, f"{len(steps)}",
+                  same == len(steps))]

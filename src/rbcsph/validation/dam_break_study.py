@@ -29,6 +29,10 @@ from rbcsph.solver.runner import SUMMARY, run_case
 
 METRICS = ("front_rms_m", "front_max_m", "front_rms_over_a", "height_rms_m", "height_max_m",
            "height_rms_over_a")
+#: The target of the column height: its RMS difference from Martin & Moyce (1952) over a.
+HEIGHT_TARGET = 0.05
+#: The target of the energy budget: the total's largest drift over the potential energy released.
+ENERGY_TARGET = 0.01
 
 
 def _run_dir(out: Path, name: str, dx: float) -> Path:
@@ -53,12 +57,17 @@ def _one(name: str, dx: float, out: Path, t_end: float | None, reuse: bool, prog
             summary = run_case(case, run_dir, progress=progress, figures=True)
         except RbcsphError as exc:
             summary = json.loads(summary_path.read_text()) if summary_path.exists() else {"error": str(exc)}
-    cmp = (summary.get("checks") or {}).get("comparison_with_martin_moyce_1952", {})
+    checks = summary.get("checks") or {}
+    cmp = checks.get("comparison_with_martin_moyce_1952", {})
     run = summary.get("run", {})
     return {"case": name, "spacing": dx, "particles": summary.get("derived", {}).get("particles"),
             "finished": summary.get("error") is None, "error": summary.get("error"),
             "wall_time_s": run.get("wall_time_s"), "particle_steps_per_s": run.get("particle_steps_per_s"),
-            **{k: cmp.get(k) for k in METRICS}, "dir": str(run_dir)}
+            **{k: cmp.get(k) for k in METRICS}, "max_speed_m_s": checks.get("max_speed_m_per_s"),
+            "particle_count_constant": checks.get("particle_count_constant"),
+            "max_particles_outside": checks.get("max_particles_outside"),
+            "energy_drift_over_released": (summary.get("energy") or {}).get("drift_over_released"),
+            "dir": str(run_dir)}
 
 
 def resolution_study(cases: list[str], spacings: list[float], out: Path, *, t_end: float | None = None,
@@ -108,3 +117,32 @@ def _markdown(results: list[dict]) -> str:
             f"{_fmt(r['height_rms_m'], 1e3)} | {_fmt(r['height_max_m'], 1e3)} | "
             f"{_fmt(r['height_rms_over_a'], 1, 3)} | {_fmt(r['wall_time_s'], 1, 0)} |")
     return "\n".join(lines) + "\n"
+
+
+def stored_checks(results: list[dict]) -> list[dict]:
+    """The rows of the stored result (:mod:`rbcsph.validation.results`) of :func:`resolution_study`'s ``results``:
+    the front and the column height against Martin & Moyce (1952), RMS over the square column's side a."""
+    from rbcsph.validation.results import check
+
+    rows = []
+    for r in results:
+        where = f"{r['case']}, {1e3 * r['spacing']:g} mm, {r['particles']} particles"
+        if not r["finished"]:
+            rows.append(check(f"{where}: the run failed ({r['error']})", None, "", 3, None, False))
+            continue
+        rows.append(check(f"surge front, RMS difference / a, {where}", r["front_rms_over_a"], "a", 3,
+                          "Martin & Moyce (1952)"))
+        rows.append(check(f"column height, RMS difference / a, {where}", r["height_rms_over_a"], "a", 3,
+                          f"<= {HEIGHT_TARGET:g} a", r["height_rms_over_a"] <= HEIGHT_TARGET))
+        if r.get("energy_drift_over_released") is not None:
+            drift = r["energy_drift_over_released"]
+            rows.append(check("energy budget: largest drift of the total / potential energy released", drift, "%", 1,
+                              f"<= {100 * ENERGY_TARGET:g} %", drift <= ENERGY_TARGET))
+        if r.get("max_particles_outside") is not None:
+            kept = bool(r["particle_count_constant"])
+            rows.append(check("particles outside the tank, largest at any sample (count constant: "
+                              f"{'yes' if kept else 'no'})", r["max_particles_outside"], "", 0, "0",
+                              kept and r["max_particles_outside"] == 0))
+        if r.get("max_speed_m_s") is not None:
+            rows.append(check("largest particle speed", r["max_speed_m_s"], "m/s", 2))
+    return rows

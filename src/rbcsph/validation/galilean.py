@@ -171,3 +171,17 @@ def markdown(result: dict) -> str:
                 f"t = {result['t_end_s']:g} s: {result['max_position_difference_m']:.3g} m. Step cost ratio moving / "
                 f"at rest: {cost}.")
     return "\n".join(rows) + "\n"
+
+
+def stored_checks(result: dict) -> list[dict]:
+    """The rows of the stored result (:mod:`rbcsph.validation.results`) of :func:`run_check`'s ``result``."""
+    from rbcsph.validation.results import check
+
+    speed = result["max_relative_speed_m_s"]
+    return [check("largest speed relative to the tank, moving", speed["moving"], "m/s", 3,
+                  f"< {result['speed_target_m_s']:g} m/s", result["speed_target_met"]),
+            check("largest speed, the same tank at rest", speed["at rest"], "m/s", 3),
+            check("largest distance between the positions relative to the tank, moving / at rest",
+                  result["max_position_difference_m"], "m", 3),
+            check("RMS pressure error / (rho0 g H) at the end, moving", result["final_pressure_error"]["moving"],
+                  "%", 2)]

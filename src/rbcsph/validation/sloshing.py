@@ -576,3 +576,29 @@ def forced_markdown(result: dict) -> str:
                 f"{result['t_end_s']:g} s, wall model {result['wall_model']} (recipe {result['recipe']}); the "
                 "period amplitudes are taken over whole forcing periods after the ramp.")
     return "\n".join(rows) + "\n"
+
+
+def decay_checks(result: dict) -> list[dict]:
+    """The rows of the stored result (:mod:`rbcsph.validation.results`) of :func:`validate_decay`'s ``result``."""
+    from rbcsph.validation.results import check
+
+    return [check(f"first-mode period (fitted) against linear T1 = {result['linear_period_s']:.4f} s, spacing "
+                  f"{1e3 * result['spacing_m']:g} mm", result["period_error"], "%", 2,
+                  f"within {100 * result['period_target']:g} %", result["period_target_met"]),
+            check("damping ratio zeta (fitted)", result["fit"]["zeta"], "", 3)]
+
+
+def forced_checks(result: dict) -> list[dict]:
+    """The rows of the stored result (:mod:`rbcsph.validation.results`) of :func:`validate_forced`'s ``result``."""
+    from rbcsph.validation.results import check
+
+    target = result["amplitude_target"]
+    rows = []
+    for run in [*result["runs"], *([result["large"]] if result["large"] else [])]:
+        err = run["gauges"][ANTI]["max_cycle_error"]
+        graded = run is not result["large"]
+        rows.append(check(f"largest forcing-period amplitude of (left - right)/2 against linear theory, "
+                          f"Omega/omega1 = {run['ratio']:g}, X0 = {1e3 * run['tank_amplitude_m']:g} mm", err, "%", 1,
+                          f"within {100 * target:g} %" if graded else None,
+                          abs(err) <= target if graded else None))
+    return rows

@@ -306,3 +306,15 @@ def report_lines(result: dict) -> list[str]:
         lines.append(f"  {'pass' if c['pass'] else 'FAIL'}  {key}: {c['value']:.4g} (target {c['target']})")
     return lines
 
+
+def stored_checks(result: dict) -> list[dict]:
+    """The rows of the stored result (:mod:`rbcsph.validation.results`) of :func:`validate`'s ``result``: each
+    of :func:`checks` with its target."""
+    from rbcsph.validation.results import check
+
+    units = {"p1_peak": ("%", 1), "p1_peak_time": ("s", 4), "p1_rms": ("kPa", 2), "lowest_raw_P1_P4": ("kPa", 2)}
+    rows = []
+    for key, c in result["checks"].items():
+        unit, digits = units.get(key, ("m", 3))
+        rows.append(check(key.replace("_", " "), c["value"], unit, digits, c["target"], c["pass"]))
+    return rows

@@ -202,3 +202,16 @@ def plot(result: dict, path: Path) -> None:
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
+
+def stored_checks(result: dict) -> list[dict]:
+    """The rows of the stored result (:mod:`rbcsph.validation.results`) of :func:`validate`'s ``result``."""
+    from rbcsph.validation.results import check
+
+    rows = []
+    for run in result["runs"]:
+        mm = f"{1e3 * run['spacing_m']:g} mm"
+        drag = run["drag"]
+        rows.append(check(f"drag coefficient C_D, {mm}", drag.get("cd") if drag.get("ok") else None, "", 2))
+        rows.append(check(f"particle centres inside the box at any step, {mm}", run["max_inside_any_step"], "", 0,
+                          "0", run["max_inside_any_step"] == 0 and run["error"] is None))
+    return rows

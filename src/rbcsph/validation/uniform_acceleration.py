@@ -204,3 +204,14 @@ def write_outputs(result: dict, out: Path) -> None:
     fig.tight_layout()
     fig.savefig(out / "uniform_acceleration.png", dpi=120)
     plt.close(fig)
+
+
+def stored_checks(result: dict) -> list[dict]:
+    """The rows of the stored result (:mod:`rbcsph.validation.results`) of :func:`run_check`'s ``result``."""
+    from rbcsph.validation.results import check
+
+    return [check(f"free-surface angle against tan(theta) = a/g, {result['particles']} particles, spacing "
+                  f"{1e3 * result['spacing_m']:g} mm", result["angle_error"], "%", 2,
+                  f"within {100 * result['angle_target']:g} %", result["target_met"]),
+            check("residual oscillation of tan(theta) (half range over the window)", result["tan_theta_oscillation"],
+                  "", 4)]

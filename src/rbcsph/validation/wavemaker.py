@@ -428,3 +428,19 @@ def plot(result: dict, path: Path) -> None:
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
+
+def stored_checks(result: dict) -> list[dict]:
+    """The rows of the stored result (:mod:`rbcsph.validation.results`) of :func:`validate`'s ``result``."""
+    from rbcsph.validation.results import check
+
+    m = result["measured"]
+    mm = f"{1e3 * result['spacing_m']:g} mm"
+    if not m.get("ok"):
+        return [check(f"wave height at the gauge, {mm}: {m.get('reason', result['run_error'])}", None, "%", 1,
+                      f"within {100 * HEIGHT_TOL:g} %", False)]
+    return [check(f"wave height H1 (first harmonic) against linear theory, {mm}", m["height_error"], "%", 1,
+                  f"within {100 * HEIGHT_TOL:g} %", m["height_target_met"]),
+            check("wave period (fitted) against the maker's", m["period_error"], "%", 2,
+                  f"within {100 * PERIOD_TOL:g} %", m["period_target_met"]),
+            check("mean zero-crossing height against linear theory",
+                  m["height_zero_crossing_mean_m"] / result["theory"]["height_theory_m"] - 1.0, "%", 1)]

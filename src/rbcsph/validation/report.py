@@ -1,0 +1,129 @@
+"""The results tables of README.md and docs/validation.md, built from the stored results (``rbcsph report``).
+
+A table lives in a Markdown file between two marker comments::
+
+    <!-- results:NAME -->
+    ... generated, not edited by hand ...
+    <!-- /results -->
+
+``NAME`` is a validation with a stored result ``docs/results/NAME.json`` (:mod:`rbcsph.validation.results`):
+its table lists every check (quantity, measured, target, met) under one line saying the command, commit,
+recipe, machine and date of the measurement. ``NAME = summary`` is the README's one table: every check that
+has a target or an experiment to compare with, of every stored result, each validation's command and commit
+on its first row. :func:`rebuild` rewrites the blocks of a text; :func:`stale_blocks` names those whose
+content differs from what the stored results give (``rbcsph report --check``).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from rbcsph.errors import InputError
+from rbcsph.validation.results import format_value, load
+
+#: The marker block: ``<!-- results:NAME -->``, the generated text, ``<!-- /results -->``.
+BLOCK = re.compile(r"(<!-- results:(?P<name>[a-z0-9-]+) -->\n)(?P<body>.*?)(<!-- /results -->)", re.S)
+#: The README's table of every validation.
+SUMMARY = "summary"
+#: The order of the validations in the summary table (any other stored result follows, by name).
+ORDER = ("collisions", "hydrostatic", "dam-break", "dam-break-obstacle", "spheric-test2", "sloshing-decay",
+         "sloshing-forced", "uniform-acceleration", "piston-wavemaker", "flap-wavemaker", "towed-box", "galilean")
+#: The files whose blocks ``rbcsph report`` rebuilds, relative to the repository root.
+FILES = ("README.md", "docs/validation.md")
+#: Where the stored results are, relative to the repository root.
+RESULTS_DIR = "docs/results"
+
+
+def load_results(folder: Path | str) -> dict[str, dict]:
+    """Every stored result ``folder/*.json`` by its validation name, in :data:`ORDER`."""
+    found = {}
+    for path in sorted(Path(folder).glob("*.json")):
+        result = load(path)
+        if result["validation"] != path.stem:
+            raise InputError(f"{path}: holds the result of {result['validation']!r}, not of {path.stem!r}")
+        found[path.stem] = result
+    rank = {name: i for i, name in enumerate(ORDER)}
+    return dict(sorted(found.items(), key=lambda kv: (rank.get(kv[0], len(ORDER)), kv[0])))
+
+
+def _met(row: dict) -> str:
+    return {True: "yes", False: "**no**", None: ""}[row["met"]]
+
+
+def _cell(text) -> str:
+    return "" if text is None else str(text).replace("|", "\\|")
+
+
+def measured_at(result: dict) -> str:
+    """``commit 29ef760`` (``+ local changes`` when the checkout was dirty), or the version outside a checkout."""
+    if result.get("commit") is None:
+        return f"version {result.get('version')}"
+    return f"commit {result['commit']}" + (" + local changes" if result.get("dirty") else "")
+
+
+def provenance_line(result: dict) -> str:
+    """One line: the command, where and when it ran, and with which recipe."""
+    machine = result["machine"]
+    recipe = result["recipe"]
+    recipe_text = f"recipe \"{recipe['name']}\"" if recipe else "no SPH recipe"
+    return (f"*`{result['command']}`: {measured_at(result)}, {result['date'][:10]}, {recipe_text}, "
+            f"{machine['threads']} thread(s) on {machine['cpus']} CPUs ({machine['platform']}, Python "
+            f"{machine['python']}); passed: {'yes' if result['passed'] else 'no'}.*")
+
+
+def case_table(result: dict) -> str:
+    """The table of one stored result, under its provenance line."""
+    lines = [provenance_line(result), "", "| quantity | measured | target | met |", "|---|---|---|---|"]
+    for row in result["checks"]:
+        lines.append(f"| {_cell(row['quantity'])} | {format_value(row)} | {_cell(row['target'])} | {_met(row)} |")
+    return "\n".join(lines) + "\n"
+
+
+def summary_table(results: dict[str, dict]) -> str:
+    """The README's table: each check with a target, each validation's command and commit once."""
+    lines = ["| validation | quantity | measured | target | met | command, commit |", "|---|---|---|---|---|---|"]
+    for name, result in results.items():
+        rows = [r for r in result["checks"] if r["target"] is not None or r["met"] is not None]
+        for i, row in enumerate(rows):
+            where = f"`{result['command']}`, {measured_at(result)}" if i == 0 else ""
+            lines.append(f"| {name if i == 0 else ''} | {_cell(row['quantity'])} | {format_value(row)} | "
+                         f"{_cell(row['target'])} | {_met(row)} | {where} |")
+    return "\n".join(lines) + "\n"
+
+
+def block_text(name: str, results: dict[str, dict]) -> str:
+    """What the block ``name`` holds, from ``results`` (:class:`InputError` if there is no such result)."""
+    if name == SUMMARY:
+        return summary_table(results)
+    if name not in results:
+        raise InputError(f"a results block names {name!r}, but there is no {RESULTS_DIR}/{name}.json")
+    return case_table(results[name])
+
+
+def rebuild(text: str, results: dict[str, dict]) -> str:
+    """``text`` with every results block rewritten from ``results``."""
+    return BLOCK.sub(lambda m: m.group(1) + block_text(m.group("name"), results) + m.group(4), text)
+
+
+def stale_blocks(text: str, results: dict[str, dict]) -> list[str]:
+    """The names of the blocks of ``text`` whose content is not what ``results`` give."""
+    return [m.group("name") for m in BLOCK.finditer(text) if m.group("body") != block_text(m.group("name"), results)]
+
+
+def report(root: Path | str, check_only: bool = False) -> dict[str, list[str]]:
+    """Rebuild (or, with ``check_only``, only compare) the blocks of :data:`FILES` under ``root`` from
+    ``root/docs/results``; return ``{file: names of the blocks that differed}``."""
+    root = Path(root)
+    results = load_results(root / RESULTS_DIR)
+    stale = {}
+    for rel in FILES:
+        path = root / rel
+        if not path.exists():
+            raise InputError(f"{path}: no such file (run rbcsph report from the repository's root, or give --root)")
+        text = path.read_text()
+        names = stale_blocks(text, results)
+        stale[rel] = names
+        if names and not check_only:
+            path.write_text(rebuild(text, results))
+    return stale
