@@ -44,6 +44,7 @@ from typing import Callable
 
 import pytest
 import tomli_w
+from pydantic import BaseModel
 from typer.testing import CliRunner
 
 from rbcsph.config import models as config
@@ -102,7 +103,7 @@ def _item_model(annotation):
     for a in args:
         inner = typing.get_args(a)
         cand = inner[0] if typing.get_origin(a) is tuple and len(inner) == 2 and inner[1] is Ellipsis else a
-        if isinstance(cand, type) and issubclass(cand, config.BaseModel):
+        if isinstance(cand, type) and issubclass(cand, BaseModel):
             return cand
     return None
 

@@ -1,0 +1,67 @@
+"""The recipes: measured sets of the solver keys that only work together, and how a case uses them.
+
+``solver.recipe`` (:class:`rbcsph.config.solver_models.Solver`) names one of :data:`RECIPES`; each of its
+keys that a case leaves out takes the recipe's value, one given in the case overrides it. This module holds
+the one table of them and reads a solver's values of their keys.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+#: The measured recipes ``solver.recipe`` selects, each the value of the keys that only work together
+#: (a key given in the case overrides its recipe's value). "rbcsph": the walls in the SPH sums, the
+#: free-surface particles' kernel gradient corrected, and a tension limit of rho0 U^2 (the built-in dam-break,
+#: dam-break-obstacle and hydrostatic; docs/validation.md, section 5); "paper": the paper's walls, which act
+#: only through the collisions, no kernel-gradient correction and no tension limit (dam-break-paper). This is
+#: the one table of them: ``rbcsph bench --wall-model`` and the tools use it through
+#: :data:`rbcsph.config.case_files.WALL_RECIPES`, the case-file reference prints it.
+#: The density diffusion is a recipe key too, by its two keys of ``[solver.delta_sph]`` (named with a dot:
+#: each left out of the case's table takes its recipe's value): the Fourtakas form with delta = 0.1 in
+#: "rbcsph" (docs/validation.md, last section), off in "paper". So are the kernel and h/dx: the paper's cubic
+#: spline at h = 1.2 dx in "paper"; in "rbcsph" the Wendland C2 at 1.4 dx, on which the initial cubic lattice
+#: under pressure is a stable equilibrium (at 1.2 dx of the cubic spline its shear modes grow: section 23).
+RECIPES: dict[str, dict[str, Any]] = {
+    "rbcsph": {"wall_model": "boundary-integral", "wall_gradient": "lattice", "wall_moment": "lattice",
+               "gradient_normalisation": "lattice", "kernel_correction": "free-surface",
+               "tension_limit": 1.0, "kernel": "wendland-c2", "h_factor": 1.4,
+               "delta_sph.form": "fourtakas", "delta_sph.delta": 0.1},
+    "paper": {"wall_model": "collisions", "wall_gradient": "exact", "wall_moment": "exact",
+              "gradient_normalisation": "off", "kernel_correction": "off",
+              "tension_limit": None, "kernel": "cubic", "h_factor": 1.2,
+              "delta_sph.form": "molteni", "delta_sph.delta": 0.0},
+}
+#: The recipe of a case that does not name one: this project's.
+DEFAULT_RECIPE = "rbcsph"
+#: The keys a recipe sets, in the order of :data:`RECIPES`.
+RECIPE_KEYS = tuple(RECIPES[DEFAULT_RECIPE])
+#: An unset key of a recipe (``tension_limit`` of "paper") as a case file writes it (TOML has no null).
+UNSET_WORD = "off"
+
+
+def recipe_value(solver, key: str):
+    """The value of the recipe key ``key`` of :data:`RECIPES` (``"tension_limit"``, ``"delta_sph.form"``) in
+    ``solver``."""
+    value = solver
+    for part in key.split("."):
+        value = getattr(value, part)
+    return value
+
+
+def recipe_values(solver) -> dict[str, Any]:
+    """``{key: value}`` of every recipe key in ``solver``, comparable with a table of :data:`RECIPES`."""
+    return {key: recipe_value(solver, key) for key in RECIPE_KEYS}
+
+
+#: What each recipe is, for the description of ``solver.recipe``.
+_RECIPE_ABOUT = {"rbcsph": "this project's, closer to hydrostatics and to the experiment, docs/validation.md",
+                 "paper": "the paper's"}
+
+
+def recipes_text() -> str:
+    """``'rbcsph' (this project's...: wall_model = '...', ...) or 'paper' (...)``, from :data:`RECIPES`."""
+    def shown(value):
+        return repr(UNSET_WORD if value is None else value)
+    return " or ".join(f"'{name}' ({_RECIPE_ABOUT[name]}: " + ", ".join(f"{key} = {shown(value)}"
+                                                                       for key, value in table.items()) + ")"
+                       for name, table in RECIPES.items())
