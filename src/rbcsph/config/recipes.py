@@ -2,12 +2,19 @@
 
 ``solver.recipe`` (:class:`rbcsph.config.solver_models.Solver`) names one of :data:`RECIPES`; each of its
 keys that a case leaves out takes the recipe's value, one given in the case overrides it. This module holds
-the one table of them and reads a solver's values of their keys.
+the one table of them, reads a solver's values of their keys, gives the ``--set`` overrides that put any
+case on a recipe (:data:`WALL_RECIPES`, for ``rbcsph bench --wall-model`` and the tools), and says where
+each key of a case's recipe came from (:func:`recipe_provenance`, for ``summary.json``).
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+from rbcsph.errors import InputError
+
+if TYPE_CHECKING:
+    from rbcsph.config.models import Case
 
 #: The measured recipes ``solver.recipe`` selects, each the value of the keys that only work together
 #: (a key given in the case overrides its recipe's value). "rbcsph": the walls in the SPH sums, the
@@ -15,7 +22,7 @@ from typing import Any
 #: dam-break-obstacle and hydrostatic; docs/validation.md, section 5); "paper": the paper's walls, which act
 #: only through the collisions, no kernel-gradient correction and no tension limit (dam-break-paper). This is
 #: the one table of them: ``rbcsph bench --wall-model`` and the tools use it through
-#: :data:`rbcsph.config.case_files.WALL_RECIPES`, the case-file reference prints it.
+#: :data:`WALL_RECIPES`, the case-file reference prints it.
 #: The density diffusion is a recipe key too, by its two keys of ``[solver.delta_sph]`` (named with a dot:
 #: each left out of the case's table takes its recipe's value): the Fourtakas form with delta = 0.1 in
 #: "rbcsph" (docs/validation.md, last section), off in "paper". So are the kernel and h/dx: the paper's cubic
@@ -65,3 +72,37 @@ def recipes_text() -> str:
     return " or ".join(f"'{name}' ({_RECIPE_ABOUT[name]}: " + ", ".join(f"{key} = {shown(value)}"
                                                                        for key, value in table.items()) + ")"
                        for name, table in RECIPES.items())
+
+
+def recipe_overrides(recipe: str) -> tuple[str, ...]:
+    """The ``--set`` overrides that give any case the recipe ``recipe`` of :data:`RECIPES`: the recipe's
+    name and each of its keys (so that a case which spells a key gets the recipe's value too)."""
+    values = RECIPES[recipe]
+    return (f"solver.recipe={recipe}",
+            *(f"solver.{key}={UNSET_WORD if value is None else value}" for key, value in values.items()))
+
+
+#: ``--set`` overrides that give a dam-break case one of the two wall recipes, by its wall model: the
+#: paper's walls ("collisions": the recipe "paper", as ``dam-break-paper``) or the wall integrals as
+#: ``dam-break`` is shipped ("boundary-integral": the recipe "rbcsph", with the free-surface correction and
+#: the tension limit). Made from :data:`RECIPES`; used by ``rbcsph bench --wall-model`` and the tools.
+WALL_RECIPES = {values["wall_model"]: recipe_overrides(recipe) for recipe, values in RECIPES.items()}
+
+
+def wall_recipe(name: str) -> tuple[str, ...]:
+    """The overrides of :data:`WALL_RECIPES` for ``name``; a clear error for any other name."""
+    if name not in WALL_RECIPES:
+        raise InputError(f"wall model {name!r}: choose from {', '.join(WALL_RECIPES)}")
+    return WALL_RECIPES[name]
+
+
+def recipe_provenance(case: Case) -> dict:
+    """The recipe of a case and, for each of its keys, the resolved value and where it came from (the
+    recipe, or the case): what ``summary.json`` records under ``"recipe"``."""
+    s = case.solver
+    return {"name": s.recipe,
+            "keys": {f"solver.{key}": ({"value": recipe_value(s, key), "from": f'recipe "{s.recipe}"'}
+                                       if key in s.from_recipe else
+                                       {"value": recipe_value(s, key), "from": "case",
+                                        "recipe_value": RECIPES[s.recipe][key]})
+                     for key in RECIPE_KEYS}}

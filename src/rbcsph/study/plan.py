@@ -98,7 +98,7 @@ def _case_path(study: StudyFile) -> Path:
 
 def _check_keys(study: StudyFile, case_path: Path) -> None:
     """Every override key of the study against the case's models (the parser of ``--set``)."""
-    from rbcsph.config.case_files import _apply_override, _parse_override  # the parser of --set, not a copy of it
+    from rbcsph.config.overrides import apply_override, parse_override  # the parser of --set, not a copy of it
 
     base = tomllib.loads(case_path.read_text(encoding="utf-8"))
     checks = [("set", o) for o in study.overrides]
@@ -106,8 +106,8 @@ def _check_keys(study: StudyFile, case_path: Path) -> None:
     checks += [(f"runs[{k}].set", o) for k, run in enumerate(study.runs) for o in run.overrides]
     for where, text in checks:
         try:
-            key, value = _parse_override(text)
-            _apply_override(copy.deepcopy(base), key, value, text)
+            key, value = parse_override(text)
+            apply_override(copy.deepcopy(base), key, value, text)
         except InputError as exc:
             message = str(exc).removeprefix("--set ")
             raise InputError(f"{where}: {message} (base case {case_path.name})") from None
@@ -201,8 +201,8 @@ def plan_study(study: StudyFile, out: str | Path | None = None) -> Plan:
 
 
 def _parse_pairs(overrides):
-    from rbcsph.config.case_files import _parse_value
+    from rbcsph.config.overrides import parse_value
 
     for text in overrides:
         key, _, value = text.partition("=")
-        yield key.strip(), _parse_value(value.strip())
+        yield key.strip(), parse_value(value.strip())
