@@ -47,7 +47,7 @@ def test_paper_case_is_the_dam_break_with_the_papers_recipe():
     """dam-break-paper differs from dam-break only in the recipe key (and its name): the three departures
     from the paper (wall model, free-surface correction, tension limit) are the recipe "rbcsph", the paper's
     are the recipe "paper", and the wall recipes of rbcsph.solver.bench and the tools turn each case into the other."""
-    from rbcsph.config.case_files import WALL_RECIPES, wall_recipe
+    from rbcsph.config.recipes import WALL_RECIPES, wall_recipe
 
     raw = {name: tomllib.loads(builtin_cases()[name].read_text()) for name in ("dam-break", "dam-break-paper")}
     for data in raw.values():
@@ -429,7 +429,7 @@ def test_particles_that_cannot_fit_are_refused_at_once():
     is refused before any array is made (so in well under a second, not after filling the memory)."""
     import time
 
-    from rbcsph.config.case_files import MIN_BYTES_PER_PAIR, MIN_BYTES_PER_PARTICLE, machine_memory
+    from rbcsph.config.checks import MIN_BYTES_PER_PAIR, MIN_BYTES_PER_PARTICLE, machine_memory
 
     for spacing in (1e-6, 1e-300):
         start = time.perf_counter()
