@@ -109,10 +109,15 @@ def main() -> int:
         for key in [c for c in args.cases.split(",") if c]:
             name, spacing, overrides = CASES[key]
             files = {}
-            for label, tree in (("new", HERE), ("ref", args.ref.resolve())):
-                out = os.path.join(tmp, f"{key}-{label}.npz")
-                info = run(tree, name, spacing, overrides, args.steps, out, threads=args.threads)
-                files[label] = (np.load(out), info)
+            try:
+                for label, tree in (("new", HERE), ("ref", args.ref.resolve())):
+                    out = os.path.join(tmp, f"{key}-{label}.npz")
+                    info = run(tree, name, spacing, overrides, args.steps, out, threads=args.threads)
+                    files[label] = (np.load(out), info)
+            except RuntimeError as error:
+                failed += 1
+                print(f"{key:22s} did not run: {error}")
+                continue
             (a, ia), (b, ib) = files["new"], files["ref"]
             diff = [k for k in a.files if k not in b.files or not np.array_equal(a[k], b[k])]
             same = not diff and set(a.files) == set(b.files)

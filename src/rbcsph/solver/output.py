@@ -1,6 +1,9 @@
-"""The per-particle output fields of a run (ParaView, HDF5, analyses), in the particles' original order."""
+"""What a run gives out per particle, in the particles' original order: the output fields (ParaView, HDF5,
+analyses) and the rates of a state (:meth:`rbcsph.solver.simulation.Simulation.rates`)."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -32,3 +35,19 @@ def particle_fields(st, case, const) -> dict[str, np.ndarray]:
         out["modified_pressure"] = p[order] - hydro
     out["position"] = pos
     return out
+
+
+@dataclass(frozen=True)
+class Rates:
+    """The rates of change of a state (:meth:`Simulation.rates`), per particle in the order of t = 0 (as
+    :meth:`Simulation.fields`), SI units: ``acceleration`` (N, 3) [m/s^2], ``density_rate`` (N,)
+    [kg/m^3/s], ``smoothing_length_rate`` (N,) [m/s], ``pressure`` (N,) [Pa] the forces used (P_mod in the
+    modified form), ``kernel_corrected`` (N,) bool (the kernel gradient was corrected), ``position`` (N, 3)
+    [m] where they were evaluated."""
+
+    acceleration: np.ndarray
+    density_rate: np.ndarray
+    smoothing_length_rate: np.ndarray
+    pressure: np.ndarray
+    kernel_corrected: np.ndarray
+    position: np.ndarray

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import math
 import time as _time
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Callable, Iterable
 
@@ -46,7 +45,8 @@ from rbcsph.physics.rates import (BOTH, CONTINUITY, FOURTAKAS, MOMENTUM, N_TERMS
                                   PairCache, Particles, RateArrays, RateParams, WallFields, add_wall_flux,
                                   compute_rates)
 from rbcsph.physics.shifting import shift_particles, shift_work
-from rbcsph.solver.output import particle_fields
+from rbcsph.solver.output import Rates, particle_fields
+from rbcsph.solver.timers import StepTimers
 from rbcsph.solver.integrators import kick, kick_density, kick_scalar, kick_velocity, predict
 from rbcsph.solver.neighbours import VerletList
 from rbcsph.solver.search import ensure_neighbours, neighbours_covering, refresh_neighbours
@@ -65,48 +65,6 @@ def _new_array(name: str, like: np.ndarray, shape: tuple | None = None) -> np.nd
 
 #: A particle faster than this many times c0 means the run has blown up.
 BLOWUP_SPEED = 2.0
-
-
-@dataclass
-class StepTimers:
-    """Wall time spent in each phase of the step [s] (for the benchmark): the neighbour search, the
-    neighbour loops of the rates (with the equation of state and the rate modifiers), the wall integrals
-    of the boundary-integral model, the collisions (the drift with the reflective walls), the rest."""
-
-    neighbours: float = 0.0
-    rates: float = 0.0
-    wall_integrals: float = 0.0
-    collisions: float = 0.0
-    other: float = 0.0
-
-    @contextmanager
-    def phase(self, name: str):
-        """Time the block into phase ``name``."""
-        t0 = _time.perf_counter()
-        try:
-            yield
-        finally:
-            setattr(self, name, getattr(self, name) + _time.perf_counter() - t0)
-
-    def as_dict(self) -> dict:
-        return dict(neighbours=self.neighbours, rates=self.rates, wall_integrals=self.wall_integrals,
-                    collisions=self.collisions, other=self.other)
-
-
-@dataclass(frozen=True)
-class Rates:
-    """The rates of change of a state (:meth:`Simulation.rates`), per particle in the order of t = 0 (as
-    :meth:`Simulation.fields`), SI units: ``acceleration`` (N, 3) [m/s^2], ``density_rate`` (N,)
-    [kg/m^3/s], ``smoothing_length_rate`` (N,) [m/s], ``pressure`` (N,) [Pa] the forces used (P_mod in the
-    modified form), ``kernel_corrected`` (N,) bool (the kernel gradient was corrected), ``position`` (N, 3)
-    [m] where they were evaluated."""
-
-    acceleration: np.ndarray
-    density_rate: np.ndarray
-    smoothing_length_rate: np.ndarray
-    pressure: np.ndarray
-    kernel_corrected: np.ndarray
-    position: np.ndarray
 
 
 @dataclass

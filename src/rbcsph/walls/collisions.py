@@ -141,15 +141,20 @@ def _apply_wall(ex, ey, ez, vx, vy, vz, px, py, pz, nx, ny, nz, radius, cr, cf):
     return ex, ey, ez, vx, vy, vz
 
 
+@njit(inline="always")
+def _row_distance(x, y, z, planes, k, radius):
+    """:func:`signed_distance` of a point to the contact plane of row ``k`` of ``planes``."""
+    return signed_distance(x, y, z, planes[k, 0], planes[k, 1], planes[k, 2], planes[k, 3], planes[k, 4],
+                           planes[k, 5], radius)
+
+
 @njit
 def _plane_crossing(ax, ay, az, bx, by, bz, planes, k, radius, tol):
     """Crossing parameter ``s`` in [0, 1] of segment A -> B with contact plane ``k``, else > 1."""
-    px, py, pz = planes[k, 0], planes[k, 1], planes[k, 2]
-    nx, ny, nz = planes[k, 3], planes[k, 4], planes[k, 5]
-    d1 = signed_distance(bx, by, bz, px, py, pz, nx, ny, nz, radius)
+    d1 = _row_distance(bx, by, bz, planes, k, radius)
     if not d1 < -tol:
         return _NO_CROSSING
-    d0 = signed_distance(ax, ay, az, px, py, pz, nx, ny, nz, radius)
+    d0 = _row_distance(ax, ay, az, planes, k, radius)
     if d0 < -tol and not d1 < d0:  # behind the contact plane from the start and not going further in
         return _NO_CROSSING
     if d0 <= 0.0:
@@ -271,10 +276,9 @@ def particle_step(x0, y0, z0, vx, vy, vz, dt, radius, planes, boxes, cr, cf, max
             t_in = max(t_in, 0.0)
             if t_in < s_min:
                 s_min = t_in
-        if s_min > 1.0:
-            break
-        if npass == max_passes:
-            ncoll = -1
+        outcome = _pass_outcome(s_min, npass, max_passes)
+        if outcome != 0:
+            ncoll = -1 if outcome < 0 else ncoll
             break
         # every wall crossed at the same instant applies its rule in turn: one collision
         lim = s_min + SIMULTANEOUS_TOL
@@ -314,6 +318,45 @@ def _store(pos, vel, ncoll, a, out):
     vel[a, 0], vel[a, 1], vel[a, 2] = out[3], out[4], out[5]
     ncoll[a] = out[6]
     return 1 if out[6] < 0 else 0
+
+
+@njit(inline="always")
+def _free_path(pos, vel, a, dt):
+    """Row ``a``'s start ``C0`` and free end point ``C1 = C0 + V dt``: ``(x0, y0, z0, bx, by, bz)``."""
+    x0, y0, z0 = pos[a, 0], pos[a, 1], pos[a, 2]
+    return x0, y0, z0, x0 + vel[a, 0] * dt, y0 + vel[a, 1] * dt, z0 + vel[a, 2] * dt
+
+
+@njit(inline="always")
+def _end_behind_a_plane(bx, by, bz, end_planes):
+    """True if the end point is not in front of every contact plane (or is NaN): ``end_planes`` (P, 4), rows
+    ``[n, P.n + r]`` of the planes where they are at the end of the step."""
+    behind = False
+    for k in range(end_planes.shape[0]):
+        d = bx * end_planes[k, 0] + by * end_planes[k, 1] + bz * end_planes[k, 2] - end_planes[k, 3]
+        if not d >= 0.0:
+            behind = True
+    return behind
+
+
+@njit(inline="always")
+def _move_freely(pos, ncoll, a, bx, by, bz):
+    """Row ``a`` moves to its free end point ``C1 = (bx, by, bz)``, no collision (the fast path)."""
+    pos[a, 0] = bx
+    pos[a, 1] = by
+    pos[a, 2] = bz
+    ncoll[a] = 0
+
+
+@njit(inline="always")
+def _pass_outcome(s_min, npass, max_passes):
+    """After the earliest crossing ``s_min`` of a pass: 1 if the segment crosses no wall (the step is done),
+    -1 if it still does after ``max_passes`` passes (the step failed), 0 to apply the rules and go on."""
+    if s_min > 1.0:
+        return 1
+    if npass == max_passes:
+        return -1
+    return 0
 
 
 @njit
@@ -359,8 +402,7 @@ def collide_particles(pos, vel, dt, radius, planes, boxes, cr, cf, max_passes, n
                      + planes[k, 2] * planes[k, 5] + radius)
     # pass 1, a tight loop: free motion for the particles that cannot hit anything; mark the others
     for a in prange(n):
-        x0, y0, z0 = pos[a, 0], pos[a, 1], pos[a, 2]
-        bx, by, bz = x0 + vel[a, 0] * dt, y0 + vel[a, 1] * dt, z0 + vel[a, 2] * dt
+        x0, y0, z0, bx, by, bz = _free_path(pos, vel, a, dt)
         d_min = np.inf
         for k in range(npl):
             d = bx * planes[k, 3] + by * planes[k, 4] + bz * planes[k, 5] - offset[k]
@@ -373,10 +415,7 @@ def collide_particles(pos, vel, dt, radius, planes, boxes, cr, cf, max_passes, n
         if slow:
             ncoll[a] = _PENDING
         else:
-            pos[a, 0] = bx
-            pos[a, 1] = by
-            pos[a, 2] = bz
-            ncoll[a] = 0
+            _move_freely(pos, ncoll, a, bx, by, bz)
     # pass 2: the collision rules for the marked particles
     no_path = np.empty((0, 3), dtype=np.float64)
     nbad = 0

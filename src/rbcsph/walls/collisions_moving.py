@@ -12,8 +12,8 @@ import numpy as np
 
 from rbcsph.jit import njit, pnjit, prange
 from rbcsph.walls.collisions import (_NO_CROSSING, DIST_RTOL, SIMULTANEOUS_TOL, _apply_box_faces, _apply_wall,
-                                     _box_entry, _first_failure, _may_enter_box, _plane_crossing, _store,
-                                     collide_particles)
+                                     _box_entry, _end_behind_a_plane, _first_failure, _free_path, _may_enter_box,
+                                     _move_freely, _pass_outcome, _plane_crossing, _store, collide_particles)
 
 __all__ = ["particle_step_moving", "collide_moving", "collide_moving_walls"]
 
@@ -67,10 +67,9 @@ def particle_step_moving(x0, y0, z0, vx, vy, vz, dt, radius, planes, boxes, plan
             t_in = max(t_in, 0.0)
             if t_in < s_min:
                 s_min = t_in
-        if s_min > 1.0:
-            break
-        if npass == max_passes:
-            ncoll = -1
+        outcome = _pass_outcome(s_min, npass, max_passes)
+        if outcome != 0:
+            ncoll = -1 if outcome < 0 else ncoll
             break
         lim = s_min + SIMULTANEOUS_TOL
         ex, ey, ez = bx, by, bz
@@ -110,29 +109,22 @@ def collide_moving(pos, vel, dt, radius, planes, boxes, plane_shift, box_shift, 
     n = pos.shape[0]
     npl = planes.shape[0]
     nbx = boxes.shape[0]
-    offset = np.empty(npl, dtype=np.float64)  # d(X) = X.n - (P_end.n + r)
+    end_planes = np.empty((npl, 4))  # the contact planes at the end of the step: d(X) = X.n - (P_end.n + r)
     for k in range(npl):
-        offset[k] = ((planes[k, 0] + plane_shift[k, 0]) * planes[k, 3]
-                     + (planes[k, 1] + plane_shift[k, 1]) * planes[k, 4]
-                     + (planes[k, 2] + plane_shift[k, 2]) * planes[k, 5] + radius)
+        end_planes[k, 0], end_planes[k, 1], end_planes[k, 2] = planes[k, 3], planes[k, 4], planes[k, 5]
+        end_planes[k, 3] = ((planes[k, 0] + plane_shift[k, 0]) * planes[k, 3]
+                            + (planes[k, 1] + plane_shift[k, 1]) * planes[k, 4]
+                            + (planes[k, 2] + plane_shift[k, 2]) * planes[k, 5] + radius)
     nbad = 0
     for a in prange(n):
-        x0, y0, z0 = pos[a, 0], pos[a, 1], pos[a, 2]
-        bx, by, bz = x0 + vel[a, 0] * dt, y0 + vel[a, 1] * dt, z0 + vel[a, 2] * dt
-        slow = False
-        for k in range(npl):
-            d = bx * planes[k, 3] + by * planes[k, 4] + bz * planes[k, 5] - offset[k]
-            if not d >= 0.0:
-                slow = True
+        x0, y0, z0, bx, by, bz = _free_path(pos, vel, a, dt)
+        slow = _end_behind_a_plane(bx, by, bz, end_planes)
         for j in range(nbx):
             if _may_enter_box(x0, y0, z0, bx - box_shift[j, 0], by - box_shift[j, 1], bz - box_shift[j, 2],
                               boxes, j, radius):
                 slow = True
         if not slow:
-            pos[a, 0] = bx
-            pos[a, 1] = by
-            pos[a, 2] = bz
-            ncoll[a] = 0
+            _move_freely(pos, ncoll, a, bx, by, bz)
             continue
         nbad += _store(pos, vel, ncoll, a, particle_step_moving(
             x0, y0, z0, vel[a, 0], vel[a, 1], vel[a, 2], dt, radius, planes, boxes, plane_shift, box_shift,

@@ -12,8 +12,8 @@ import numpy as np
 from rbcsph.errors import CollisionError
 from rbcsph.jit import njit, pnjit, prange
 from rbcsph.walls.collisions import (_NO_CROSSING, DIST_RTOL, MAX_PASSES, SIMULTANEOUS_TOL, _apply_box_faces,
-                                     _apply_wall, _box_entry, _first_failure, _may_enter_box, _store,
-                                     signed_distance)
+                                     _apply_wall, _box_entry, _end_behind_a_plane, _first_failure, _free_path,
+                                     _may_enter_box, _move_freely, _pass_outcome, _row_distance, _store)
 from rbcsph.walls.geometry import box_depth
 
 __all__ = ["FRAME_COLUMNS", "particle_step_rotating", "collide_rotating", "collide_rotating_walls", "still_frames",
@@ -94,12 +94,10 @@ def _wall_velocity(x, y, z, frames, w, tau, dt):
 def _plane_crossing_end(ax, ay, az, bx, by, bz, planes, k, radius, tol):
     """Crossing parameter of the segment A -> B (in the plane's frame) with contact plane ``k``: any end
     behind it (``d(B) < -tol``) crosses, at ``s = 0`` from a start on or behind it; else > 1."""
-    px, py, pz = planes[k, 0], planes[k, 1], planes[k, 2]
-    nx, ny, nz = planes[k, 3], planes[k, 4], planes[k, 5]
-    d1 = signed_distance(bx, by, bz, px, py, pz, nx, ny, nz, radius)
+    d1 = _row_distance(bx, by, bz, planes, k, radius)
     if not d1 < -tol:
         return _NO_CROSSING
-    d0 = signed_distance(ax, ay, az, px, py, pz, nx, ny, nz, radius)
+    d0 = _row_distance(ax, ay, az, planes, k, radius)
     if d0 <= 0.0:
         return 0.0
     return d0 / (d0 - d1)
@@ -170,10 +168,9 @@ def particle_step_rotating(x0, y0, z0, vx, vy, vz, dt, radius, planes, plane_fra
             t_in = max(t_in, 0.0)
             if t_in < s_min:
                 s_min, first, first_box = t_in, j, True
-        if s_min > 1.0:
-            break
-        if npass == max_passes:
-            ncoll = -1
+        outcome = _pass_outcome(s_min, npass, max_passes)
+        if outcome != 0:
+            ncoll = -1 if outcome < 0 else ncoll
             break
         lim = s_min + SIMULTANEOUS_TOL
         tc = tau + s_min * (1.0 - tau)
@@ -279,23 +276,15 @@ def collide_rotating(pos, vel, dt, radius, planes, plane_frames, boxes, box_fram
     no_trace = np.empty((0, 10))
     nbad = 0
     for a in prange(n):
-        x0, y0, z0 = pos[a, 0], pos[a, 1], pos[a, 2]
-        bx, by, bz = x0 + vel[a, 0] * dt, y0 + vel[a, 1] * dt, z0 + vel[a, 2] * dt
-        slow = False
-        for k in range(npl):
-            d = bx * end_planes[k, 0] + by * end_planes[k, 1] + bz * end_planes[k, 2] - end_planes[k, 3]
-            if not d >= 0.0:
-                slow = True
+        x0, y0, z0, bx, by, bz = _free_path(pos, vel, a, dt)
+        slow = _end_behind_a_plane(bx, by, bz, end_planes)
         for j in range(nbx):
             qax, qay, qaz = _affine(start_map, j, x0, y0, z0)
             qbx, qby, qbz = _affine(end_map, j, bx, by, bz)
             if _may_enter_box(qax, qay, qaz, qbx, qby, qbz, boxes, j, radius):
                 slow = True
         if not slow:
-            pos[a, 0] = bx
-            pos[a, 1] = by
-            pos[a, 2] = bz
-            ncoll[a] = 0
+            _move_freely(pos, ncoll, a, bx, by, bz)
             continue
         nbad += _store(pos, vel, ncoll, a, particle_step_rotating(
             x0, y0, z0, vel[a, 0], vel[a, 1], vel[a, 2], dt, radius, planes, plane_frames, boxes, box_frames,

@@ -851,6 +851,40 @@ ho\,\mathbf{g}\cdot(\mathbf{x}_b - \mathbf{x}_a)`, the
 # --------------------------------------------------------------------------------------------------
 # gamma, grad gamma and the hydrostatic wall moment of every particle
 # --------------------------------------------------------------------------------------------------
+@njit(inline="always")
+def _box_offsets(x, inv_h, lo, hi):
+    """The box [lo, hi] relative to ``x`` in units of h: (lo - x) / h and (hi - x) / h, per axis."""
+    return ((lo[0] - x[0]) * inv_h, (lo[1] - x[1]) * inv_h, (lo[2] - x[2]) * inv_h,
+            (hi[0] - x[0]) * inv_h, (hi[1] - x[1]) * inv_h, (hi[2] - x[2]) * inv_h)
+
+
+@njit(inline="always")
+def _face_axes(k, rl0, rl1, rl2, rh0, rh1, rh2):
+    """The two faces normal to axis ``k``: their offsets (t_lo, t_hi), the in-plane axes j1 < j2 and their
+    intervals (a1, b1), (a2, b2)."""
+    if k == 0:
+        return rl0, rh0, 1, 2, rl1, rh1, rl2, rh2
+    if k == 1:
+        return rl1, rh1, 0, 2, rl0, rh0, rl2, rh2
+    return rl2, rh2, 0, 1, rl0, rh0, rl1, rh1
+
+
+@njit(inline="always")
+def _face_pair(tab, t_lo, t_hi, a1, b1, a2, b2, sign, inv_h):
+    """The two faces normal to one axis: ``(seen, g_lo, g_hi, q_lo, q_hi)``, seen False where neither is within
+    the support; g = sign F / h with F the face integral (:func:`rectangle_integral`; the high face's normal
+    is the other way), q the same for the face's gradient integral (:func:`face_gradient_integral`)."""
+    f_lo = rectangle_integral(tab, t_lo, a1, a2, b1, b2)
+    f_hi = rectangle_integral(tab, t_hi, a1, a2, b1, b2)
+    if f_lo == 0.0 and f_hi == 0.0:
+        return False, 0.0, 0.0, 0.0, 0.0
+    g_lo = sign * f_lo * inv_h
+    g_hi = -sign * f_hi * inv_h
+    q_lo = sign * face_gradient_integral(tab, t_lo, a1, a2, b1, b2, f_lo) * inv_h  # g_lo: exact walls
+    q_hi = -sign * face_gradient_integral(tab, t_hi, a1, a2, b1, b2, f_hi) * inv_h
+    return True, g_lo, g_hi, q_lo, q_hi
+
+
 @njit
 def _box_faces(tab, x, h, lo, hi, sign, gvec, grad, hydro):
     """Add sign x (grad of the integral of W over the box [lo, hi]) [1/m] to ``grad`` (3,) and
@@ -863,28 +897,12 @@ def _box_faces(tab, x, h, lo, hi, sign, gvec, grad, hydro):
     the in-plane axis j over the face's rectangle (:func:`rectangle_moment`): the wall pressure integrated
     over the face as it is, clipped by the box's other faces, not taken at one point."""
     inv_h = 1.0 / h
-    rl0 = (lo[0] - x[0]) * inv_h
-    rl1 = (lo[1] - x[1]) * inv_h
-    rl2 = (lo[2] - x[2]) * inv_h
-    rh0 = (hi[0] - x[0]) * inv_h
-    rh1 = (hi[1] - x[1]) * inv_h
-    rh2 = (hi[2] - x[2]) * inv_h
+    rl0, rl1, rl2, rh0, rh1, rh2 = _box_offsets(x, inv_h, lo, hi)
     for k in range(3):
-        # this face's offset (t) and its in-plane axes j1 < j2 with their intervals
-        if k == 0:
-            t_lo, t_hi, j1, j2, a1, b1, a2, b2 = rl0, rh0, 1, 2, rl1, rh1, rl2, rh2
-        elif k == 1:
-            t_lo, t_hi, j1, j2, a1, b1, a2, b2 = rl1, rh1, 0, 2, rl0, rh0, rl2, rh2
-        else:
-            t_lo, t_hi, j1, j2, a1, b1, a2, b2 = rl2, rh2, 0, 1, rl0, rh0, rl1, rh1
-        f_lo = rectangle_integral(tab, t_lo, a1, a2, b1, b2)
-        f_hi = rectangle_integral(tab, t_hi, a1, a2, b1, b2)
-        if f_lo == 0.0 and f_hi == 0.0:
+        t_lo, t_hi, j1, j2, a1, b1, a2, b2 = _face_axes(k, rl0, rl1, rl2, rh0, rh1, rh2)
+        seen, g_lo, g_hi, q_lo, q_hi = _face_pair(tab, t_lo, t_hi, a1, b1, a2, b2, sign, inv_h)
+        if not seen:
             continue
-        g_lo = sign * f_lo * inv_h
-        g_hi = -sign * f_hi * inv_h
-        q_lo = sign * face_gradient_integral(tab, t_lo, a1, a2, b1, b2, f_lo) * inv_h  # g_lo: exact walls
-        q_hi = -sign * face_gradient_integral(tab, t_hi, a1, a2, b1, b2, f_hi) * inv_h
         grad[k] += q_lo + q_hi
         moment = 0.0  # sum_j g_j (mu_j(lo face) - mu_j(hi face)), the in-plane part of g.(y - x)
         if gvec[j1] != 0.0:
@@ -912,43 +930,18 @@ def wall_fields(pos, h, tank, boxes, signs, tab, gvec, gamma, grad, hydro):
     :mod:`rbcsph.physics.rates`), and for a fluid at rest, P = P_a + rho_a g.(y - x_a), the wall and fluid terms
     together give gamma_a g exactly (:func:`hydrostatic_identity`).
     """
-    kappa = tab.kappa
     lo_t = tank[0:3]
     hi_t = tank[3:6]
     # with the lattice moment the faces' exact moment is not needed: a zero gravity skips it
     g_faces = gvec if tab.moment_s == 0.0 else np.zeros(3)
+    no_face, no_box = np.zeros((6, 3)), np.zeros((1, 6, 3))  # (no per-face motion)
     for a in prange(pos.shape[0]):
-        x = pos[a]
-        h_a = h[a]
-        inv_h = 1.0 / h_a
-        reach = kappa * h_a
-        ga = grad[a]    # row views: no allocation in the loop
-        hyd = hydro[a]
-        for k in range(3):
-            ga[k] = 0.0
-            hyd[k] = 0.0
-        g = 1.0
-        near = False
-        for k in range(3):
-            if x[k] - lo_t[k] < reach or hi_t[k] - x[k] < reach:
-                near = True
-        if near:
-            g = box_integral(tab, (lo_t[0] - x[0]) * inv_h, (lo_t[1] - x[1]) * inv_h, (lo_t[2] - x[2]) * inv_h,
-                             (hi_t[0] - x[0]) * inv_h, (hi_t[1] - x[1]) * inv_h, (hi_t[2] - x[2]) * inv_h)
-            _box_faces(tab, x, h_a, lo_t, hi_t, 1.0, g_faces, ga, hyd)
-        for j in range(boxes.shape[0]):
-            lo = boxes[j, 0:3]
-            hi = boxes[j, 3:6]
-            if box_distance(x[0], x[1], x[2], boxes, j) >= reach:
-                continue
-            sj = signs[j]
-            g -= sj * box_integral(tab, (lo[0] - x[0]) * inv_h, (lo[1] - x[1]) * inv_h, (lo[2] - x[2]) * inv_h,
-                                   (hi[0] - x[0]) * inv_h, (hi[1] - x[1]) * inv_h, (hi[2] - x[2]) * inv_h)
-            _box_faces(tab, x, h_a, lo, hi, -sj, g_faces, ga, hyd)
-            near = True
+        g, _, near = _body_fields(tab, pos[a], h[a], lo_t, hi_t, boxes, signs, g_faces, no_face, no_face, no_box,
+                                  no_box, False, grad[a], hydro[a])
         gamma[a] = g
         if tab.moment_s > 0.0 and near:
-            lattice_wall_moment(tab, x, inv_h, lo_t, hi_t, boxes, signs, reach, g, gvec, hyd)
+            lattice_wall_moment(tab, pos[a], 1.0 / h[a], lo_t, hi_t, boxes, signs, tab.kappa * h[a], g, gvec,
+                                hydro[a])
 
 
 @pnjit
@@ -967,13 +960,7 @@ def lattice_moment_correction(pos, h, tank, boxes, signs, tab, gvec, gamma, work
     for a in prange(pos.shape[0]):
         x = pos[a]
         reach = kappa * h[a]
-        near = False
-        for k in range(3):
-            if x[k] - lo_t[k] < reach or hi_t[k] - x[k] < reach:
-                near = True
-        for j in range(boxes.shape[0]):
-            if box_distance(x[0], x[1], x[2], boxes, j) < reach:
-                near = True
+        near = _near_box_faces(x, lo_t, hi_t, reach) or _near_any_box(x, boxes, reach)
         if not near:
             continue
         row = work[a]
@@ -998,28 +985,13 @@ def _box_faces_moving(tab, x, h, lo, hi, sign, face_v, face_g, grad, hydro):
     g - a_w (6, 3). Returns this box's share of the wall flux sum_w v_w . grad gamma_w [1/s] (times
     ``sign``): face f adds v_f,k times its part of d gamma / d x_k (its normal is along k)."""
     inv_h = 1.0 / h
-    rl0 = (lo[0] - x[0]) * inv_h
-    rl1 = (lo[1] - x[1]) * inv_h
-    rl2 = (lo[2] - x[2]) * inv_h
-    rh0 = (hi[0] - x[0]) * inv_h
-    rh1 = (hi[1] - x[1]) * inv_h
-    rh2 = (hi[2] - x[2]) * inv_h
+    rl0, rl1, rl2, rh0, rh1, rh2 = _box_offsets(x, inv_h, lo, hi)
     flux = 0.0
     for k in range(3):
-        if k == 0:
-            t_lo, t_hi, j1, j2, a1, b1, a2, b2 = rl0, rh0, 1, 2, rl1, rh1, rl2, rh2
-        elif k == 1:
-            t_lo, t_hi, j1, j2, a1, b1, a2, b2 = rl1, rh1, 0, 2, rl0, rh0, rl2, rh2
-        else:
-            t_lo, t_hi, j1, j2, a1, b1, a2, b2 = rl2, rh2, 0, 1, rl0, rh0, rl1, rh1
-        f_lo = rectangle_integral(tab, t_lo, a1, a2, b1, b2)
-        f_hi = rectangle_integral(tab, t_hi, a1, a2, b1, b2)
-        if f_lo == 0.0 and f_hi == 0.0:
+        t_lo, t_hi, j1, j2, a1, b1, a2, b2 = _face_axes(k, rl0, rl1, rl2, rh0, rh1, rh2)
+        seen, g_lo, g_hi, q_lo, q_hi = _face_pair(tab, t_lo, t_hi, a1, b1, a2, b2, sign, inv_h)
+        if not seen:
             continue
-        g_lo = sign * f_lo * inv_h
-        g_hi = -sign * f_hi * inv_h
-        q_lo = sign * face_gradient_integral(tab, t_lo, a1, a2, b1, b2, f_lo) * inv_h  # g_lo: exact walls
-        q_hi = -sign * face_gradient_integral(tab, t_hi, a1, a2, b1, b2, f_hi) * inv_h
         grad[k] += q_lo + q_hi
         flux += face_v[2 * k, k] * q_lo + face_v[2 * k + 1, k] * q_hi
         gl = face_g[2 * k]
@@ -1035,6 +1007,70 @@ def _box_faces_moving(tab, x, h, lo, hi, sign, face_v, face_g, grad, hydro):
     return flux
 
 
+@njit(inline="always")
+def _near_box_faces(x, lo, hi, reach):
+    """True if a face of the box [lo, hi] (the tank: ``x`` inside it) is closer to ``x`` than ``reach``."""
+    near = False
+    for k in range(3):
+        if x[k] - lo[k] < reach or hi[k] - x[k] < reach:
+            near = True
+    return near
+
+
+@njit(inline="always")
+def _near_any_box(x, boxes, reach):
+    """True if one of ``boxes`` is closer to ``x`` than ``reach``."""
+    for j in range(boxes.shape[0]):
+        if box_distance(x[0], x[1], x[2], boxes, j) < reach:
+            return True
+    return False
+
+
+@njit(inline="always")
+def _box_fraction(tab, x, inv_h, lo, hi):
+    """The integral of W(x - y, h) over the box [lo, hi] (:func:`box_integral`)."""
+    rl0, rl1, rl2, rh0, rh1, rh2 = _box_offsets(x, inv_h, lo, hi)
+    return box_integral(tab, rl0, rl1, rl2, rh0, rh1, rh2)
+
+
+@njit(inline="always")
+def _body_fields(tab, x, h_a, lo_t, hi_t, boxes, signs, gvec, face_v, face_g, box_v, box_g, per_face, ga, hyd):
+    """The wall fields at ``x`` of the walls of one body at rest in its frame: the box [lo_t, hi_t] less the
+    obstacles' union (the signed ``boxes``, ``signs``: :func:`union_terms`). Fills ``ga`` (grad gamma) and
+    ``hyd`` (the hydrostatic moment, for the gravity ``gvec``; with ``per_face`` each face of the box with its
+    own velocity and gravity ``face_v``, ``face_g`` (6, 3), each signed box with ``box_v[j]``, ``box_g[j]``:
+    :func:`_box_faces_moving`); returns ``(gamma, flux, near)``, the wall flux sum_w v_w . grad gamma_w (0
+    without ``per_face``) and whether any wall is within the support. The one particle loop body of
+    :func:`wall_fields`, :func:`wall_fields_moving` and :func:`rigid_body_fields`."""
+    inv_h = 1.0 / h_a
+    reach = tab.kappa * h_a
+    for k in range(3):
+        ga[k] = 0.0
+        hyd[k] = 0.0
+    g = 1.0
+    fl = 0.0
+    near = _near_box_faces(x, lo_t, hi_t, reach)
+    if near:
+        g = _box_fraction(tab, x, inv_h, lo_t, hi_t)
+        if per_face:
+            fl += _box_faces_moving(tab, x, h_a, lo_t, hi_t, 1.0, face_v, face_g, ga, hyd)
+        else:
+            _box_faces(tab, x, h_a, lo_t, hi_t, 1.0, gvec, ga, hyd)
+    for j in range(boxes.shape[0]):
+        if box_distance(x[0], x[1], x[2], boxes, j) >= reach:
+            continue
+        lo = boxes[j, 0:3]
+        hi = boxes[j, 3:6]
+        sj = signs[j]
+        g -= sj * _box_fraction(tab, x, inv_h, lo, hi)
+        if per_face:
+            fl += _box_faces_moving(tab, x, h_a, lo, hi, -sj, box_v[j], box_g[j], ga, hyd)
+        else:
+            _box_faces(tab, x, h_a, lo, hi, -sj, gvec, ga, hyd)
+        near = True
+    return g, fl, near
+
+
 @pnjit
 def wall_fields_moving(pos, h, tank, tank_v, tank_g, boxes, signs, box_v, box_g, tab, gamma, grad, hydro, flux):
     """:func:`wall_fields` with walls that move relative to each other: each face of the tank box its own
@@ -1044,78 +1080,11 @@ def wall_fields_moving(pos, h, tank, tank_v, tank_g, boxes, signs, box_v, box_g,
     the hydrostatic moment
     H_a = sum_w oint_w (g - a_w).(y - x_a) W n dS, the wall flux flux_a = sum_w v_w . grad gamma_a,w [1/s]
     (the continuity wall term of walls that move: -2 rho_a (v_a . grad gamma_a - flux_a))."""
-    kappa = tab.kappa
     lo_t = tank[0:3]
     hi_t = tank[3:6]
     for a in prange(pos.shape[0]):
-        x = pos[a]
-        h_a = h[a]
-        inv_h = 1.0 / h_a
-        reach = kappa * h_a
-        ga = grad[a]
-        hyd = hydro[a]
-        for k in range(3):
-            ga[k] = 0.0
-            hyd[k] = 0.0
-        g = 1.0
-        fl = 0.0
-        near = False
-        for k in range(3):
-            if x[k] - lo_t[k] < reach or hi_t[k] - x[k] < reach:
-                near = True
-        if near:
-            g = box_integral(tab, (lo_t[0] - x[0]) * inv_h, (lo_t[1] - x[1]) * inv_h, (lo_t[2] - x[2]) * inv_h,
-                             (hi_t[0] - x[0]) * inv_h, (hi_t[1] - x[1]) * inv_h, (hi_t[2] - x[2]) * inv_h)
-            fl += _box_faces_moving(tab, x, h_a, lo_t, hi_t, 1.0, tank_v, tank_g, ga, hyd)
-        for j in range(boxes.shape[0]):
-            lo = boxes[j, 0:3]
-            hi = boxes[j, 3:6]
-            if box_distance(x[0], x[1], x[2], boxes, j) >= reach:
-                continue
-            sj = signs[j]
-            g -= sj * box_integral(tab, (lo[0] - x[0]) * inv_h, (lo[1] - x[1]) * inv_h, (lo[2] - x[2]) * inv_h,
-                                   (hi[0] - x[0]) * inv_h, (hi[1] - x[1]) * inv_h, (hi[2] - x[2]) * inv_h)
-            fl += _box_faces_moving(tab, x, h_a, lo, hi, -sj, box_v[j], box_g[j], ga, hyd)
-        gamma[a] = g
-        flux[a] = fl
-
-
-@njit
-def _box_faces_rigid(tab, x, h, lo, hi, sign, gvec, grad, hydro):
-    """:func:`_box_faces` of a box at rest in a rigid body's own frame (``x``, ``gvec`` in that frame: the
-    effective gravity there has, in general, every component, so every in-plane first moment of each face
-    is taken)."""
-    inv_h = 1.0 / h
-    rl0 = (lo[0] - x[0]) * inv_h
-    rl1 = (lo[1] - x[1]) * inv_h
-    rl2 = (lo[2] - x[2]) * inv_h
-    rh0 = (hi[0] - x[0]) * inv_h
-    rh1 = (hi[1] - x[1]) * inv_h
-    rh2 = (hi[2] - x[2]) * inv_h
-    for k in range(3):
-        if k == 0:
-            t_lo, t_hi, j1, j2, a1, b1, a2, b2 = rl0, rh0, 1, 2, rl1, rh1, rl2, rh2
-        elif k == 1:
-            t_lo, t_hi, j1, j2, a1, b1, a2, b2 = rl1, rh1, 0, 2, rl0, rh0, rl2, rh2
-        else:
-            t_lo, t_hi, j1, j2, a1, b1, a2, b2 = rl2, rh2, 0, 1, rl0, rh0, rl1, rh1
-        f_lo = rectangle_integral(tab, t_lo, a1, a2, b1, b2)
-        f_hi = rectangle_integral(tab, t_hi, a1, a2, b1, b2)
-        if f_lo == 0.0 and f_hi == 0.0:
-            continue
-        g_lo = sign * f_lo * inv_h
-        g_hi = -sign * f_hi * inv_h
-        q_lo = sign * face_gradient_integral(tab, t_lo, a1, a2, b1, b2, f_lo) * inv_h  # g_lo: exact walls
-        q_hi = -sign * face_gradient_integral(tab, t_hi, a1, a2, b1, b2, f_hi) * inv_h
-        grad[k] += q_lo + q_hi
-        moment = 0.0
-        if gvec[j1] != 0.0:
-            moment += gvec[j1] * (rectangle_moment(tab, t_lo, a1, b1, a2, b2)
-                                  - rectangle_moment(tab, t_hi, a1, b1, a2, b2))
-        if gvec[j2] != 0.0:
-            moment += gvec[j2] * (rectangle_moment(tab, t_lo, a2, b2, a1, b1)
-                                  - rectangle_moment(tab, t_hi, a2, b2, a1, b1))
-        hydro[k] += (g_lo * gvec[k] * (lo[k] - x[k]) + g_hi * gvec[k] * (hi[k] - x[k]) + sign * moment)
+        gamma[a], flux[a], _ = _body_fields(tab, pos[a], h[a], lo_t, hi_t, boxes, signs, tank_g[0], tank_v, tank_g,
+                                            box_v, box_g, True, grad[a], hydro[a])
 
 
 @pnjit
@@ -1132,7 +1101,7 @@ def rigid_body_fields(pos, h, tank, boxes, signs, origin, centre, rot, v0, omega
 
     Per particle (``pos`` in the lab): x' = centre + R^T (x - origin); the effective gravity
     g - a_w(x), a_w(x) = a0 + alpha x r + omega x (omega x r), r = x - origin, turned in (R^T); gamma, grad
-    gamma and the hydrostatic moment of the walls there (:func:`_box_faces_rigid`), grad gamma and the moment
+    gamma and the hydrostatic moment of the walls there (:func:`_box_faces`), grad gamma and the moment
     turned back (R); the wall flux flux_a = v_w(x_a) . grad gamma_a, v_w(x_a) = v0 + omega x r the rigid
     motion's velocity at the particle.
 
@@ -1152,6 +1121,7 @@ def rigid_body_fields(pos, h, tank, boxes, signs, origin, centre, rot, v0, omega
     kappa = tab.kappa
     lo_t = tank[0:3]
     hi_t = tank[3:6]
+    no_face, no_box = np.zeros((6, 3)), np.zeros((1, 6, 3))  # (no per-face motion)
     for a in prange(pos.shape[0]):
         xl = pos[a]
         h_a = h[a]
@@ -1167,18 +1137,7 @@ def rigid_body_fields(pos, h, tank, boxes, signs, origin, centre, rot, v0, omega
         r2 = xl[2] - origin[2]
         for k in range(3):
             xb[k] = centre[k] + rot[0, k] * r0 + rot[1, k] * r1 + rot[2, k] * r2
-            ga[k] = 0.0
-            hyd[k] = 0.0
-        near_tank = False
-        for k in range(3):
-            if xb[k] - lo_t[k] < reach or hi_t[k] - xb[k] < reach:
-                near_tank = True
-        near_box = False
-        for j in range(boxes.shape[0]):
-            if box_distance(xb[0], xb[1], xb[2], boxes, j) < reach:
-                near_box = True
-                break
-        if add == 1 and not near_box and not near_tank:
+        if add == 1 and not _near_box_faces(xb, lo_t, hi_t, reach) and not _near_any_box(xb, boxes, reach):
             continue
         # the wall's velocity and acceleration at the particle (lab): v0 + omega x r, a0 + alpha x r + omega x
         # (omega x r); the effective gravity turned into the body's frame
@@ -1194,23 +1153,9 @@ def rigid_body_fields(pos, h, tank, boxes, signs, origin, centre, rot, v0, omega
         e2 = gravity[2] - a0[2] - (alpha[0] * r1 - alpha[1] * r0) - (w0 * u1 - w1 * u0)
         for k in range(3):
             gb[k] = rot[0, k] * e0 + rot[1, k] * e1 + rot[2, k] * e2
-        g = 1.0
-        if near_tank:
-            g = box_integral(tab, (lo_t[0] - xb[0]) * inv_h, (lo_t[1] - xb[1]) * inv_h, (lo_t[2] - xb[2]) * inv_h,
-                             (hi_t[0] - xb[0]) * inv_h, (hi_t[1] - xb[1]) * inv_h, (hi_t[2] - xb[2]) * inv_h)
-            _box_faces_rigid(tab, xb, h_a, lo_t, hi_t, 1.0, gb, ga, hyd)
-        if near_box:
-            for j in range(boxes.shape[0]):
-                lo = boxes[j, 0:3]
-                hi = boxes[j, 3:6]
-                if box_distance(xb[0], xb[1], xb[2], boxes, j) >= reach:
-                    continue
-                sj = signs[j]
-                g -= sj * box_integral(tab, (lo[0] - xb[0]) * inv_h, (lo[1] - xb[1]) * inv_h,
-                                       (lo[2] - xb[2]) * inv_h, (hi[0] - xb[0]) * inv_h, (hi[1] - xb[1]) * inv_h,
-                                       (hi[2] - xb[2]) * inv_h)
-                _box_faces_rigid(tab, xb, h_a, lo, hi, -sj, gb, ga, hyd)
-        if tab.moment_s > 0.0 and (near_tank or near_box):  # one effective gravity per particle here
+        g, _, near = _body_fields(tab, xb, h_a, lo_t, hi_t, boxes, signs, gb, no_face, no_face, no_box, no_box,
+                                  False, ga, hyd)
+        if tab.moment_s > 0.0 and near:  # one effective gravity per particle here
             lattice_wall_moment(tab, xb, inv_h, lo_t, hi_t, boxes, signs, reach, g, gb, hyd)
         # back to the lab: R grad', R H'; the flux v_w(x) . grad gamma
         d0 = rot[0, 0] * ga[0] + rot[0, 1] * ga[1] + rot[0, 2] * ga[2]
