@@ -260,6 +260,99 @@ def _run_series(run: dict, key: str):
     return _finite_series(run["t"], run[key], key)
 
 
+_RUN_STYLES = ["-", "--", "-.", ":"]
+
+
+class _Experiment:
+    """Martin & Moyce's points, with their times rescaled to this ``a`` by Froude similarity.
+
+    ``t_front = T / sqrt(2 g / a)`` and ``t_height = tau / sqrt(g / a)`` (the identity for the defaults);
+    ``inside``: front points inside the tank; ``early``: height points at ``t <= height_t_max``."""
+
+    def __init__(self, a: float, g: float, height_t_max: float):
+        ref = load_reference()
+        self.front, self.height = ref["front"], ref["height"]
+        self.t_front = self.front["T"] / math.sqrt(2.0 * g / a)
+        self.t_height = self.height["tau"] / math.sqrt(g / a)
+        self.inside = self.front["inside_tank"]
+        self.early = self.t_height <= height_t_max
+        self.height_t_max = height_t_max
+
+    def plot_front(self, ax, x, y) -> None:
+        """The front points, those beyond the far wall drawn open."""
+        inside = self.inside
+        ax.plot(x[inside], y[inside], "ko", ms=5, label=_EXPERIMENT_LABEL)
+        if (~inside).any():
+            ax.plot(x[~inside], y[~inside], "o", mfc="none", mec="k", ms=5,
+                    label="experiment beyond the far wall (not comparable)")
+
+    def plot_height(self, ax, x, y) -> None:
+        """The height points, those after ``height_t_max`` drawn open."""
+        early = self.early
+        ax.plot(x[early], y[early], "ks", ms=5, label=_EXPERIMENT_LABEL)
+        if (~early).any():
+            ax.plot(x[~early], y[~early], "s", mfc="none", mec="k", ms=5,
+                    label=f"experiment after t = {self.height_t_max:g} s (reflected wave, not compared)")
+
+
+def _plot_runs(ax, runs: list[dict], key: str, tscale: float, yscale: float) -> None:
+    """Each run's ``key`` series against time, scaled by ``tscale`` (time) and ``yscale`` (value)."""
+    for i, run in enumerate(runs):
+        series = _run_series(run, key)
+        if series is not None:
+            ax.plot(series[0] * tscale, series[1] * yscale, _RUN_STYLES[i % len(_RUN_STYLES)],
+                    color=f"C{i}", lw=1.6, label=str(run.get("label", f"run {i + 1}")))
+
+
+def _front_figure(runs, exp: _Experiment, a: float, H0: float, tank_length: float) -> Figure:
+    """x_front(t) in metres, the far wall dotted."""
+    fig = Figure(figsize=(6.4, 4.4), layout="constrained")
+    ax = fig.add_subplot()
+    _plot_runs(ax, runs, "front", 1.0, 1.0)
+    exp.plot_front(ax, exp.t_front, exp.front["Z"] * a)
+    ax.axhline(tank_length, color="0.4", ls=":", lw=1, label=f"far wall, x = {tank_length:g} m")
+    ax.set(xlabel="time t (s)", ylabel="surge-front position x (m)", xlim=(0, None), ylim=(0, None),
+           title=f"Dam break: surge front (a = {a:g} m, H0 = {H0:g} m)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    return fig
+
+
+def _height_figure(runs, exp: _Experiment, a: float, H0: float) -> Figure:
+    """eta(t) in metres."""
+    fig = Figure(figsize=(6.4, 4.4), layout="constrained")
+    ax = fig.add_subplot()
+    _plot_runs(ax, runs, "height", 1.0, 1.0)
+    exp.plot_height(ax, exp.t_height, exp.height["H"] * H0)
+    ax.set(xlabel="time t (s)", ylabel="residual column height η at x = 0 (m)", xlim=(0, None),
+           ylim=(0, None), title=f"Dam break: residual column height (a = {a:g} m, H0 = {H0:g} m)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    return fig
+
+
+def _dimensionless_figure(runs, exp: _Experiment, a: float, H0: float, g: float,
+                          tank_length: float) -> Figure:
+    """Z = x/a against T = t sqrt(2g/a) and eta/H0 against tau = t sqrt(g/a), the points as tabulated."""
+    fig = Figure(figsize=(11.0, 4.4), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    _plot_runs(ax1, runs, "front", math.sqrt(2.0 * g / a), 1.0 / a)
+    exp.plot_front(ax1, exp.front["T"], exp.front["Z"])
+    ax1.axhline(tank_length / a, color="0.4", ls=":", lw=1, label="far wall")
+    ax1.set(xlabel=r"$T = t\,\sqrt{2g/a}$", ylabel=r"$Z = x_{front}/a$", xlim=(0, None),
+            ylim=(0, None), title="Surge front (dimensionless)")
+    ax1.grid(alpha=0.3)
+    ax1.legend(fontsize=8, loc="lower right")
+    _plot_runs(ax2, runs, "height", math.sqrt(g / a), 1.0 / H0)
+    exp.plot_height(ax2, exp.height["tau"], exp.height["H"])
+    ax2.set(xlabel=r"$\tau = t\,\sqrt{g/a}$", ylabel=r"$\eta / H_0$", xlim=(0, None),
+            ylim=(0, 1.05), title="Residual column height (dimensionless)")
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=8, loc="upper right")
+    fig.suptitle(f"Dam break against Martin & Moyce (1952), aspect ratio H0/a = {H0 / a:g}")
+    return fig
+
+
 def plot_front_height(runs: list[dict], out_dir, *, a: float = 0.114, H0: float = 0.228,
                       g: float = 9.81, tank_length: float = 0.42,
                       height_t_max: float = 0.3) -> list[Path]:
@@ -276,78 +369,11 @@ def plot_front_height(runs: list[dict], out_dir, *, a: float = 0.114, H0: float 
       ``tau = t sqrt(g/a)``, with the experimental points as tabulated (no scaling).
     """
     out_dir = Path(out_dir)
-    ref = load_reference()
-    fr, hr = ref["front"], ref["height"]
-    # Experimental points rescaled to this a / H0 by Froude similarity (identity for the defaults).
-    t_front = fr["T"] / math.sqrt(2.0 * g / a)
-    t_height = hr["tau"] / math.sqrt(g / a)
-    inside = fr["inside_tank"]
-    styles = ["-", "--", "-.", ":"]
-
-    def exp_front(ax, x, y):
-        ax.plot(x[inside], y[inside], "ko", ms=5, label=_EXPERIMENT_LABEL)
-        if (~inside).any():
-            ax.plot(x[~inside], y[~inside], "o", mfc="none", mec="k", ms=5,
-                    label="experiment beyond the far wall (not comparable)")
-
-    early = t_height <= height_t_max
-
-    def exp_height(ax, x, y):
-        ax.plot(x[early], y[early], "ks", ms=5, label=_EXPERIMENT_LABEL)
-        if (~early).any():
-            ax.plot(x[~early], y[~early], "s", mfc="none", mec="k", ms=5,
-                    label=f"experiment after t = {height_t_max:g} s (reflected wave, not compared)")
-
-    def sim(ax, key, tscale, yscale):
-        for i, run in enumerate(runs):
-            series = _run_series(run, key)
-            if series is not None:
-                ax.plot(series[0] * tscale, series[1] * yscale, styles[i % len(styles)],
-                        color=f"C{i}", lw=1.6, label=str(run.get("label", f"run {i + 1}")))
-
-    paths = []
-    # (i) front in metres
-    fig = Figure(figsize=(6.4, 4.4), layout="constrained")
-    ax = fig.add_subplot()
-    sim(ax, "front", 1.0, 1.0)
-    exp_front(ax, t_front, fr["Z"] * a)
-    ax.axhline(tank_length, color="0.4", ls=":", lw=1, label=f"far wall, x = {tank_length:g} m")
-    ax.set(xlabel="time t (s)", ylabel="surge-front position x (m)", xlim=(0, None), ylim=(0, None),
-           title=f"Dam break: surge front (a = {a:g} m, H0 = {H0:g} m)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
-    paths.append(_save(fig, out_dir / "dam_break_front.png"))
-
-    # (ii) height in metres
-    fig = Figure(figsize=(6.4, 4.4), layout="constrained")
-    ax = fig.add_subplot()
-    sim(ax, "height", 1.0, 1.0)
-    exp_height(ax, t_height, hr["H"] * H0)
-    ax.set(xlabel="time t (s)", ylabel="residual column height η at x = 0 (m)", xlim=(0, None),
-           ylim=(0, None), title=f"Dam break: residual column height (a = {a:g} m, H0 = {H0:g} m)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
-    paths.append(_save(fig, out_dir / "dam_break_height.png"))
-
-    # (iii) dimensionless
-    fig = Figure(figsize=(11.0, 4.4), layout="constrained")
-    ax1, ax2 = fig.subplots(1, 2)
-    sim(ax1, "front", math.sqrt(2.0 * g / a), 1.0 / a)
-    exp_front(ax1, fr["T"], fr["Z"])
-    ax1.axhline(tank_length / a, color="0.4", ls=":", lw=1, label="far wall")
-    ax1.set(xlabel=r"$T = t\,\sqrt{2g/a}$", ylabel=r"$Z = x_{front}/a$", xlim=(0, None),
-            ylim=(0, None), title="Surge front (dimensionless)")
-    ax1.grid(alpha=0.3)
-    ax1.legend(fontsize=8, loc="lower right")
-    sim(ax2, "height", math.sqrt(g / a), 1.0 / H0)
-    exp_height(ax2, hr["tau"], hr["H"])
-    ax2.set(xlabel=r"$\tau = t\,\sqrt{g/a}$", ylabel=r"$\eta / H_0$", xlim=(0, None),
-            ylim=(0, 1.05), title="Residual column height (dimensionless)")
-    ax2.grid(alpha=0.3)
-    ax2.legend(fontsize=8, loc="upper right")
-    fig.suptitle(f"Dam break against Martin & Moyce (1952), aspect ratio H0/a = {H0 / a:g}")
-    paths.append(_save(fig, out_dir / "dam_break_dimensionless.png"))
-    return paths
+    exp = _Experiment(a, g, height_t_max)
+    return [_save(_front_figure(runs, exp, a, H0, tank_length), out_dir / "dam_break_front.png"),
+            _save(_height_figure(runs, exp, a, H0), out_dir / "dam_break_height.png"),
+            _save(_dimensionless_figure(runs, exp, a, H0, g, tank_length),
+                  out_dir / "dam_break_dimensionless.png")]
 
 
 def _typical_spacing(pos: np.ndarray) -> float:
