@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import statistics
 
+import pytest
 from typer.testing import CliRunner
 
 from rbcsph.cli.main import app
@@ -30,6 +31,7 @@ def test_bench_reports_every_field(tmp_path):
     assert data["cold_start_s"] is None and data["comparisons"] == []
 
 
+@pytest.mark.slow
 def test_compare_alternates_the_values_and_gives_the_ratio_of_medians(tmp_path):
     """Two rounds of A, B: four runs in the order A, B, A, B, each with its value of the key; each variant's
     time is the median of its runs' medians, and B / A the ratio of those (each round's ratio too)."""
