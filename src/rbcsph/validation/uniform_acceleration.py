@@ -61,81 +61,100 @@ def first_mode_period(length: float, depth: float, g: float) -> float:
     return 2.0 * math.pi / math.sqrt(g * k * math.tanh(k * depth))
 
 
-def run_check(case: Case | None = None, sample_every: float = 0.01, progress=None) -> dict:
-    """Run ``case`` (default: the built-in ``uniform-acceleration``) and return the numbers (see the module
-    docstring)."""
-    from rbcsph.solver.simulation import Simulation
+class _Tilt:
+    """What the check needs of ``case``: the acceleration ``acc``, ``g``, the horizontal magnitude
+    ``|a_h|``, the exact slope ``-a_h/g``, the tank's corner ``lo`` and the first mode's period ``T1``
+    along the acceleration (the water's depth and the tank's length in that direction)."""
 
-    case = load_case("uniform-acceleration") if case is None else case
-    motion = case.tank.motion
-    if motion is None or motion.kind != "acceleration":
-        raise ValueError("the uniform-acceleration check needs tank.motion with kind = 'acceleration'")
-    acc = np.asarray(motion.acceleration, dtype=float)
-    gravity = np.asarray(case.physics.gravity, dtype=float)
-    g = float(np.linalg.norm(gravity))
-    horizontal = math.hypot(acc[0], acc[1])
-    if horizontal == 0.0 or acc[2] != 0.0 or gravity[0] != 0.0 or gravity[1] != 0.0:
-        raise ValueError("the check needs a horizontal acceleration and a vertical gravity")
-    expected_slope = -acc[:2] / g
-    lo = np.asarray(case.tank.origin, dtype=float)
-    size = np.asarray(case.tank.size, dtype=float)
-    depth = max(b.hi[2] for b in case.fluid) - lo[2]
-    direction = acc[:2] / horizontal
-    length = float(abs(direction[0]) * size[0] + abs(direction[1]) * size[1])
-    period = first_mode_period(length, depth, g)
+    def __init__(self, case: Case):
+        motion = case.tank.motion
+        if motion is None or motion.kind != "acceleration":
+            raise ValueError("the uniform-acceleration check needs tank.motion with kind = 'acceleration'")
+        self.ramp = motion.ramp
+        self.acc = np.asarray(motion.acceleration, dtype=float)
+        gravity = np.asarray(case.physics.gravity, dtype=float)
+        self.g = float(np.linalg.norm(gravity))
+        acc = self.acc
+        self.horizontal = math.hypot(acc[0], acc[1])
+        if self.horizontal == 0.0 or acc[2] != 0.0 or gravity[0] != 0.0 or gravity[1] != 0.0:
+            raise ValueError("the check needs a horizontal acceleration and a vertical gravity")
+        self.expected_slope = -acc[:2] / self.g
+        self.lo = np.asarray(case.tank.origin, dtype=float)
+        size = np.asarray(case.tank.size, dtype=float)
+        depth = max(b.hi[2] for b in case.fluid) - self.lo[2]
+        direction = acc[:2] / self.horizontal
+        length = float(abs(direction[0]) * size[0] + abs(direction[1]) * size[1])
+        self.period = first_mode_period(length, depth, self.g)
 
-    sim = Simulation.from_case(case)
+
+def _tank_frame_tops(sim, lo: np.ndarray, spacing: float):
+    """The tank's pose now and the water's top in the tank's frame (:func:`surface_tops`)."""
+    pose = sim.wall_motion.tank_pose(sim.time)
+    return pose, surface_tops(sim.state.pos - (pose.origin - pose.centre), lo, spacing)
+
+
+def _sample(sim, tilt: _Tilt, spacing: float, series: dict) -> None:
+    """Append to ``series`` the plane fit of the top, tan(theta), the largest speed relative to the tank and
+    the quasi-static |a_h(t)|/g."""
+    pose, tops = _tank_frame_tops(sim, tilt.lo, spacing)
+    _, sx, sy = fit_plane(tops)
+    series["t"].append(sim.time)
+    series["slope_x"].append(sx)
+    series["slope_y"].append(sy)
+    series["tan_theta"].append(math.hypot(sx, sy))
+    series["max_relative_speed"].append(float(np.max(np.linalg.norm(sim.state.vel - pose.velocity, axis=1))))
+    series["tan_theta_quasi_static"].append(float(np.linalg.norm(pose.acceleration[:2])) / tilt.g)
+
+
+def _run_sampled(sim, case: Case, tilt: _Tilt, sample_every: float, progress) -> dict:
+    """Step ``sim`` to ``t_end``, sampling at the start and every ``sample_every`` seconds."""
     every = max(1, int(round(sample_every / case.solver.dt)))
     n_end = int(round(case.solver.t_end / case.solver.dt))
     series = {"t": [], "tan_theta": [], "slope_x": [], "slope_y": [], "max_relative_speed": [],
               "tan_theta_quasi_static": []}
-
-    def sample():
-        t = sim.time
-        pose = sim.wall_motion.tank_pose(t)
-        pos = sim.state.pos - (pose.origin - pose.centre)
-        tops = surface_tops(pos, lo, case.spacing)
-        _, sx, sy = fit_plane(tops)
-        series["t"].append(t)
-        series["slope_x"].append(sx)
-        series["slope_y"].append(sy)
-        series["tan_theta"].append(math.hypot(sx, sy))
-        series["max_relative_speed"].append(float(np.max(np.linalg.norm(sim.state.vel - pose.velocity, axis=1))))
-        series["tan_theta_quasi_static"].append(float(np.linalg.norm(pose.acceleration[:2])) / g)
-
-    sample()
+    _sample(sim, tilt, case.spacing, series)
     while sim.step_count < n_end:
         sim.step()
         if sim.step_count % every == 0:
-            sample()
+            _sample(sim, tilt, case.spacing, series)
             if progress is not None:
                 progress(sim)
+    return series
+
+
+def _averaging_window(t: np.ndarray, ramp: float, period: float) -> tuple[np.ndarray, str]:
+    """The samples to average over, and their description: the whole periods T1 that fit between the end
+    of the ramp and the end of the run (from the end), or, if none fits, the last half of that time."""
+    t_end = float(t[-1])
+    periods = int(math.floor((t_end - ramp) / period))
+    if periods >= 1:
+        return t >= t_end - periods * period, f"{periods} period(s) T1 = {period:.4g} s before the end"
+    # the run ends less than a period after the ramp: the last half of what follows it
+    return (t >= 0.5 * (ramp + t_end),
+            f"t >= {0.5 * (ramp + t_end):.4g} s (less than one period T1 = {period:.4g} s after the ramp)")
+
+
+def _result(case: Case, sim, tilt: _Tilt, series: dict) -> dict:
+    """The numbers of the check, from the sampled ``series`` and the final surface."""
     t = np.asarray(series["t"])
     tan = np.asarray(series["tan_theta"])
     t_end = float(t[-1])
-    periods = int(math.floor((t_end - motion.ramp) / period))
-    if periods >= 1:
-        window = t >= t_end - periods * period
-        what = f"{periods} period(s) T1 = {period:.4g} s before the end"
-    else:  # the run ends less than a period after the ramp: the last half of what follows it
-        window = t >= 0.5 * (motion.ramp + t_end)
-        what = f"t >= {0.5 * (motion.ramp + t_end):.4g} s (less than one period T1 = {period:.4g} s after the ramp)"
+    window, what = _averaging_window(t, tilt.ramp, tilt.period)
     mean_tan = float(np.mean(tan[window]))
     mean_sx = float(np.mean(np.asarray(series["slope_x"])[window]))
     mean_sy = float(np.mean(np.asarray(series["slope_y"])[window]))
     theta = math.atan(mean_tan)
-    theta_exact = math.atan(horizontal / g)
-    pose = sim.wall_motion.tank_pose(sim.time)
-    final_tops = surface_tops(sim.state.pos - (pose.origin - pose.centre), lo, case.spacing)
+    theta_exact = math.atan(tilt.horizontal / tilt.g)
+    _, final_tops = _tank_frame_tops(sim, tilt.lo, case.spacing)
     c, sx, sy = fit_plane(final_tops)
     result = {
         "case": case.name, "particles": int(sim.state.n), "spacing_m": case.spacing, "dt_s": case.solver.dt,
-        "t_end_s": t_end, "acceleration_m_s2": acc.tolist(), "ramp_s": motion.ramp, "g_m_s2": g,
+        "t_end_s": t_end, "acceleration_m_s2": tilt.acc.tolist(), "ramp_s": tilt.ramp, "g_m_s2": tilt.g,
         "recipe": case.solver.recipe, "wall_model": case.solver.wall_model,
-        "first_mode_period_s": period, "averaging_window": what,
+        "first_mode_period_s": tilt.period, "averaging_window": what,
         "window_samples": int(np.count_nonzero(window)),
-        "tan_theta_expected": horizontal / g, "tan_theta": mean_tan,
-        "slope_expected": expected_slope.tolist(), "slope": [mean_sx, mean_sy],
+        "tan_theta_expected": tilt.horizontal / tilt.g, "tan_theta": mean_tan,
+        "slope_expected": tilt.expected_slope.tolist(), "slope": [mean_sx, mean_sy],
         "theta_deg": math.degrees(theta), "theta_expected_deg": math.degrees(theta_exact),
         "angle_error": (theta - theta_exact) / theta_exact,
         "tan_theta_oscillation": float(0.5 * (tan[window].max() - tan[window].min())),
@@ -147,6 +166,18 @@ def run_check(case: Case | None = None, sample_every: float = 0.01, progress=Non
     }
     result["target_met"] = abs(result["angle_error"]) <= ANGLE_TARGET
     return result
+
+
+def run_check(case: Case | None = None, sample_every: float = 0.01, progress=None) -> dict:
+    """Run ``case`` (default: the built-in ``uniform-acceleration``) and return the numbers (see the module
+    docstring)."""
+    from rbcsph.solver.simulation import Simulation
+
+    case = load_case("uniform-acceleration") if case is None else case
+    tilt = _Tilt(case)
+    sim = Simulation.from_case(case)
+    series = _run_sampled(sim, case, tilt, sample_every, progress)
+    return _result(case, sim, tilt, series)
 
 
 def markdown(result: dict) -> str:
