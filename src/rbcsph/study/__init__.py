@@ -62,14 +62,32 @@ def run_study(study: Plan | StudyFile | str | os.PathLike, *, out: str | Path | 
     runs again (from their last snapshot). ``on_update(rows, running)`` is called as runs start and finish
     (the command line's progress display).
     """
-    if isinstance(study, Plan):
-        plan = study if out is None else plan_study(study.study, out)
-    else:
-        plan = plan_study(study if isinstance(study, StudyFile) else load_study(study), out)
+    plan = _plan(study, out)
     plan.out_dir.mkdir(parents=True, exist_ok=True)
-    table = plan.out_dir / TABLE
     topic = f"rbcsph-study-{uuid.uuid4().hex[:12]}"
+    rows, todo = _rows_and_todo(plan, retry_failed, threads_per_run, topic)
+    progress = _Progress(plan, rows, plan.out_dir / TABLE, on_update)
+    progress.update()
+    if todo:
+        with dask_client(client, scheduler, scheduler_file, workers, threads_per_run, len(todo)) as c:
+            submit_runs(c, todo, progress.on_row, progress.on_event)
+    drawn = plot_study(progress.ordered(), plan.parameters, plan.metrics, plan.out_dir / "figures",
+                       plan.grid_keys) if figures else []
+    return StudyResult(plan, progress.ordered(), len(todo), progress.table, drawn)
 
+
+def _plan(study: Plan | StudyFile | str | os.PathLike, out: str | Path | None) -> Plan:
+    """``study`` as a plan, into ``out`` if given (a plan given with ``out`` is planned again there)."""
+    if isinstance(study, Plan):
+        return study if out is None else plan_study(study.study, out)
+    return plan_study(study if isinstance(study, StudyFile) else load_study(study), out)
+
+
+def _rows_and_todo(plan: Plan, retry_failed: bool, threads_per_run: int,
+                   topic: str) -> tuple[dict[str, dict], list[RunSpec]]:
+    """Each run's row as it stands (invalid, stored, or pending) and the runs to submit: those not done,
+    and the failed ones with ``retry_failed``; a pending run's folder is checked first
+    (:func:`_check_folder`)."""
     rows: dict[str, dict] = {}
     todo: list[RunSpec] = []
     for run in plan.runs:
@@ -85,37 +103,41 @@ def run_study(study: Plan | StudyFile | str | os.PathLike, *, out: str | Path | 
         rows[run.name] = base_row(run.name, run.parameters, "pending", None, str(run_dir))
         todo.append(RunSpec(run.name, run.case, run.case_hash, str(run_dir), threads_per_run, run.parameters,
                             plan.metrics, plan.reference, topic))
+    return rows, todo
 
-    def ordered() -> list[dict]:
-        return [rows[r.name] for r in plan.runs]
 
-    running: set[str] = set()
+class _Progress:
+    """The rows as the runs start and finish: ``study.csv`` rewritten at each row, ``on_update(rows,
+    running)`` called at each row and each event."""
 
-    def update() -> None:
-        write_table(table, ordered(), plan.parameters, plan.metrics)
-        if on_update is not None:
-            on_update(ordered(), set(running))
+    def __init__(self, plan: Plan, rows: dict[str, dict], table: Path, on_update):
+        self.plan, self.rows, self.table, self.on_update = plan, rows, table, on_update
+        self.running: set[str] = set()
 
-    def on_row(spec: RunSpec, row: dict) -> None:
-        rows[spec.name] = row
-        running.discard(spec.name)
-        update()
+    def ordered(self) -> list[dict]:
+        """The rows in the plan's order."""
+        return [self.rows[r.name] for r in self.plan.runs]
 
-    def on_event(event: str, name: str) -> None:
-        if event == "started" and rows.get(name, {}).get("status") == "pending":
-            running.add(name)
+    def update(self) -> None:
+        """Rewrite the table and tell ``on_update``."""
+        write_table(self.table, self.ordered(), self.plan.parameters, self.plan.metrics)
+        if self.on_update is not None:
+            self.on_update(self.ordered(), set(self.running))
+
+    def on_row(self, spec: RunSpec, row: dict) -> None:
+        """A run's row came back."""
+        self.rows[spec.name] = row
+        self.running.discard(spec.name)
+        self.update()
+
+    def on_event(self, event: str, name: str) -> None:
+        """A run started or finished."""
+        if event == "started" and self.rows.get(name, {}).get("status") == "pending":
+            self.running.add(name)
         elif event == "finished":
-            running.discard(name)
-        if on_update is not None:
-            on_update(ordered(), set(running))
-
-    update()
-    if todo:
-        with dask_client(client, scheduler, scheduler_file, workers, threads_per_run, len(todo)) as c:
-            submit_runs(c, todo, on_row, on_event)
-    drawn = plot_study(ordered(), plan.parameters, plan.metrics, plan.out_dir / "figures", plan.grid_keys) \
-        if figures else []
-    return StudyResult(plan, ordered(), len(todo), table, drawn)
+            self.running.discard(name)
+        if self.on_update is not None:
+            self.on_update(self.ordered(), set(self.running))
 
 
 def _check_folder(run_dir: Path, run: PlannedRun) -> None:
