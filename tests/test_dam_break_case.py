@@ -21,6 +21,7 @@ from rbcsph.io import SnapshotFile, read_pvd, read_timeseries
 from rbcsph.solver.runner import run_case
 
 COARSE = 0.0114
+pytestmark = pytest.mark.slow  # whole runs of 4,000 particles: 20-70 s each on one loaded core
 
 
 def coarse_case(t_end: float, snapshot_every: float = 0.01):

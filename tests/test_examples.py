@@ -18,6 +18,7 @@ def run_example(name: str, *args: str) -> str:
     return done.stdout
 
 
+@pytest.mark.slow
 def test_dam_break_with_obstacle(tmp_path):
     """500 particles to t = 0.15 s: the surge reaches the gauge; the figure is written."""
     out = run_example("dam_break_with_obstacle.py", "--spacing", "0.0228", "--t-end", "0.15",
