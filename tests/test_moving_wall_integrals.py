@@ -175,7 +175,8 @@ def test_the_per_wall_fields_of_a_tank_moving_with_its_box_are_those_of_its_fram
 
 def _fields(pos, h, arrays):
     from rbcsph.physics.kernels import kernel_info
-    from rbcsph.walls.integrals import wall_fields_moving, wall_tables
+    from rbcsph.walls.fields import wall_fields_moving
+    from rbcsph.walls.integrals import wall_tables
 
     info = kernel_info("cubic")
     n = len(pos)
@@ -190,7 +191,7 @@ def test_the_wall_flux_is_minus_the_rate_of_gamma_as_the_walls_move():
     towed through a tank at rest, and a second box overlapping it at rest (the inclusion-exclusion terms:
     each face takes the motion of the box it lies on), at points near all of them."""
     from rbcsph.walls.geometry import make_planes
-    from rbcsph.walls.integrals import moving_wall_arrays
+    from rbcsph.walls.integral_walls import moving_wall_arrays
 
     lo, hi = np.zeros(3), np.array([0.6, 0.3, 0.4])
     v_piston, v_box = np.array([0.3, 0.0, 0.0]), np.array([-0.2, 0.1, 0.05])
@@ -303,7 +304,7 @@ def test_a_rocking_tank_with_the_wall_integrals_keeps_its_water_inside_and_with_
 
 # ------------------------------------------------------------------------------------------------------
 # Rotating walls with obstacles (issue 17, item 3): a rotating tank with its box and plane, and a box that
-# rotates on its own (rbcsph.walls.integrals.rigid_body_fields)
+# rotates on its own (rbcsph.walls.fields.rigid_body_fields)
 # ------------------------------------------------------------------------------------------------------
 def _turn_table(tmp_path, degrees, name="turn.csv"):
     """A table turning by ``degrees`` over 0.5 s (smoothly, from rest), then held."""
@@ -418,7 +419,8 @@ def _turning_box(omega_deg=40.0, velocity=(0.3, -0.1, 0.05), axis=(1.0, 2.0, 0.5
 def _box_part(pos, h, box0, pose, gravity=(0.0, 0.0, -9.81)):
     """The rotating box's fields alone (no other wall): gamma, grad, hydro, flux."""
     from rbcsph.physics.kernels import kernel_info
-    from rbcsph.walls.integrals import FAR, rigid_body_fields, wall_tables
+    from rbcsph.walls.fields import rigid_body_fields
+    from rbcsph.walls.integrals import FAR, wall_tables
 
     info = kernel_info("cubic")
     n = len(pos)

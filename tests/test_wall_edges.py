@@ -21,7 +21,8 @@ import pytest
 from rbcsph.errors import InputError
 from rbcsph.jit import njit
 from rbcsph.physics.kernels import KERNELS, kernel_shape, kernel_shape_derivative, kernel_sigma
-from rbcsph.walls.integrals import WallGeometry, wall_tables
+from rbcsph.walls.integral_walls import WallGeometry
+from rbcsph.walls.integrals import wall_tables
 
 GL_X, GL_W = np.polynomial.legendre.leggauss(12)
 G = 9.81
@@ -202,7 +203,7 @@ def test_touching_obstacles_are_one_wall():
 
 def test_union_terms_of_disjoint_and_nested_boxes():
     """Inclusion-exclusion: disjoint boxes give themselves; a box inside another adds +inner -inner."""
-    from rbcsph.walls.integrals import union_terms
+    from rbcsph.walls.integral_walls import union_terms
 
     far = np.array([[0, 0, 0, 1, 1, 1], [2, 2, 2, 3, 3, 3]], dtype=float)
     boxes, signs = union_terms(far)
@@ -227,7 +228,7 @@ def test_plane_normal_to_an_axis_clips_the_tank():
 def test_inclined_plane_meeting_the_tank_is_refused():
     """A ramp from the floor (its toe inside the tank) is refused, naming the plane and the walls it
     meets; a tilted plane that leaves the whole tank on its fluid side is accepted and changes nothing."""
-    from rbcsph.walls.integrals import plane_refusal
+    from rbcsph.walls.integral_walls import plane_refusal
 
     ramp = np.array([[10.0, 5.0, 0.0, -0.5, 0.0, 1.0]])
     ramp[0, 3:] /= np.linalg.norm(ramp[0, 3:])

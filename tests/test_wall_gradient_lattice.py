@@ -13,7 +13,8 @@ from rbcsph.config.case_files import load_case
 from rbcsph.config.models import with_spacing
 from rbcsph.physics.kernels import KERNELS, kernel_f
 from rbcsph.solver.simulation import Simulation
-from rbcsph.walls.integrals import WallGeometry, lattice_tables, wall_tables
+from rbcsph.walls.integral_walls import WallGeometry
+from rbcsph.walls.integrals import lattice_tables, wall_tables
 
 DX = 0.01
 SIDE = 9  # lattice sites per side in the corner x, y, z > 0

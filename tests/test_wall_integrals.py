@@ -12,7 +12,8 @@ import pytest
 
 from rbcsph.jit import njit
 from rbcsph.physics.kernels import KERNELS, kernel_shape, kernel_shape_derivative, kernel_sigma
-from rbcsph.walls.integrals import WallGeometry, box_integral, wall_tables
+from rbcsph.walls.integral_walls import WallGeometry
+from rbcsph.walls.integrals import box_integral, wall_tables
 
 GL_X, GL_W = np.polynomial.legendre.leggauss(48)
 #: bound on |gamma - reference| and on max |grad gamma - reference| / G_1(0) (measured largest 8.0e-6, 7.7e-6)

@@ -46,7 +46,8 @@ from rbcsph.physics.rates import STANDARD_SYMMETRIC, Particles, RateArrays, Rate
 from rbcsph.physics.kernels import KERNELS
 from rbcsph.solver.neighbours import VerletList
 from rbcsph.solver.simulation import Simulation
-from rbcsph.walls.integrals import WallGeometry, wall_tables
+from rbcsph.walls.integral_walls import WallGeometry
+from rbcsph.walls.integrals import wall_tables
 
 RHO0 = 1000.0
 DX = 0.01

@@ -15,9 +15,9 @@ from rbcsph.config.case_files import load_case
 from rbcsph.config.models import with_spacing
 from rbcsph.physics.kernels import KERNELS, kernel_f, kernel_info
 from rbcsph.solver.simulation import Simulation
-from rbcsph.walls.integrals import (WallGeometry, _orthant_moment, lattice_moment_correction,
-                                   lattice_orthant_moment, lattice_tables, moving_wall_arrays, wall_fields_moving,
-                                   wall_tables)
+from rbcsph.walls.fields import lattice_moment_correction, wall_fields_moving
+from rbcsph.walls.integral_walls import WallGeometry, moving_wall_arrays
+from rbcsph.walls.integrals import _orthant_moment, lattice_orthant_moment, lattice_tables, wall_tables
 
 DX = 0.01
 SIDE = 9  # lattice sites per side in the corner x, y, z > 0

@@ -20,7 +20,8 @@ import time
 import numpy as np
 
 from rbcsph.physics.kernels import KERNELS, kernel_f, kernel_w
-from rbcsph.walls.integrals import WallGeometry, wall_tables
+from rbcsph.walls.integral_walls import WallGeometry
+from rbcsph.walls.integrals import wall_tables
 
 DX = 1.0
 

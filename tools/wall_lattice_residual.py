@@ -20,7 +20,8 @@ import numpy as np
 from rbcsph.physics.rates import STANDARD_SYMMETRIC, Particles, RateArrays, RateParams, WallFields, compute_rates
 from rbcsph.physics.kernels import KERNELS
 from rbcsph.solver.neighbours import VerletList
-from rbcsph.walls.integrals import WallGeometry, wall_tables
+from rbcsph.walls.integral_walls import WallGeometry
+from rbcsph.walls.integrals import wall_tables
 
 RHO0 = 1000.0
 DX = 0.01

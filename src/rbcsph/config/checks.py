@@ -268,9 +268,9 @@ def _check_block_clear_of_walls(case: Case, solids: _Solids, j: int, axes: list[
 
 
 def _check_plane_support(case: Case, solids: _Solids) -> None:
-    """The extra planes that the wall integrals can take (:func:`rbcsph.walls.integrals.plane_refusal`)."""
+    """The extra planes that the wall integrals can take (:func:`rbcsph.walls.integral_walls.plane_refusal`)."""
     if case.solver.wall_model == "boundary-integral" and case.planes:
-        from rbcsph.walls.integrals import plane_refusal
+        from rbcsph.walls.integral_walls import plane_refusal
 
         why = plane_refusal(solids.lo, solids.hi, solids.planes, case.solver.recipe_note("wall_model"),
                             case.tank.open_top)

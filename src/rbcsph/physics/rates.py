@@ -178,7 +178,7 @@ RateArrays = namedtuple("RateArrays", ["drho", "acc", "dh", "corrected"])
 #: factor of every neighbour-list entry.
 PairCache = namedtuple("PairCache", ["mode", "f", "ap"])
 #: The boundary-integral fields of every particle: gamma (N,), grad gamma (N, 3) [1/m], and the
-#: hydrostatic wall moment (N, 3) [1/s^2] (:func:`rbcsph.walls.integrals.wall_fields`).
+#: hydrostatic wall moment (N, 3) [1/s^2] (:func:`rbcsph.walls.fields.wall_fields`).
 WallFields = namedtuple("WallFields", ["gamma", "grad", "hydro"])
 
 _NO_PAIRS = np.empty(0)

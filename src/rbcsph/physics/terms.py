@@ -157,5 +157,5 @@ def add_wall_pressure(s, own_coef, grad_gamma, hydro_coef, hydro):
     :math:`2\frac{P_a}{\rho_a}\partial\gamma_a + H_a`
     (``own_coef`` :math:`= 2P_a/\rho_a` in the symmetric forms, 0 in the difference forms;
     ``hydro_coef`` 1 in the standard form, 0 in the modified one, where :math:`P_{mod,w} = P_{mod,a}`;
-    :math:`H_a` the hydrostatic moment of :func:`rbcsph.walls.integrals.wall_fields`)."""
+    :math:`H_a` the hydrostatic moment of :func:`rbcsph.walls.fields.wall_fields`)."""
     return s + own_coef * grad_gamma + hydro_coef * hydro

@@ -12,7 +12,7 @@ compiled code are its own (:func:`run_worker`):
   time per step (``time.process_time``: it leaves out the time the process waits for a core on a shared
   machine, and adds up the threads), particle-steps per second, and the share of the phases (neighbour
   search, neighbour loops, wall integrals, collisions, other;
-  :class:`rbcsph.solver.simulation.StepTimers`); then the time of one neighbour-list build on its own
+  :class:`rbcsph.solver.timers.StepTimers`); then the time of one neighbour-list build on its own
   (median of 3), since few builds fall into a short timed window;
 - memory: peak resident memory, and per particle its increase over a baseline taken after a tiny run
   (interpreter, libraries and compiled code);

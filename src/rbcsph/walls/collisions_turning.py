@@ -141,7 +141,11 @@ def particle_step_rotating(x0, y0, z0, vx, vy, vz, dt, radius, planes, plane_fra
     ``box_frames`` ``(B, FRAME_COLUMNS)`` their motion over the step. Returns
     ``(xf, yf, zf, vxf, vyf, vzf, ncoll)``. If ``trace`` has ``max_passes`` rows (10 columns), row ``i``
     receives collision ``i``: the contact point X (3), the contact time fraction, the velocity before (3)
-    and after (3); pass a ``(0, 10)`` array to record nothing."""
+    and after (3); pass a ``(0, 10)`` array to record nothing.
+
+    One function on purpose, as :func:`rbcsph.walls.collisions.particle_step`: the body of the collision
+    loop of every particle near a turning wall, its state (the current segment, its time fraction, the
+    contact point) carried in scalars from pass to pass; its pieces are the inlined helpers above."""
     npl = planes.shape[0]
     nbx = boxes.shape[0]
     record = trace.shape[0] >= max_passes

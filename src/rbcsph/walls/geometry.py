@@ -3,7 +3,7 @@ r"""The analytic wall shapes: planes and axis-aligned boxes, and the distances t
 This is the one place where the shapes of the walls are written down; the collision engine
 (:mod:`rbcsph.walls.collisions`), the near-wall flags (:mod:`rbcsph.physics.corrections`), the free-surface marking
 (:mod:`rbcsph.physics.free_surface`), the probes (:mod:`rbcsph.diagnostics.probes`) and the checks of a case file
-(:mod:`rbcsph.config.case_files`) all use these functions, so a new wall shape is added here once.
+(:mod:`rbcsph.config.checks`) all use these functions, so a new wall shape is added here once.
 
 Shapes
 ------

@@ -5,7 +5,7 @@
 (:meth:`rbcsph.walls.motion.WallMotion.from_case`, from :func:`rbcsph.walls.system.wall_system`). The collisions
 take every rigid motion of every wall; what is refused is what the wall integrals
 (``solver.wall_model = "boundary-integral"``) or the modified pressure form cannot do exactly. An inclined plane
-that cuts the tank is refused with the wall integrals too, by :func:`rbcsph.walls.integrals.plane_refusal`
+that cuts the tank is refused with the wall integrals too, by :func:`rbcsph.walls.integral_walls.plane_refusal`
 (a plane at rest or moving).
 """
 
@@ -62,14 +62,14 @@ def wall_integral_mode(case, rigid: dict | None = None) -> str | None:
     :data:`PER_WALL`, in the lab frame: walls that move relative to each other, translating, each face of the
     wall fields with its own wall's velocity and acceleration (:func:`rbcsph.walls.integrals.
     wall_fields_moving`); a rotating tank, its obstacles and extra planes given its own ``motion`` table (or
-    none), the wall fields in its own frame (:func:`rbcsph.walls.integrals.rigid_body_fields`); an obstacle
+    none), the wall fields in its own frame (:func:`rbcsph.walls.fields.rigid_body_fields`); an obstacle
     that rotates on its own (in a tank at rest or translating), its part of the fields in its own frame,
     added to the other walls' (:func:`rotating_obstacle_refusal`).
 
     Refused (:class:`InputError`, one line): any wall that accelerates with ``solver.formulation =
     "modified"`` (the modified wall pressure P_mod,w = P_mod,a has no place for the wall's acceleration); a
     rotating plane of its own (a flap: it turns out of the axis directions and meets the tank walls, where
-    the integrals are not exact, :func:`rbcsph.walls.integrals.plane_refusal`); a rotating tank with an
+    the integrals are not exact, :func:`rbcsph.walls.integral_walls.plane_refusal`); a rotating tank with an
     obstacle or a plane that does not move with it; an obstacle that rotates on its own and comes closer
     to another wall than the support's diameter and a spacing."""
     tank_cfg = case.tank.motion

@@ -47,8 +47,9 @@ from rbcsph.physics.free_surface import free_surface_height
 from rbcsph.walls import collisions
 from rbcsph.walls.collisions_moving import collide_moving_walls
 from rbcsph.walls.collisions_turning import collide_rotating_walls
-from rbcsph.walls.integrals import (FAR, WallGeometry, lattice_moment_correction, lattice_tables, moving_wall_arrays,
-                                    rigid_body_fields, wall_fields_moving, wall_tables)
+from rbcsph.walls.fields import lattice_moment_correction, rigid_body_fields, wall_fields_moving
+from rbcsph.walls.integral_walls import WallGeometry, moving_wall_arrays
+from rbcsph.walls.integrals import FAR, lattice_tables, wall_tables
 from rbcsph.walls.motion import WallMotion
 
 #: ``alloc(name, like, shape=None)``: a work array (the run's kept scratch array of that name, or a new one)
@@ -120,7 +121,7 @@ class WallSystem:
 
 class WallsAtRest(WallSystem):
     """Walls at rest: the paper's engine (:func:`rbcsph.walls.collisions.collide_particles`) and the wall
-    fields of :func:`rbcsph.walls.integrals.wall_fields` (the interface's defaults)."""
+    fields of :func:`rbcsph.walls.fields.wall_fields` (the interface's defaults)."""
 
 
 class _Moving(WallSystem):
@@ -194,7 +195,7 @@ class MovingTank(_Moving):
 
 class MovingWalls(_Moving):
     """Walls that translate one by one (a piston, a towed box): each face of the wall fields with its own
-    wall's velocity and effective gravity g - a_w (:func:`rbcsph.walls.integrals.wall_fields_moving`), the tank
+    wall's velocity and effective gravity g - a_w (:func:`rbcsph.walls.fields.wall_fields_moving`), the tank
     box where the tank is, clipped by the extra planes normal to an axis, and the obstacles' union; the
     continuity wall term then with the wall flux sum_w v_w . grad gamma_w (the flux returned); the lattice
     hydrostatic moment for the gravity g - a_tank that all faces share."""
@@ -208,8 +209,8 @@ class MovingWalls(_Moving):
         self._arrays: tuple | None = None
 
     def _face_arrays(self, step: int, t: float) -> tuple:
-        """The walls as :func:`rbcsph.walls.integrals.wall_fields_moving` takes them at ``t`` (once a step;
-        :func:`rbcsph.walls.integrals.moving_wall_arrays`)."""
+        """The walls as :func:`rbcsph.walls.fields.wall_fields_moving` takes them at ``t`` (once a step;
+        :func:`rbcsph.walls.integral_walls.moving_wall_arrays`)."""
         if self._arrays_step != step:
             m, case = self.motion, self.case
             zero = np.zeros(3)
@@ -259,7 +260,7 @@ class TurningWalls(MovingWalls):
 
     Wall fields: a rotating tank's walls in its own frame, each particle taken into it, x' = R^T (x - o) + c,
     with its effective gravity g - a_w(x_a) turned in, grad gamma and the moment turned back, the flux of the
-    rigid motion exact (:func:`rbcsph.walls.integrals.rigid_body_fields`; the wall pressure takes the wall's
+    rigid motion exact (:func:`rbcsph.walls.fields.rigid_body_fields`; the wall pressure takes the wall's
     acceleration at the particle, which differs from that at each wall point by a term of order
     rho omega^2 (kappa h)^2 only). Else the translating walls' fields (:class:`MovingWalls`) plus the part of
     each obstacle that rotates on its own, in its own frame, added to them: exact where no particle's support
