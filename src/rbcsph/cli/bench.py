@@ -69,8 +69,7 @@ def register(app: typer.Typer) -> None:
                                          run_worker, wall_model_variants)
 
         if compare and wall_models:
-            raise InputError("give --compare or --wall-model, not both (--wall-model NAME is the recipe of "
-                             "that wall model: --compare solver.recipe=paper,rbcsph)")
+            raise InputError("give --compare or --wall-model, not both")
         variants = parse_compare(compare) if compare else wall_model_variants(wall_models)
         if spacing is not None and sizes:
             raise InputError("give --sizes (the dam break's particle count) or --spacing, not both")
