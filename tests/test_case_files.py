@@ -90,7 +90,7 @@ BUILTIN_RECIPES = {
                                    "delta_sph.delta": 0.1}),
     "galilean-tank": ("rbcsph", {}),  # a translating tank: the wall integrals in the tank's frame
     "uniform-acceleration": ("rbcsph", {}),  # a translating tank: the wall integrals in the tank's frame
-    "piston-wavemaker": ("rbcsph", {}),  # measured with both wall models (validation.md, section 14)
+    "piston-wavemaker": ("rbcsph", {}),  # measured with both wall models (history.md, section 14)
     # the force on a moving box is the collisions' (docs/moving-walls.md)
     "towed-box": ("rbcsph", {"wall_model": "collisions"}),
     # a rotating plane meeting the floor: the wall integrals refuse it, the collisions take it

@@ -1,5 +1,5 @@
 """The stability of the initial cubic lattice under pressure (rbcsph.physics.lattice_stability; docs/formulation.md,
-"Which kernel keeps the initial lattice still"; docs/validation.md section 23): the dynamical matrix
+"Which kernel keeps the initial lattice still"; docs/history.md section 23): the dynamical matrix
 against the kernel's own pair forces, the recipes' kernels, and the solver's response to a shifted column."""
 
 from __future__ import annotations

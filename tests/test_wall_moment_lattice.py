@@ -120,7 +120,7 @@ def _vertical_spread(moment):
 
 def test_still_water_starts_with_no_vertical_force_differing_along_the_walls():
     """The exact moment leaves the wall columns 0.3-0.7 m/s^2 more buoyant than the interior (the
-    circulation of docs/validation.md section 22); the lattice moment gives every column of a layer the
+    circulation of docs/history.md section 22); the lattice moment gives every column of a layer the
     same vertical force to 0.05 m/s^2."""
     spread_exact = _vertical_spread("exact")
     spread = _vertical_spread("lattice")

@@ -1,7 +1,7 @@
 """Residual of the boundary-integral wall model on a lattice at rest: a constant pressure near a plane, an
 edge and a corner, for several h / dx. Prints the largest |a| of the first-layer particles with the wall
 integrals as a percentage of the largest |a| the cut support gives alone (collisions only): the numbers of
-docs/formulation.md ("What is left: lattice quadrature") and docs/validation.md section 5. The set-up is
+docs/formulation.md ("What is left: lattice quadrature") and docs/history.md section 5. The set-up is
 that of tests/test_wall_model.py (a lattice of spacing 1 cm filling the corner x, y, z > 0 of a 1 m
 tank, P = 5000 Pa everywhere, rho = rho0, no viscosity), with a lattice large enough for each h that the
 particles measured have supports clear of its far sides. About a minute at 4 dx on one thread.

@@ -14,7 +14,7 @@
   sit in a clump (another centre closer than 0.3 spacings), and the held particles' mean height [mm];
 - the mean height of all centres [mm] (half the depth at t = 0: the water's volume, at constant density).
 
-Written for docs/validation.md section 18 ("What the flap's deficit is"): the held surface particles carry no
+Written for docs/history.md section 18 ("What the flap's deficit is"): the held surface particles carry no
 pressure between each other, so nothing keeps them apart; they clump and sink to the floor.
 """
 

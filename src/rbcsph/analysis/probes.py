@@ -1,7 +1,7 @@
 r"""Statistics of a probe's time series (``probes.csv``): when it is wet, its lowest reading, its noise, and
 the numbers a designer compares (peak, time of peak, impulse, moving averages; :func:`pressure_summary`).
 
-Used for the wall-pressure targets of the boundary-integral wall model (docs/validation.md, section 5):
+Used for the wall-pressure targets of the boundary-integral wall model (docs/history.md, section 5):
 
 - **wet from**: the first sample that is not NaN (a pressure probe is NaN while no particle is within its
   support, :mod:`rbcsph.diagnostics.probes`); the statistics below are over the samples from there on, NaN samples

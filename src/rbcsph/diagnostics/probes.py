@@ -281,7 +281,7 @@ def pressure_at(point, pos: np.ndarray, pressure: np.ndarray, volume: np.ndarray
     if gravity is not None:
         # carried by its weight, a particle's pressure falls to 0 at its own hydrostatic surface and not
         # below: a point above that surface is in the air (P = 0), not in fluid under tension (a wet probe,
-        # below the fluid's top, is not changed; measured on SPHERIC test 2, docs/validation.md section 16)
+        # below the fluid's top, is not changed; measured on SPHERIC test 2, docs/history.md section 16)
         own = values[idx]
         carried = own + np.asarray(density, dtype=float)[idx] * ((point - pos[idx]) @ np.asarray(gravity, float))
         values[idx] = np.maximum(carried, np.minimum(own, 0.0))

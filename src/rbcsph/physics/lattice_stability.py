@@ -1,5 +1,5 @@
 r"""Linear stability of the simple cubic lattice under pressure, for a kernel and h/dx (beyond the paper;
-docs/formulation.md, "Which kernel keeps the initial lattice still"; docs/validation.md section 23).
+docs/formulation.md, "Which kernel keeps the initial lattice still"; docs/history.md section 23).
 
 In the symmetric pressure term of the standard form, a fluid at uniform pressure P is a set of particles that
 repel each other by the pair potential

@@ -830,7 +830,7 @@ ho\,\mathbf{g}\cdot(\mathbf{x}_b - \mathbf{x}_a)`, the
     h = 1.2 dx), not -g. The exact moment (:func:`_box_faces`) completes a wall particle's sum to
     :math:`-\gamma_a\mathbf{g}` instead, so that after the division by gamma the wall layers are balanced
     and the interior is not: the difference, (1 - M_1^s) g = 0.18 m/s^2 up along the walls, drives a
-    circulation (docs/validation.md, section 22). With :math:`\mathbf{H}^s` every particle of the initial
+    circulation (docs/history.md, section 22). With :math:`\mathbf{H}^s` every particle of the initial
     lattice feels the interior's :math:`-M_1^s\mathbf{g}`, and the remaining uniform deficit is taken up by a
     uniform compression. As :math:`s	o0`, :math:`\mathbf{H}^s` tends to the exact moment."""
     m0, m1, m2 = lattice_box_moment(tab, (lo_t[0] - x[0]) * inv_h, (lo_t[1] - x[1]) * inv_h,
