@@ -117,5 +117,5 @@ def validate(out: Path | str, *, spacing: float = 0.05, t_end: float = 0.5, over
 
         return Results(from_run).case, measure(from_run)
     case = still_water_case(spacing, t_end, list(overrides))
-    run_case(case, Path(out), progress=progress, threads=threads, figures=False)
+    run_case(case, Path(out), progress=progress, threads=threads, figures=True)  # pressure_vs_depth.png
     return case, measure(out)

@@ -6,9 +6,10 @@ A table lives in a Markdown file between two marker comments::
     ... generated, not edited by hand ...
     <!-- /results -->
 
-``NAME`` is a validation with a stored result ``docs/results/NAME.json`` (:mod:`rbcsph.validation.results`):
-its table lists every check (quantity, measured, target, met) under one line saying the command, commit,
-recipe, machine and date of the measurement. ``NAME = summary`` is the README's one table: every check that
+``NAME`` names a stored result ``docs/results/NAME.json`` (:mod:`rbcsph.validation.results`; the
+validation's name, or that name and a suffix: ``hydrostatic-25``). Its table lists every check (quantity,
+measured, target, met) under one line saying the command, commit, recipe, machine and date of the
+measurement. ``NAME = summary`` is the README's one table: every check that
 has a target or an experiment to compare with, of every stored result, each validation's command and commit
 on its first row. :func:`rebuild` rewrites the blocks of a text; :func:`stale_blocks` names those whose
 content differs from what the stored results give (``rbcsph report --check``).
@@ -36,15 +37,17 @@ RESULTS_DIR = "docs/results"
 
 
 def load_results(folder: Path | str) -> dict[str, dict]:
-    """Every stored result ``folder/*.json`` by its validation name, in :data:`ORDER`."""
+    """Every stored result ``folder/*.json`` by its file name (``hydrostatic``, or ``hydrostatic-25`` for a
+    second measurement of the same validation), in the order of their validations in :data:`ORDER`."""
     found = {}
     for path in sorted(Path(folder).glob("*.json")):
         result = load(path)
-        if result["validation"] != path.stem:
-            raise InputError(f"{path}: holds the result of {result['validation']!r}, not of {path.stem!r}")
+        name = result["validation"]
+        if not (path.stem == name or path.stem.startswith(name + "-")):
+            raise InputError(f"{path}: holds the result of {name!r}; name it {name}.json or {name}-WHAT.json")
         found[path.stem] = result
     rank = {name: i for i, name in enumerate(ORDER)}
-    return dict(sorted(found.items(), key=lambda kv: (rank.get(kv[0], len(ORDER)), kv[0])))
+    return dict(sorted(found.items(), key=lambda kv: (rank.get(kv[1]["validation"], len(ORDER)), kv[0])))
 
 
 def _met(row: dict) -> str:
@@ -116,14 +119,16 @@ def report(root: Path | str, check_only: bool = False) -> dict[str, list[str]]:
     ``root/docs/results``; return ``{file: names of the blocks that differed}``."""
     root = Path(root)
     results = load_results(root / RESULTS_DIR)
-    stale = {}
-    for rel in FILES:
+    stale, rebuilt = {}, {}
+    for rel in FILES:  # every block is built before any file is written: a missing result changes nothing
         path = root / rel
         if not path.exists():
             raise InputError(f"{path}: no such file (run rbcsph report from the repository's root, or give --root)")
         text = path.read_text()
-        names = stale_blocks(text, results)
-        stale[rel] = names
-        if names and not check_only:
-            path.write_text(rebuild(text, results))
+        stale[rel] = stale_blocks(text, results)
+        if stale[rel]:
+            rebuilt[path] = rebuild(text, results)
+    if not check_only:
+        for path, text in rebuilt.items():
+            path.write_text(text)
     return stale

@@ -121,7 +121,7 @@ def first_peak(t, p, rho_g_h: float) -> tuple[float, float, float]:
 def largest_average(t_sim, avg_sim, t_exp, avg_exp, t_end: float) -> dict:
     """The largest 5-ms average of P1 over 0-``t_end`` and its time, simulated and measured [kPa, s]:
     beside the first peak, it shows where the bulk's impact lies when the first water to arrive is a thin
-    surge (docs/validation.md, section 24)."""
+    surge (docs/history.md, section 24)."""
     def largest(t, avg):
         inside = np.flatnonzero(np.asarray(t) <= t_end)
         k = inside[np.argmax(avg[inside])]
