@@ -7,7 +7,7 @@ Such a particle is a droplet or a spray particle whose SPH sums (density, pressu
 handful of pairs. The radius is a fixed multiple of dx (2.4 dx is the support of the cubic spline at
 h = 1.2 dx), not the kernel's support, so that runs of different kernels or h/dx are counted alike.
 
-The count runs on a cell grid of cells at least the radius wide (:func:`rbcsph.solver.neighbours.cell_grid`),
+The count runs on a cell grid of cells at least the radius wide (:func:`rbcsph.solver.cells.cell_grid`),
 each particle scanning its 27 cells and stopping at the fifth neighbour found, in parallel. Not the step's
 neighbour list: its reach depends on h and on each particle's skin, this counts at exactly the fixed radius;
 and not a k-d tree, which counts every neighbour (about 56 per particle in the bulk at 2.4 dx) where only
@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from rbcsph.jit import pnjit, prange
-from rbcsph.solver.neighbours import cell_grid
+from rbcsph.solver.cells import cell_grid
 
 #: a particle with fewer neighbours than this within :data:`WITHIN` is isolated
 FEWER_THAN = 5
