@@ -28,30 +28,29 @@ def _box_offsets(x, inv_h, lo, hi):
 
 
 @njit(inline="always")
-def _face_axes(k, rl0, rl1, rl2, rh0, rh1, rh2):
-    """The two faces normal to axis ``k``: their offsets (t_lo, t_hi), the in-plane axes j1 < j2 and their
-    intervals (a1, b1), (a2, b2)."""
+def _face_pair(tab, k, rl0, rl1, rl2, rh0, rh1, rh2, sign, inv_h, grad):
+    """The two faces of a box normal to axis ``k`` (offsets ``rl``, ``rh`` from :func:`_box_offsets`): adds
+    their part of grad gamma to ``grad[k]`` and returns ``(seen, t_lo, t_hi, j1, j2, a1, b1, a2, b2, g_lo,
+    g_hi, q_lo, q_hi)``: seen False where neither is within the support; their offsets t, the in-plane axes j1 < j2 with
+    their intervals (a1, b1), (a2, b2); g = sign F / h with F the face integral (:func:`rectangle_integral`;
+    the high face's normal the other way), q the same of the face's gradient integral
+    (:func:`face_gradient_integral`)."""
     if k == 0:
-        return rl0, rh0, 1, 2, rl1, rh1, rl2, rh2
-    if k == 1:
-        return rl1, rh1, 0, 2, rl0, rh0, rl2, rh2
-    return rl2, rh2, 0, 1, rl0, rh0, rl1, rh1
-
-
-@njit(inline="always")
-def _face_pair(tab, t_lo, t_hi, a1, b1, a2, b2, sign, inv_h):
-    """The two faces normal to one axis: ``(seen, g_lo, g_hi, q_lo, q_hi)``, seen False where neither is within
-    the support; g = sign F / h with F the face integral (:func:`rectangle_integral`; the high face's normal
-    is the other way), q the same for the face's gradient integral (:func:`face_gradient_integral`)."""
+        t_lo, t_hi, j1, j2, a1, b1, a2, b2 = rl0, rh0, 1, 2, rl1, rh1, rl2, rh2
+    elif k == 1:
+        t_lo, t_hi, j1, j2, a1, b1, a2, b2 = rl1, rh1, 0, 2, rl0, rh0, rl2, rh2
+    else:
+        t_lo, t_hi, j1, j2, a1, b1, a2, b2 = rl2, rh2, 0, 1, rl0, rh0, rl1, rh1
     f_lo = rectangle_integral(tab, t_lo, a1, a2, b1, b2)
     f_hi = rectangle_integral(tab, t_hi, a1, a2, b1, b2)
     if f_lo == 0.0 and f_hi == 0.0:
-        return False, 0.0, 0.0, 0.0, 0.0
+        return False, t_lo, t_hi, j1, j2, a1, b1, a2, b2, 0.0, 0.0, 0.0, 0.0
     g_lo = sign * f_lo * inv_h
     g_hi = -sign * f_hi * inv_h
     q_lo = sign * face_gradient_integral(tab, t_lo, a1, a2, b1, b2, f_lo) * inv_h  # g_lo: exact walls
     q_hi = -sign * face_gradient_integral(tab, t_hi, a1, a2, b1, b2, f_hi) * inv_h
-    return True, g_lo, g_hi, q_lo, q_hi
+    grad[k] += q_lo + q_hi
+    return True, t_lo, t_hi, j1, j2, a1, b1, a2, b2, g_lo, g_hi, q_lo, q_hi
 
 
 @njit
@@ -68,11 +67,10 @@ def _box_faces(tab, x, h, lo, hi, sign, gvec, grad, hydro):
     inv_h = 1.0 / h
     rl0, rl1, rl2, rh0, rh1, rh2 = _box_offsets(x, inv_h, lo, hi)
     for k in range(3):
-        t_lo, t_hi, j1, j2, a1, b1, a2, b2 = _face_axes(k, rl0, rl1, rl2, rh0, rh1, rh2)
-        seen, g_lo, g_hi, q_lo, q_hi = _face_pair(tab, t_lo, t_hi, a1, b1, a2, b2, sign, inv_h)
+        seen, t_lo, t_hi, j1, j2, a1, b1, a2, b2, g_lo, g_hi, _, _ = _face_pair(
+            tab, k, rl0, rl1, rl2, rh0, rh1, rh2, sign, inv_h, grad)
         if not seen:
             continue
-        grad[k] += q_lo + q_hi
         moment = 0.0  # sum_j g_j (mu_j(lo face) - mu_j(hi face)), the in-plane part of g.(y - x)
         if gvec[j1] != 0.0:
             moment += gvec[j1] * (rectangle_moment(tab, t_lo, a1, b1, a2, b2)
@@ -157,11 +155,10 @@ def _box_faces_moving(tab, x, h, lo, hi, sign, face_v, face_g, grad, hydro):
     rl0, rl1, rl2, rh0, rh1, rh2 = _box_offsets(x, inv_h, lo, hi)
     flux = 0.0
     for k in range(3):
-        t_lo, t_hi, j1, j2, a1, b1, a2, b2 = _face_axes(k, rl0, rl1, rl2, rh0, rh1, rh2)
-        seen, g_lo, g_hi, q_lo, q_hi = _face_pair(tab, t_lo, t_hi, a1, b1, a2, b2, sign, inv_h)
+        seen, t_lo, t_hi, j1, j2, a1, b1, a2, b2, g_lo, g_hi, q_lo, q_hi = _face_pair(
+            tab, k, rl0, rl1, rl2, rh0, rh1, rh2, sign, inv_h, grad)
         if not seen:
             continue
-        grad[k] += q_lo + q_hi
         flux += face_v[2 * k, k] * q_lo + face_v[2 * k + 1, k] * q_hi
         gl = face_g[2 * k]
         gh = face_g[2 * k + 1]
