@@ -127,6 +127,20 @@ def moving_wall_arrays(tank_lo, tank_hi, open_top: bool, tank_v, tank_a, planes,
     tank's motion, so that it cancels the tank's face there. Returns (tank (6,), tank_v (6, 3), tank_g
     (6, 3), boxes (M, 6), signs (M,), boxes_v (M, 6, 3), boxes_g (M, 6, 3)), g = gravity - a per face."""
     gravity = np.asarray(gravity, dtype=float)
+    lo, hi, face_v, face_a = _tank_faces(tank_lo, tank_hi, open_top, tank_v, tank_a, planes, plane_v, plane_a)
+    b, bv, ba = _obstacles_in_tank(boxes, box_v, box_a, lo, hi)
+    terms, signs, members = _union_with_members(b)
+    out_v, out_a = _term_face_motions(terms, members, b, bv, ba, lo, hi, face_v, face_a)
+    return (np.ascontiguousarray(np.concatenate([lo, hi])), np.ascontiguousarray(face_v),
+            np.ascontiguousarray(gravity - face_a), np.ascontiguousarray(np.array(terms).reshape(-1, 6)),
+            np.ascontiguousarray(np.array(signs, dtype=float)), np.ascontiguousarray(out_v),
+            np.ascontiguousarray(gravity - out_a))
+
+
+def _tank_faces(tank_lo, tank_hi, open_top: bool, tank_v, tank_a, planes, plane_v, plane_a):
+    """The tank box clipped by the planes normal to an axis, each of its six faces (-x, +x, -y, ...) with
+    the tank's velocity and acceleration or, where a plane clips it, that plane's (an inclined plane that
+    cuts the tank refused, :func:`plane_refusal`). Returns (lo, hi, face_v (6, 3), face_a (6, 3))."""
     lo = np.array(tank_lo, dtype=float)
     hi = np.array(tank_hi, dtype=float)
     planes = np.asarray(planes, dtype=float).reshape(-1, 6)
@@ -148,12 +162,23 @@ def moving_wall_arrays(tank_lo, tank_hi, open_top: bool, tank_v, tank_a, planes,
         elif n[axis] < 0.0 and p[axis] < hi[axis]:
             hi[axis] = p[axis]
             face_v[2 * axis + 1], face_a[2 * axis + 1] = plane_v[k], plane_a[k]
+    return lo, hi, face_v, face_a
+
+
+def _obstacles_in_tank(boxes, box_v, box_a, lo, hi):
+    """The obstacles (B, 6) clipped to the tank box ``[lo, hi]``, those left with no volume dropped, with
+    their velocities and accelerations (B, 3)."""
     b = np.asarray(boxes, dtype=float).reshape(-1, 6).copy()
     b[:, 0:3] = np.maximum(b[:, 0:3], lo)
     b[:, 3:6] = np.minimum(b[:, 3:6], hi)
     keep = np.all(b[:, 0:3] < b[:, 3:6], axis=1)
-    b, bv, ba = b[keep], np.asarray(box_v, dtype=float).reshape(-1, 3)[keep], \
-        np.asarray(box_a, dtype=float).reshape(-1, 3)[keep]
+    return (b[keep], np.asarray(box_v, dtype=float).reshape(-1, 3)[keep],
+            np.asarray(box_a, dtype=float).reshape(-1, 3)[keep])
+
+
+def _union_with_members(b: np.ndarray) -> tuple[list, list, list]:
+    """The inclusion-exclusion of :func:`union_terms` with the members of each term kept: (terms, signs,
+    members), ``members[t]`` the indices into ``b`` whose intersection term ``t`` is."""
     terms, signs, members = [], [], []
 
     def grow(box, sign, start, who):
@@ -173,6 +198,13 @@ def moving_wall_arrays(tank_lo, tank_hi, open_top: bool, tank_v, tank_a, planes,
         signs.append(1.0)
         members.append([i])
         grow(b[i], 1.0, i + 1, [i])
+    return terms, signs, members
+
+
+def _term_face_motions(terms, members, b, bv, ba, lo, hi, face_v, face_a) -> tuple[np.ndarray, np.ndarray]:
+    """Each term's six faces' velocity and acceleration (M, 6, 3): the motion of the member that bounds it
+    on that side (the largest low side, the smallest high side), or the tank face's where the term lies on
+    the tank's wall, so that the two faces cancel."""
     m = len(terms)
     out_v = np.zeros((m, 6, 3))
     out_a = np.zeros((m, 6, 3))
@@ -186,10 +218,7 @@ def moving_wall_arrays(tank_lo, tank_hi, open_top: bool, tank_v, tank_a, planes,
                 out_v[t, 2 * k], out_a[t, 2 * k] = face_v[2 * k], face_a[2 * k]
             if box[3 + k] == hi[k]:
                 out_v[t, 2 * k + 1], out_a[t, 2 * k + 1] = face_v[2 * k + 1], face_a[2 * k + 1]
-    return (np.ascontiguousarray(np.concatenate([lo, hi])), np.ascontiguousarray(face_v),
-            np.ascontiguousarray(gravity - face_a), np.ascontiguousarray(np.array(terms).reshape(-1, 6)),
-            np.ascontiguousarray(np.array(signs, dtype=float)), np.ascontiguousarray(out_v),
-            np.ascontiguousarray(gravity - out_a))
+    return out_v, out_a
 
 
 class WallGeometry:
