@@ -369,56 +369,82 @@ def rotating_box_clearance(box, motion, times, tank_lo, tank_hi, open_top: bool,
     when; the distance is less the largest move of the walls between two instants (halved), so that it holds
     between them too."""
     times = np.asarray(times, dtype=float)
-    corners0 = box_corners(box)
+    corners, frame = _placed(box_corners(box), motion, times)
+    own = _largest_move(corners)
+    found = _tank_clearances(corners, own, times, tank_lo, tank_hi, open_top, tank_motion)  # (distances (T,), what)
+    found += _plane_clearances(corners, own, times, planes, plane_motions)
+    found += _box_clearances(corners, frame, box, own, times, boxes, box_motions, box_names)
+    best = min(found, key=lambda item: float(item[0].min()))
+    k = int(np.argmin(best[0]))
+    return float(best[0][k]), best[1], float(times[k])
 
-    def placed(reference, rigid):
-        """Lab corners (T, 8, 3) and the function into the body's frame at each instant."""
-        n = len(times)
-        if rigid is None:
-            return np.broadcast_to(reference, (n, 8, 3)).copy(), lambda x: x
-        poses = [rigid.pose(t) for t in times]
-        origin = np.array([p.origin for p in poses])
-        rot = np.array([p.rotation for p in poses])
-        centre = np.asarray(rigid.centre, dtype=float)
-        lab = origin[:, None, :] + np.einsum("tij,pj->tpi", rot, reference - centre)
-        return lab, lambda x: centre + np.einsum("tpi,tij->tpj", x - origin[:, None, :], rot)
 
-    def move(corners):
-        if len(corners) < 2:
-            return 0.0
-        return float(np.max(np.linalg.norm(np.diff(corners, axis=0), axis=2)))
+def _placed(reference, rigid, times):
+    """Lab corners (T, 8, 3) of the box of corners ``reference`` moved by ``rigid`` (None: at rest) at
+    ``times``, and the function into the body's frame at each instant."""
+    n = len(times)
+    if rigid is None:
+        return np.broadcast_to(reference, (n, 8, 3)).copy(), lambda x: x
+    poses = [rigid.pose(t) for t in times]
+    origin = np.array([p.origin for p in poses])
+    rot = np.array([p.rotation for p in poses])
+    centre = np.asarray(rigid.centre, dtype=float)
+    lab = origin[:, None, :] + np.einsum("tij,pj->tpi", rot, reference - centre)
+    return lab, lambda x: centre + np.einsum("tpi,tij->tpj", x - origin[:, None, :], rot)
 
-    corners, frame = placed(corners0, motion)
-    own = move(corners)
-    found = []   # (distances (T,), what)
 
-    def shift_of(rigid):
-        if rigid is None:
-            return np.zeros((len(times), 3)), 0.0
-        d = np.array([rigid.pose(t).origin - rigid.centre for t in times])
-        return d, (float(np.max(np.linalg.norm(np.diff(d, axis=0), axis=1))) if len(d) > 1 else 0.0)
+def _largest_move(corners) -> float:
+    """The largest move of a corner (T, 8, 3) between two instants."""
+    if len(corners) < 2:
+        return 0.0
+    return float(np.max(np.linalg.norm(np.diff(corners, axis=0), axis=2)))
 
-    d, moved = shift_of(tank_motion)
+
+def _shift_of(rigid, times):
+    """The translation (T, 3) of a translating wall (None: at rest) and its largest move between two instants."""
+    if rigid is None:
+        return np.zeros((len(times), 3)), 0.0
+    d = np.array([rigid.pose(t).origin - rigid.centre for t in times])
+    return d, (float(np.max(np.linalg.norm(np.diff(d, axis=0), axis=1))) if len(d) > 1 else 0.0)
+
+
+def _tank_clearances(corners, own, times, tank_lo, tank_hi, open_top, tank_motion) -> list:
+    """The least signed distance of the corners to each tank wall (not an open top) at each instant, less
+    half the two walls' largest moves; with the wall's name."""
+    d, moved = _shift_of(tank_motion, times)
     lo = np.asarray(tank_lo, dtype=float)[None, :] + d
     hi = np.asarray(tank_hi, dtype=float)[None, :] + d
+    found = []
     for k in range(3):
         found.append(((corners[:, :, k] - lo[:, None, k]).min(axis=1) - 0.5 * (own + moved),
                       f"the tank wall {'xyz'[k]} = {float(tank_lo[k]):.4g}"))
         if not (open_top and k == 2):
             found.append(((hi[:, None, k] - corners[:, :, k]).min(axis=1) - 0.5 * (own + moved),
                           f"the tank wall {'xyz'[k]} = {float(tank_hi[k]):.4g}"))
+    return found
+
+
+def _plane_clearances(corners, own, times, planes, plane_motions) -> list:
+    """The least signed distance of the corners to each extra plane at each instant, less half the two
+    walls' largest moves; with ``planes[m]``."""
     planes = np.asarray(planes, dtype=float).reshape(-1, 6)
+    found = []
     for m in range(planes.shape[0]):
-        d, moved = shift_of(plane_motions[m])
+        d, moved = _shift_of(plane_motions[m], times)
         p = planes[m, :3][None, :] + d
         n = planes[m, 3:]
         found.append((np.einsum("tpi,i->tp", corners - p[:, None, :], n).min(axis=1) - 0.5 * (own + moved),
                       f"planes[{m}]"))
+    return found
+
+
+def _box_clearances(corners, frame, box, own, times, boxes, box_motions, box_names) -> list:
+    """The distance of the box to each other obstacle at each instant (:func:`oriented_box_distance`), less
+    half the two boxes' largest moves; with its name."""
     boxes = np.asarray(boxes, dtype=float).reshape(-1, 6)
+    found = []
     for j in range(boxes.shape[0]):
-        other, other_frame = placed(box_corners(boxes[j]), box_motions[j])
+        other, other_frame = _placed(box_corners(boxes[j]), box_motions[j], times)
         found.append((oriented_box_distance(corners, frame, box, other, other_frame, boxes[j])
-                      - 0.5 * (own + move(other)), box_names[j] if box_names else f"obstacles[{j}]"))
-    best = min(found, key=lambda item: float(item[0].min()))
-    k = int(np.argmin(best[0]))
-    return float(best[0][k]), best[1], float(times[k])
+                      - 0.5 * (own + _largest_move(other)), box_names[j] if box_names else f"obstacles[{j}]"))
+    return found
