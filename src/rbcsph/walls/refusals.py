@@ -81,18 +81,42 @@ def wall_integral_mode(case, rigid: dict | None = None) -> str | None:
     items += [(f"planes[{k}].motion", p.motion) for k, p in enumerate(case.planes)]
     if all(cfg is None for _, cfg in items):
         return None
+    rigid = _rigid_motions(items, rigid)
+    tank = rigid.get("tank.motion")
+    turning_tank = tank is not None and tank.rotates
+    own_turn = _obstacles_turning_on_their_own(items, rigid, s.formulation, note, tank_cfg, turning_tank)
+    _refuse_turned_boxes_with_shifting(own_turn, turning_tank and case.obstacles, s.shifting.enabled)
+    if turning_tank:
+        _refuse_walls_apart_from_a_rotating_tank(items, tank_cfg, note, fix)
+        return PER_WALL
+    for j in own_turn:
+        why = rotating_obstacle_refusal(case, j, rigid)
+        if why:
+            raise InputError(why)
+    if tank is not None and all(_with_the_tank(cfg, tank_cfg) for _, cfg in items[1:]):
+        return TANK_FRAME
+    return PER_WALL
+
+
+def _rigid_motions(items, rigid: dict | None) -> dict:
+    """``rigid`` (key -> rigid motion) completed with the motions of ``items`` (key, motion table) not in it."""
     rigid = dict(rigid or {})
     for key, cfg in items:
         if cfg is not None and key not in rigid:
             rigid[key] = motion_from_config(cfg, key)
-    tank = rigid.get("tank.motion")
-    turning_tank = tank is not None and tank.rotates
-    own_turn = []   # the obstacles that rotate on their own
+    return rigid
+
+
+def _obstacles_turning_on_their_own(items, rigid: dict, formulation: str, note: str, tank_cfg,
+                                    turning_tank: bool) -> list[int]:
+    """The indices of the obstacles that rotate on their own; refused on the way, wall by wall in order: a
+    wall that accelerates with the modified form, a rotating plane of its own."""
+    own_turn = []
     for key, cfg in items:
         motion = rigid.get(key)
         if motion is None:
             continue
-        if s.formulation == "modified" and (accelerates(motion.translation) or motion.rotates):
+        if formulation == "modified" and (accelerates(motion.translation) or motion.rotates):
             raise InputError(f"{key}: an accelerating wall (kind = {cfg.kind!r}) with solver.formulation = "
                              f'"modified" and {note}: the modified wall pressure carries no wall acceleration; '
                              'use solver.formulation = "standard", or kind = "linear" with ramp = 0')
@@ -104,28 +128,28 @@ def wall_integral_mode(case, rigid: dict | None = None) -> str | None:
                              f"of {note} are not exact (an inclined plane's half-space is superposed on the "
                              'tank\'s box, refused as for a plane at rest); set solver.wall_model = "collisions"')
         if turning_tank:
-            continue  # refused below, with the other walls that do not turn with the tank
+            continue  # refused later, with the other walls that do not turn with the tank
         own_turn.append(int(key[len("obstacles["):key.index("]")]))
-    turned = own_turn or (turning_tank and case.obstacles)
-    if turned and s.shifting.enabled:
+    return own_turn
+
+
+def _refuse_turned_boxes_with_shifting(own_turn: list[int], turned_with_tank, shifting: bool) -> None:
+    """Refuse the shifting with obstacles that turn (on their own, or with a rotating tank)."""
+    turned = own_turn or turned_with_tank
+    if turned and shifting:
         which = (f"obstacles[{own_turn[0]}] rotates on its own" if own_turn else
                  "the obstacles turn with the rotating tank")
         raise InputError(f"{which}, with solver.shifting.enabled = true: the shifting and its surface detection "
                          "take the boxes axis-aligned in the lab; set solver.shifting.enabled = false")
-    if turning_tank:
-        apart = [key.rsplit(".", 1)[0] for key, cfg in items[1:] if not _with_the_tank(cfg, tank_cfg)]
-        if apart:
-            raise InputError(f"tank.motion: a rotating tank with obstacles or extra planes that do not move with it "
-                             f"({', '.join(apart)}) and {note}: its walls are taken in its own frame; give each "
-                             f"the tank's own motion table, or remove them; or {fix}")
-        return PER_WALL
-    for j in own_turn:
-        why = rotating_obstacle_refusal(case, j, rigid)
-        if why:
-            raise InputError(why)
-    if tank is not None and all(_with_the_tank(cfg, tank_cfg) for _, cfg in items[1:]):
-        return TANK_FRAME
-    return PER_WALL
+
+
+def _refuse_walls_apart_from_a_rotating_tank(items, tank_cfg, note: str, fix: str) -> None:
+    """Refuse a rotating tank with obstacles or extra planes that do not move with it."""
+    apart = [key.rsplit(".", 1)[0] for key, cfg in items[1:] if not _with_the_tank(cfg, tank_cfg)]
+    if apart:
+        raise InputError(f"tank.motion: a rotating tank with obstacles or extra planes that do not move with it "
+                         f"({', '.join(apart)}) and {note}: its walls are taken in its own frame; give each "
+                         f"the tank's own motion table, or remove them; or {fix}")
 
 
 def rotating_obstacle_refusal(case, j: int, rigid: dict | None = None) -> str:
