@@ -4,6 +4,7 @@ one value of any case key against another, in alternated runs (the measurement: 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
@@ -16,121 +17,178 @@ COMPARE_SIZE = 32000  # the paper's dam break
 
 
 def register(app: typer.Typer) -> None:
-    @app.command("bench")
-    @user_errors
-    def bench(
-        compare: list[str] = typer.Option(
-            [], "--compare", metavar="KEY=A,B",
-            help="time the case with KEY=A against KEY=B (any --set key; two or more values, split at the "
-                 "commas outside brackets and quotes), the runs alternated A, B, A, B ...; prints each one's "
-                 "median time per step and the ratio of medians B/A. Repeatable: the i-th values of all "
-                 "--compare options make the i-th variant"),
-        repeat: Optional[int] = typer.Option(
-            None, "--repeat", min=1, help="rounds of alternated runs (default 5 with --compare or --wall-model, "
-                                          "else 1)"),
-        case: str = typer.Option("dam-break", "--case", help="built-in case or case file to time"),
-        set_: list[str] = typer.Option([], "--set", metavar="KEY=VALUE",
-                                       help="override a key of the case for every run (repeatable)"),
-        sizes: list[int] = typer.Option(
-            [], "--sizes", help="particle counts of the dam break (repeatable; default 4000 32000 256000 "
-                                "1000000, with --compare 32000); another --case runs at its own spacing"),
-        spacing: Optional[float] = typer.Option(None, "--spacing",
-                                                help="particle spacing in m for every fluid block, instead of --sizes"),
-        steps: int = typer.Option(20, "--steps", min=1, help="timed steps per run"),
-        warmup: int = typer.Option(5, "--warmup", min=1, help="untimed steps first"),
-        threads: list[int] = typer.Option([], "--threads", help="thread counts to compare (repeatable; default: all)"),
-        json_out: Optional[Path] = typer.Option(None, "--json", help="write the results to this JSON file"),
-        cold: bool = typer.Option(True, "--cold/--no-cold",
-                                  help="also measure a start with an empty Numba cache (not with --compare)"),
-        wall_models: list[str] = typer.Option(
-            [], "--wall-model", help="collisions | boundary-integral: the case with that wall model's recipe "
-                                     "(repeatable: two or more are compared as with --compare)"),
-    ) -> None:
-        """Time the step loop: particle-steps per second, phases, memory, start-up.
+    """Add ``rbcsph bench`` to the main app."""
+    app.command("bench")(user_errors(bench))
 
-        \b
-        Examples:
-          rbcsph bench --sizes 32000 --threads 1
-            the built-in dam break, 32,000 particles, one thread
-          rbcsph bench --compare solver.pair_cache=float32,float64
-            the same with each pair cache, 5 runs of each alternated;
-            prints each one's median step and the ratio B/A
-          rbcsph bench --case towed-box --compare solver.skin=0.2,0.4
-            another case, at its own spacing (or --spacing)
 
-        Each run is a fresh process. The machine's load varies: compare
-        only what one command measured side by side.
-        """
-        from rich.console import Console
-        from rich.table import Table
+def bench(
+    compare: list[str] = typer.Option(
+        [], "--compare", metavar="KEY=A,B",
+        help="time the case with KEY=A against KEY=B (any --set key; two or more values, split at the "
+             "commas outside brackets and quotes), the runs alternated A, B, A, B ...; prints each one's "
+             "median time per step and the ratio of medians B/A. Repeatable: the i-th values of all "
+             "--compare options make the i-th variant"),
+    repeat: Optional[int] = typer.Option(
+        None, "--repeat", min=1, help="rounds of alternated runs (default 5 with --compare or --wall-model, "
+                                      "else 1)"),
+    case: str = typer.Option("dam-break", "--case", help="built-in case or case file to time"),
+    set_: list[str] = typer.Option([], "--set", metavar="KEY=VALUE",
+                                   help="override a key of the case for every run (repeatable)"),
+    sizes: list[int] = typer.Option(
+        [], "--sizes", help="particle counts of the dam break (repeatable; default 4000 32000 256000 "
+                            "1000000, with --compare 32000); another --case runs at its own spacing"),
+    spacing: Optional[float] = typer.Option(None, "--spacing",
+                                            help="particle spacing in m for every fluid block, instead of --sizes"),
+    steps: int = typer.Option(20, "--steps", min=1, help="timed steps per run"),
+    warmup: int = typer.Option(5, "--warmup", min=1, help="untimed steps first"),
+    threads: list[int] = typer.Option([], "--threads", help="thread counts to compare (repeatable; default: all)"),
+    json_out: Optional[Path] = typer.Option(None, "--json", help="write the results to this JSON file"),
+    cold: bool = typer.Option(True, "--cold/--no-cold",
+                              help="also measure a start with an empty Numba cache (not with --compare)"),
+    wall_models: list[str] = typer.Option(
+        [], "--wall-model", help="collisions | boundary-integral: the case with that wall model's recipe "
+                                 "(repeatable: two or more are compared as with --compare)"),
+) -> None:
+    """Time the step loop: particle-steps per second, phases, memory, start-up.
 
-        from rbcsph.errors import InputError
-        from rbcsph.solver.bench import (BENCH_CASE, check_variants, cold_start, comparison, parse_compare,
-                                         run_worker, wall_model_variants)
+    \b
+    Examples:
+      rbcsph bench --sizes 32000 --threads 1
+        the built-in dam break, 32,000 particles, one thread
+      rbcsph bench --compare solver.pair_cache=float32,float64
+        the same with each pair cache, 5 runs of each alternated;
+        prints each one's median step and the ratio B/A
+      rbcsph bench --case towed-box --compare solver.skin=0.2,0.4
+        another case, at its own spacing (or --spacing)
 
-        if compare and wall_models:
-            raise InputError("give --compare or --wall-model, not both")
-        variants = parse_compare(compare) if compare else wall_model_variants(wall_models)
-        if spacing is not None and sizes:
-            raise InputError("give --sizes (the dam break's particle count) or --spacing, not both")
-        if sizes and case != BENCH_CASE:
-            raise InputError(f"--sizes sizes the dam break's water column; for --case {case} give --spacing "
-                             "or --set fluid[0].spacing=...")
-        check_variants(case, set_, variants, spacing)  # a wrong key or value fails here, before any run
-        comparing = len(variants) > 1
-        size_list: list[Optional[int]]
-        if spacing is not None or case != BENCH_CASE:
-            size_list = [None]
-        else:
-            size_list = list(sizes) or ([COMPARE_SIZE] if comparing else DEFAULT_SIZES)
-        rounds = repeat if repeat is not None else (5 if comparing else 1)
+    Each run is a fresh process. The machine's load varies: compare
+    only what one command measured side by side.
+    """
+    from rbcsph.solver.bench import cold_start
 
-        console = Console()
-        if not console.is_terminal and console.width < 215:
-            console = Console(width=215)
-        results, comparisons = [], []
-        thread_list = threads or [None]
-        plan = variants or [None]
-        for n in size_list:
-            for t in thread_list:
-                complete = []  # the rounds in which every variant ran
-                for k in range(rounds):
-                    done = []
-                    for v, variant in enumerate(plan):
-                        what = f"{n:,} particles" if n is not None else case
-                        label = f", {_letter(v)} {variant.label}" if variant is not None else ""
-                        console.print(f"measuring {what}, threads = {t or 'all'}{label}"
-                                      f"{f', round {k + 1} of {rounds}' if rounds > 1 else ''} ...")
-                        try:
-                            r = run_worker(n, steps, warmup, t, case=case,
-                                           overrides=(*set_, *(variant.overrides if variant else ())),
-                                           spacing=spacing)
-                        except RuntimeError as exc:  # keep what was measured; say what failed, and why
-                            lines = str(exc).strip().splitlines()
-                            console.print(f"[red]failed[/]: {lines[0]} {lines[-1] if len(lines) > 1 else ''}")
-                            continue
-                        r["variant"] = variant.label if variant is not None else None
-                        r["variant_index"] = v
-                        results.append(r)
-                        done.append(r)
-                    if len(done) == len(plan):
-                        complete.append(done)
-                if comparing and complete:
-                    comparisons.append(comparison([list(col) for col in zip(*complete)], variants))
-                if comparing and len(complete) < rounds:
-                    console.print(f"[red]{rounds - len(complete)} of {rounds} rounds incomplete[/]: compared over "
-                                  f"the {len(complete)} in which every variant ran")
-        if not results:
-            fail("no run finished (the failures are above)", code=1)
-        compile_s = cold_start(thread_list[0]) if cold and not comparing else None
-        _print_runs(console, Table, results, comparing)
-        for c in comparisons:
-            _print_comparison(console, c)
-        if compile_s is not None:
-            console.print(f"first-ever start (empty Numba cache, compilation included): {compile_s:.1f} s")
-        if json_out:
-            json_out.write_text(json.dumps({"results": results, "comparisons": comparisons,
-                                            "cold_start_s": compile_s}, indent=2))
+    variants, size_list, rounds = _plan(case, set_, compare, wall_models, sizes, spacing, repeat)
+    runs = _Runs(case, tuple(set_), steps, warmup, spacing)
+    console = _console()
+    comparing = len(variants) > 1
+    results, comparisons = [], []
+    thread_list = threads or [None]
+    for n in size_list:
+        for t in thread_list:
+            _measure(console, runs, n, t, rounds, variants, results, comparisons)
+    if not results:
+        fail("no run finished (the failures are above)", code=1)
+    compile_s = cold_start(thread_list[0]) if cold and not comparing else None
+    _report(console, results, comparisons, compile_s, comparing, json_out)
+
+
+@dataclass(frozen=True)
+class _Runs:
+    """What every run of one command takes: the case, its --set overrides, the timed and untimed steps and
+    the spacing (None: the size's)."""
+
+    case: str
+    overrides: tuple[str, ...]
+    steps: int
+    warmup: int
+    spacing: Optional[float]
+
+
+def _plan(case: str, set_: list[str], compare: list[str], wall_models: list[str], sizes: list[int],
+          spacing: Optional[float], repeat: Optional[int]):
+    """The variants, the sizes and the rounds, the options refused before any run (a wrong key or value
+    too). Returns (variants, sizes (None: the case's own spacing), rounds)."""
+    from rbcsph.errors import InputError
+    from rbcsph.solver.bench import BENCH_CASE, check_variants, parse_compare, wall_model_variants
+
+    if compare and wall_models:
+        raise InputError("give --compare or --wall-model, not both")
+    variants = parse_compare(compare) if compare else wall_model_variants(wall_models)
+    if spacing is not None and sizes:
+        raise InputError("give --sizes (the dam break's particle count) or --spacing, not both")
+    if sizes and case != BENCH_CASE:
+        raise InputError(f"--sizes sizes the dam break's water column; for --case {case} give --spacing "
+                         "or --set fluid[0].spacing=...")
+    check_variants(case, set_, variants, spacing)  # a wrong key or value fails here, before any run
+    comparing = len(variants) > 1
+    size_list: list[Optional[int]]
+    if spacing is not None or case != BENCH_CASE:
+        size_list = [None]
+    else:
+        size_list = list(sizes) or ([COMPARE_SIZE] if comparing else DEFAULT_SIZES)
+    rounds = repeat if repeat is not None else (5 if comparing else 1)
+    return variants, size_list, rounds
+
+
+def _console():
+    """A rich console, 215 columns wide at least when the output is not a terminal (the runs' table)."""
+    from rich.console import Console
+
+    console = Console()
+    if not console.is_terminal and console.width < 215:
+        console = Console(width=215)
+    return console
+
+
+def _measure(console, runs: _Runs, n: Optional[int], t: Optional[int], rounds: int, variants, results: list,
+             comparisons: list) -> None:
+    """The rounds at ``n`` particles and ``t`` threads, each variant in turn in each round: every run that
+    finished appended to ``results``, and with two variants or more their comparison over the rounds in which
+    every variant ran to ``comparisons``."""
+    from rbcsph.solver.bench import comparison
+
+    comparing = len(variants) > 1
+    plan = variants or [None]
+    complete = []  # the rounds in which every variant ran
+    for k in range(rounds):
+        done = []
+        for v, variant in enumerate(plan):
+            r = _run_one(console, runs, n, t, k, rounds, v, variant)
+            if r is not None:
+                results.append(r)
+                done.append(r)
+        if len(done) == len(plan):
+            complete.append(done)
+    if comparing and complete:
+        comparisons.append(comparison([list(col) for col in zip(*complete)], variants))
+    if comparing and len(complete) < rounds:
+        console.print(f"[red]{rounds - len(complete)} of {rounds} rounds incomplete[/]: compared over "
+                      f"the {len(complete)} in which every variant ran")
+
+
+def _run_one(console, runs: _Runs, n: Optional[int], t: Optional[int], k: int, rounds: int, v: int, variant):
+    """One run in a fresh process, announced; its result with its variant, or None (it failed: why is
+    printed, the last line of its error)."""
+    from rbcsph.solver.bench import run_worker
+
+    what = f"{n:,} particles" if n is not None else runs.case
+    label = f", {_letter(v)} {variant.label}" if variant is not None else ""
+    console.print(f"measuring {what}, threads = {t or 'all'}{label}"
+                  f"{f', round {k + 1} of {rounds}' if rounds > 1 else ''} ...")
+    try:
+        r = run_worker(n, runs.steps, runs.warmup, t, case=runs.case,
+                       overrides=(*runs.overrides, *(variant.overrides if variant else ())), spacing=runs.spacing)
+    except RuntimeError as exc:  # keep what was measured; say what failed, and why
+        lines = str(exc).strip().splitlines()
+        console.print(f"[red]failed[/]: {lines[0]} {lines[-1] if len(lines) > 1 else ''}")
+        return None
+    r["variant"] = variant.label if variant is not None else None
+    r["variant_index"] = v
+    return r
+
+
+def _report(console, results: list, comparisons: list, compile_s: Optional[float], comparing: bool,
+            json_out: Optional[Path]) -> None:
+    """The runs' table, the comparisons, the cold start, and the JSON file if asked for."""
+    from rich.table import Table
+
+    _print_runs(console, Table, results, comparing)
+    for c in comparisons:
+        _print_comparison(console, c)
+    if compile_s is not None:
+        console.print(f"first-ever start (empty Numba cache, compilation included): {compile_s:.1f} s")
+    if json_out:
+        json_out.write_text(json.dumps({"results": results, "comparisons": comparisons,
+                                        "cold_start_s": compile_s}, indent=2))
 
 
 def _letter(k: int) -> str:
