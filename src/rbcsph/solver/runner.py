@@ -193,12 +193,7 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
         check_step_counts(case, t_end)
     n_threads = set_threads(threads)
     t_start = time.perf_counter()
-    if resume:
-        check_resume_case(case, stored_case(out_dir), out_dir)
-        sim, resume_step = _load_for_resume(case, out_dir)
-    else:
-        sim = Simulation.from_case(case)
-        resume_step = -1
+    sim, resume_step = _set_up(case, out_dir, resume)
     out_dir.mkdir(parents=True, exist_ok=True)  # only once the case is set up: a refused one leaves nothing
     t_end = case.solver.t_end if t_end is None else t_end
     n_end = int(round(t_end / sim.dt))
@@ -206,34 +201,72 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
     t_setup = time.perf_counter() - t_start
     update, bar = _progress_bar(sim, n_end, progress)
     steps_before = sim.step_count
-    error = None
     t_loop = time.perf_counter()
+    error = _run(sim, recorder, t_end, [recorder, *callbacks, *([update] if update else [])], bar)
+    wall = time.perf_counter() - t_loop
+    timing = {"threads": n_threads, "setup_s": t_setup, "wall_time_s": wall}
+    summary = _summary(case, sim, recorder, out_dir, resume_step if resume else None,
+                       sim.step_count - steps_before, timing, error)
+    _add_statistics(summary, case, recorder, out_dir)
+    if error is None:
+        _add_checks_and_figures(summary, case, sim, recorder, out_dir, figures)
+    (out_dir / SUMMARY).write_text(json.dumps(jsonable(summary), indent=2))
+    if error is not None:
+        from rbcsph.errors import SimulationError
+        raise SimulationError(f"{error} (the last good snapshot is kept in {out_dir})")
+    return summary
+
+
+def _set_up(case: Case, out_dir: Path, resume: bool) -> tuple[Simulation, int]:
+    """The simulation: set up from ``case``, or resumed from ``out_dir`` (its stored case checked against
+    ``case`` first); and the step it resumes from (-1: a fresh run)."""
+    if resume:
+        check_resume_case(case, stored_case(out_dir), out_dir)
+        return _load_for_resume(case, out_dir)
+    return Simulation.from_case(case), -1
+
+
+def _run(sim: Simulation, recorder: Recorder, t_end: float, callbacks: list, bar) -> str | None:
+    """Step ``sim`` to ``t_end`` and write the end state if it is off the snapshot schedule; the recorder
+    closed in any case. Returns the error that stopped the run, or None."""
+    error = None
     try:
         with bar:
-            sim.run(t_end=t_end, callbacks=[recorder, *callbacks, *([update] if update else [])])
+            sim.run(t_end=t_end, callbacks=callbacks)
         if sim.step_count % recorder.snap_every != 0:  # the end state, when it is off the schedule
             recorder.write_snapshot(sim)
     except RbcsphError as exc:
         error = str(exc)
     finally:
         recorder.close()
-    wall = time.perf_counter() - t_loop
-    steps = sim.step_count - steps_before
-    summary = {
+    return error
+
+
+def _summary(case: Case, sim: Simulation, recorder: Recorder, out_dir: Path, resumed_from: int | None,
+             steps: int, timing: dict, error: str | None) -> dict:
+    """The summary of the run: the case and its recipe, the derived constants, the run's steps and times
+    (``timing``: threads, set-up and loop wall time), the isolated particles' share, the error."""
+    wall = timing["wall_time_s"]
+    return {
         "case": case.name, "kind": case.kind, "version": __version__, "inputs": case.model_dump(mode="json"),
         "recipe": recipe_provenance(case), "warnings": case_warnings(case),
         "derived": {"particles": sim.state.n, "spacing_m": sim.const.spacing, "h0_m": sim.const.h0,
                     "radius_m": sim.const.radius, "c0_m_per_s": sim.const.c0, "tait_B_Pa": sim.const.b,
                     "dt_stability_limit_s": sim.const.dt_limit},
         "run": {"t_end_s": sim.time, "steps": sim.step_count, "steps_this_run": steps,
-                "resumed_from_step": resume_step if resume else None, "threads": n_threads,
-                "setup_s": t_setup, "wall_time_s": wall,
+                "resumed_from_step": resumed_from, "threads": timing["threads"],
+                "setup_s": timing["setup_s"], "wall_time_s": wall,
                 "particle_steps_per_s": sim.state.n * steps / wall if wall > 0 and steps else None,
                 "neighbour_builds": sim.neighbours.n_builds, "phase_times_s": sim.timers.as_dict()},
         "isolated_share": isolated_summary(recorder.isolated),
         "error": error,
         "probes_csv": str(out_dir / PROBES) if recorder.probes is not None else None,
     }
+
+
+def _add_statistics(summary: dict, case: Case, recorder: Recorder, out_dir: Path) -> None:
+    """The energy budget's summary, and each probe's peak, impulse and moving averages
+    (:mod:`rbcsph.analysis.probes`); a failure of the probes' statistics is kept as ``probes_error``."""
     if recorder.energy is not None:
         summary["energy"] = energy_summary(recorder.rows)
     if recorder.probes is not None:  # peak, impulse, moving averages of each probe (rbcsph.analysis.probes)
@@ -242,23 +275,23 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
             summary["probes"] = probes_summary(case, out_dir / PROBES)
         except Exception as exc:  # the statistics failing must not lose the summary of a run
             summary["probes_error"] = f"{type(exc).__name__}: {exc}"
-    if error is None:
-        do_figures = case.output.figures if figures is None else figures
-        if recorder.energy is not None and do_figures and len(recorder.rows) > 1:
-            try:
-                plot_energy(recorder.rows, out_dir / "energy.png")
-            except Exception as exc:  # a figure failing must not lose the summary of a finished run
-                summary["figures_error"] = f"{type(exc).__name__}: {exc}"
+
+
+def _add_checks_and_figures(summary: dict, case: Case, sim: Simulation, recorder: Recorder, out_dir: Path,
+                            figures: bool | None) -> None:
+    """A finished run: the energy figure and the case's own checks and figures (:mod:`rbcsph.cases.analysis`);
+    a figure that fails is kept as ``figures_error`` and the checks made without figures."""
+    do_figures = case.output.figures if figures is None else figures
+    if recorder.energy is not None and do_figures and len(recorder.rows) > 1:
         try:
-            summary["checks"] = recorder.analysis.finish(sim, recorder.rows, out_dir, figures=do_figures)
+            plot_energy(recorder.rows, out_dir / "energy.png")
         except Exception as exc:  # a figure failing must not lose the summary of a finished run
             summary["figures_error"] = f"{type(exc).__name__}: {exc}"
-            summary["checks"] = recorder.analysis.finish(sim, recorder.rows, out_dir, figures=False)
-    (out_dir / SUMMARY).write_text(json.dumps(jsonable(summary), indent=2))
-    if error is not None:
-        from rbcsph.errors import SimulationError
-        raise SimulationError(f"{error} (the last good snapshot is kept in {out_dir})")
-    return summary
+    try:
+        summary["checks"] = recorder.analysis.finish(sim, recorder.rows, out_dir, figures=do_figures)
+    except Exception as exc:  # a figure failing must not lose the summary of a finished run
+        summary["figures_error"] = f"{type(exc).__name__}: {exc}"
+        summary["checks"] = recorder.analysis.finish(sim, recorder.rows, out_dir, figures=False)
 
 
 def _load_for_resume(case: Case, out_dir: Path) -> tuple[Simulation, int]:
