@@ -131,29 +131,18 @@ def check_variants(case: str, settings: list[str], variants: list[Variant], spac
 # --------------------------------------------------------------------------------------------------
 def _worker(n: int | None, steps: int, warmup: int, threads: int | None, case_name: str = BENCH_CASE,
             overrides: tuple[str, ...] = (), spacing: float | None = None) -> dict:
+    """One measurement, in this process (the module docstring says what): the memory baseline, the case set
+    up and its first step (the start-up, from this call on, imports included), ``warmup - 1`` more steps,
+    ``steps`` timed ones and three neighbour-list builds."""
     t_proc = time.perf_counter()
     import resource
 
-    from rbcsph.config.case_files import load_case, respace
-    from rbcsph.config.models import with_spacing
     from rbcsph.jit import set_threads
-    from rbcsph.solver.setup import derived_constants
     from rbcsph.solver.simulation import Simulation
 
     used = set_threads(threads)
-    # a tiny run first, so that the compiled code and the interpreter are in the memory baseline
-    tiny = Simulation.from_case(with_spacing(load_case(BENCH_CASE), 0.0228))
-    tiny.step()
-    tiny.step()
-    del tiny
-    baseline_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    case = load_case(case_name, overrides)
-    if n is not None:
-        case = with_spacing(case, spacing_for(n))
-        dt = min(case.solver.dt, 0.8 * derived_constants(case).dt_limit)
-        case = case.model_copy(update={"solver": case.solver.model_copy(update={"dt": dt})})
-    elif spacing is not None:
-        case = respace(case, spacing)
+    baseline_kb = _memory_baseline()
+    case = _bench_case(case_name, overrides, n, spacing)
     sim = Simulation.from_case(case)
     sim.step()
     startup = time.perf_counter() - t_proc
@@ -161,21 +150,9 @@ def _worker(n: int | None, steps: int, warmup: int, threads: int | None, case_na
         sim.step()
     before = sim.timers.as_dict()
     builds0 = sim.neighbours.n_builds
-    times, cpu = [], []
-    for _ in range(steps):
-        t0, c0 = time.perf_counter(), time.process_time()
-        sim.step()
-        times.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
+    times, cpu = _timed_steps(sim, steps)
     after = sim.timers.as_dict()
-    # one neighbour-list build, timed apart: in a few steps from rest the list is usually reused, so the
-    # step shares above hardly show its cost (late in the dam break ~20 % of the steps rebuild it)
-    builds = []
-    for _ in range(3):
-        sim.neighbours.invalidate()
-        t0 = time.perf_counter()
-        sim._refresh_neighbours()
-        builds.append(time.perf_counter() - t0)
+    builds = _timed_builds(sim)
     total = sum(times)
     share = {k: (after[k] - before[k]) / total for k in after}
     med = statistics.median(times)
@@ -190,6 +167,61 @@ def _worker(n: int | None, steps: int, warmup: int, threads: int | None, case_na
             "neighbour_build_median_s": statistics.median(builds),
             "peak_memory_MB": peak_kb / 1024.0, "bytes_per_particle": (peak_kb - baseline_kb) * 1024.0 / sim.state.n,
             "startup_to_first_step_s": startup}
+
+
+def _memory_baseline() -> int:
+    """Peak resident memory [kB] after a tiny run, so that the compiled code and the interpreter are in it."""
+    import resource
+
+    from rbcsph.config.case_files import load_case
+    from rbcsph.config.models import with_spacing
+    from rbcsph.solver.simulation import Simulation
+
+    tiny = Simulation.from_case(with_spacing(load_case(BENCH_CASE), 0.0228))
+    tiny.step()
+    tiny.step()
+    del tiny
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+
+def _bench_case(case_name: str, overrides: tuple[str, ...], n: int | None, spacing: float | None):
+    """``case_name`` with ``overrides``, respaced to about ``n`` particles (the dam break; dt at most 0.8 of its
+    stability limit) or to ``spacing``, or as it is when both are None."""
+    from rbcsph.config.case_files import load_case, respace
+    from rbcsph.config.models import with_spacing
+    from rbcsph.solver.setup import derived_constants
+
+    case = load_case(case_name, overrides)
+    if n is not None:
+        case = with_spacing(case, spacing_for(n))
+        dt = min(case.solver.dt, 0.8 * derived_constants(case).dt_limit)
+        case = case.model_copy(update={"solver": case.solver.model_copy(update={"dt": dt})})
+    elif spacing is not None:
+        case = respace(case, spacing)
+    return case
+
+
+def _timed_steps(sim, steps: int) -> tuple[list[float], list[float]]:
+    """Wall-clock and CPU seconds of each of ``steps`` steps."""
+    times, cpu = [], []
+    for _ in range(steps):
+        t0, c0 = time.perf_counter(), time.process_time()
+        sim.step()
+        times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return times, cpu
+
+
+def _timed_builds(sim, count: int = 3) -> list[float]:
+    """Seconds of ``count`` neighbour-list builds, timed apart: in a few steps from rest the list is usually
+    reused, so the step shares hardly show its cost (late in the dam break ~20 % of the steps rebuild it)."""
+    builds = []
+    for _ in range(count):
+        sim.neighbours.invalidate()
+        t0 = time.perf_counter()
+        sim._refresh_neighbours()
+        builds.append(time.perf_counter() - t0)
+    return builds
 
 
 def run_worker(n: int | None, steps: int, warmup: int, threads: int | None, cache_dir: str | None = None,
