@@ -26,27 +26,8 @@ def union_terms(boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     intersection of boxes a box. Only intersections of positive volume are kept (boxes that only touch,
     sharing a face, an edge or a corner, add nothing), and a subset is extended only while its
     intersection is not empty, so K disjoint boxes give K terms. Returns (boxes (M, 6), signs (M,))."""
-    boxes = np.asarray(boxes, dtype=float).reshape(-1, 6)
-    out, signs = [], []
-
-    def grow(box, sign, start):
-        for j in range(start, boxes.shape[0]):
-            lo = np.maximum(box[:3], boxes[j, :3])
-            hi = np.minimum(box[3:], boxes[j, 3:])
-            if np.all(lo < hi):
-                both = np.concatenate([lo, hi])
-                out.append(both)
-                signs.append(-sign)
-                if len(out) > MAX_UNION_TERMS:
-                    raise InputError(f"the obstacles overlap in more than {MAX_UNION_TERMS} ways; the wall "
-                                     "integrals need their union as a sum of boxes: merge overlapping obstacles")
-                grow(both, -sign, j + 1)
-
-    for i in range(boxes.shape[0]):
-        out.append(boxes[i].copy())
-        signs.append(1.0)
-        grow(boxes[i], 1.0, i + 1)
-    return (np.ascontiguousarray(np.array(out, dtype=float).reshape(-1, 6)),
+    terms, signs, _ = _union_with_members(np.asarray(boxes, dtype=float).reshape(-1, 6))
+    return (np.ascontiguousarray(np.array(terms, dtype=float).reshape(-1, 6)),
             np.ascontiguousarray(np.array(signs, dtype=float)))
 
 
@@ -54,11 +35,9 @@ def _fmt(values) -> str:
     return "(" + ", ".join(f"{float(v):.4g}" for v in values) + ")"
 
 
-def fold_planes(tank_lo, tank_hi, open_top: bool, planes) -> tuple[np.ndarray, np.ndarray]:
-    """The extra planes as the wall integrals take them: a plane normal to an axis clips the tank box
-    (the box less a half-space is a box: exact), a plane that leaves the whole tank on its fluid side adds
-    nothing; an inclined plane that cuts the tank raises :class:`InputError` (see :func:`plane_refusal`).
-    Returns the tank's (lo, hi) so clipped (an open top at :data:`FAR` unless a plane closes it)."""
+def _tank_box(tank_lo, tank_hi, open_top: bool, planes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The tank box (lo, hi) (new arrays; an open top at :data:`FAR`) and the planes as an (P, 6) array, an
+    inclined plane that cuts the tank refused (:class:`InputError`, :func:`plane_refusal`)."""
     lo = np.array(tank_lo, dtype=float)
     hi = np.array(tank_hi, dtype=float)
     planes = np.asarray(planes, dtype=float).reshape(-1, 6)
@@ -67,6 +46,15 @@ def fold_planes(tank_lo, tank_hi, open_top: bool, planes) -> tuple[np.ndarray, n
         raise InputError(why)
     if open_top:
         hi[2] = lo[2] + FAR
+    return lo, hi, planes
+
+
+def fold_planes(tank_lo, tank_hi, open_top: bool, planes) -> tuple[np.ndarray, np.ndarray]:
+    """The extra planes as the wall integrals take them: a plane normal to an axis clips the tank box
+    (the box less a half-space is a box: exact), a plane that leaves the whole tank on its fluid side adds
+    nothing; an inclined plane that cuts the tank raises :class:`InputError` (see :func:`plane_refusal`).
+    Returns the tank's (lo, hi) so clipped (an open top at :data:`FAR` unless a plane closes it)."""
+    lo, hi, planes = _tank_box(tank_lo, tank_hi, open_top, planes)
     for k in range(planes.shape[0]):
         p, n = planes[k, :3], planes[k, 3:]
         axis = int(np.argmax(np.abs(n)))
@@ -141,16 +129,9 @@ def _tank_faces(tank_lo, tank_hi, open_top: bool, tank_v, tank_a, planes, plane_
     """The tank box clipped by the planes normal to an axis, each of its six faces (-x, +x, -y, ...) with
     the tank's velocity and acceleration or, where a plane clips it, that plane's (an inclined plane that
     cuts the tank refused, :func:`plane_refusal`). Returns (lo, hi, face_v (6, 3), face_a (6, 3))."""
-    lo = np.array(tank_lo, dtype=float)
-    hi = np.array(tank_hi, dtype=float)
-    planes = np.asarray(planes, dtype=float).reshape(-1, 6)
-    why = plane_refusal(lo, hi, planes, open_top=open_top)
-    if why:
-        raise InputError(why)
+    lo, hi, planes = _tank_box(tank_lo, tank_hi, open_top, planes)
     face_v = np.tile(np.asarray(tank_v, dtype=float), (6, 1))
     face_a = np.tile(np.asarray(tank_a, dtype=float), (6, 1))
-    if open_top:
-        hi[2] = lo[2] + FAR
     for k in range(planes.shape[0]):
         p, n = planes[k, :3], planes[k, 3:]
         if np.count_nonzero(n) != 1:

@@ -20,16 +20,21 @@ from rbcsph.walls.motion import (AccelerationProfile, LinearProfile, SineProfile
                                  motion_from_config)
 
 
-def check_motion_support(case) -> None:
-    """Refuse, with one line, the moving walls this version cannot do exactly (see docs/moving-walls.md):
-    a tank moving vertically with the modified pressure form. The collisions take every rigid motion of every wall (:func:`rbcsph.walls.collisions_turning.collide_rotating` for the
-    rotating ones); with ``solver.wall_model = "boundary-integral"`` what :func:`wall_integral_mode`
-    refuses (a rotating plane of its own, a rotating tank with walls that do not move with it, a rotating
-    obstacle too close to another wall, a wall that accelerates with the modified form)."""
+def _motion_items(case) -> list[tuple[str, object]]:
+    """``(key, motion table or None)`` of every wall: the tank, then each obstacle, then each extra plane."""
     items = [("tank.motion", case.tank.motion)]
     items += [(f"obstacles[{k}].motion", o.motion) for k, o in enumerate(case.obstacles)]
     items += [(f"planes[{k}].motion", p.motion) for k, p in enumerate(case.planes)]
-    moving = [(key, cfg) for key, cfg in items if cfg is not None]
+    return items
+
+
+def check_motion_support(case) -> None:
+    """Refuse, with one line, the moving walls this version cannot do exactly (see docs/moving-walls.md):
+    a tank moving vertically with the modified pressure form. The collisions take every rigid motion of every
+    wall (:func:`rbcsph.walls.collisions_turning.collide_rotating` for the rotating ones); with ``solver.wall_model = "boundary-integral"`` what :func:`wall_integral_mode`
+    refuses (a rotating plane of its own, a rotating tank with walls that do not move with it, a rotating
+    obstacle too close to another wall, a wall that accelerates with the modified form)."""
+    moving = [(key, cfg) for key, cfg in _motion_items(case) if cfg is not None]
     if not moving:
         return
     rigid = {key: motion_from_config(cfg, key) for key, cfg in moving}  # reads the tables: their errors first
@@ -76,9 +81,7 @@ def wall_integral_mode(case, rigid: dict | None = None) -> str | None:
     s = case.solver
     note = f'solver.wall_model = "boundary-integral"{s.recipe_note("wall_model")}'
     fix = 'set solver.wall_model = "collisions" (or solver.recipe = "paper")'
-    items = [("tank.motion", tank_cfg)]
-    items += [(f"obstacles[{k}].motion", o.motion) for k, o in enumerate(case.obstacles)]
-    items += [(f"planes[{k}].motion", p.motion) for k, p in enumerate(case.planes)]
+    items = _motion_items(case)
     if all(cfg is None for _, cfg in items):
         return None
     rigid = _rigid_motions(items, rigid)
