@@ -69,7 +69,7 @@ def _git(args: list[str]) -> str | None:
 
 def provenance(case=None, threads: int | None = None, argv: list[str] | None = None) -> dict:
     """Where and how a result was measured: commit, recipe of ``case``, machine, date, command line."""
-    from rbcsph.config.models import recipe_values
+    from rbcsph.config.recipes import recipe_values
 
     commit = _git(["rev-parse", "--short", "HEAD"])
     dirty = None
