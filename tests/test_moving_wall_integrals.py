@@ -574,6 +574,7 @@ def test_rotating_planes_and_walls_apart_from_a_rotating_tank_stay_refused():
                                          "solver.artificial_pressure.enabled=false"])
 
 
+@pytest.mark.slow
 def test_a_rocking_tank_with_its_box_keeps_its_water_inside_and_out_of_the_box():
     """The rocking tank (5 deg, period 0.5 s, the default recipe) with a box on its floor that moves with it
     (given the tank's own motion table), the water beside it collapsing onto it, 100 steps: in the tank's
@@ -656,6 +657,7 @@ def test_the_distance_between_two_turned_boxes_is_that_of_their_closest_points()
     assert seen > 10 and overlap > 3
 
 
+@pytest.mark.slow
 def test_a_box_turning_in_the_water_with_the_wall_integrals_runs():
     """A whole run of the default recipe (the wall integrals) with a submerged box turning on its own about
     the vertical (90 deg/s, ramped in over 0.05 s): its wall fields in its own frame (rigid_body_fields) and

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import tracemalloc
 
+import pytest
+
 from rbcsph.config.case_files import load_case
 from rbcsph.config.models import with_spacing
 from rbcsph.solver.search import REORDER_EVERY
@@ -23,6 +25,7 @@ def coarse_sim(skin: float | None = None) -> Simulation:
     return Simulation.from_case(case)
 
 
+@pytest.mark.slow
 def test_neighbour_list_is_reused():
     sim = coarse_sim()
     steps = 300
@@ -56,6 +59,7 @@ def test_step_allocates_no_particle_arrays():
     assert end - start < one_array, (start, end)
 
 
+@pytest.mark.slow
 def test_results_do_not_depend_on_the_skin(monkeypatch):
     """The per-particle, speed-dependent skin changes which pairs the list carries beyond the support and
     when it is rebuilt, never a result: the run equals, bit for bit, one with the uniform smallest skin
@@ -78,6 +82,7 @@ def test_results_do_not_depend_on_the_skin(monkeypatch):
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)
 
 
+@pytest.mark.slow
 def test_pair_cache_settings_agree_closely():
     """The three pair-cache settings run the same physics: after 60 steps of the coarse dam break the
     positions agree to far below the spacing (float32 against float64: rounding of the kept kernel values;

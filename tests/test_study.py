@@ -83,6 +83,7 @@ def _study(tmp_path: Path, **keys):
     return study_from_dict({"name": "t", "case": "dam-break-paper", "set": TINY, **keys}, source=tmp_path)
 
 
+@pytest.mark.slow
 def test_four_runs_match_the_run_alone_and_a_rerun_does_nothing(tmp_path, client, alone):
     study = _study(tmp_path, grid={"solver.cr": [0.5, 1.0], "solver.artificial_viscosity.alpha": [0.04, 0.1]})
     out = tmp_path / "out"
