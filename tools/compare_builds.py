@@ -6,8 +6,9 @@
 Each case runs in a subprocess with ``PYTHONPATH`` set to the build's ``src/`` (this checkout, and the
 reference), for ``--steps`` steps at a coarse spacing; the final particle arrays (in the original order)
 must be equal bit for bit. ``--time CASE`` then alternates the two builds ``--repeat`` times on that case
-at its shipped spacing and prints the median time per step of each and their ratio (the machine is shared:
-only the ratio of medians measured side by side means anything).
+at its shipped spacing and prints the median wall and CPU time per step of each and their ratios (the
+machine is shared: only ratios of medians measured side by side mean anything; the CPU time of a one-thread
+run is the less disturbed by other work).
 """
 
 from __future__ import annotations
@@ -69,15 +70,17 @@ case = load_case(name, overrides + ["output.hdf5=false", "output.figures=false",
 if spacing is not None:
     case = with_spacing(case, spacing)
 sim = Simulation.from_case(case)
-times = []
+times, cpu = [], []
 for k in range(steps):
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     sim.step()
     times.append(time.perf_counter() - t0)
+    cpu.append(time.process_time() - c0)
 arrays = sim.snapshot_arrays()
 order = np.argsort(arrays["ids"], kind="stable")
 np.savez(out, **{k: v[order] for k, v in arrays.items() if v.shape[:1] == order.shape})
-json.dump({"file": rbcsph.__file__, "n": int(sim.state.n), "median": float(np.median(times[warm:]))},
+json.dump({"file": rbcsph.__file__, "n": int(sim.state.n), "median": float(np.median(times[warm:])),
+           "cpu": float(np.median(cpu[warm:]))},
           open(out + ".json", "w"))
 """
 
@@ -127,16 +130,18 @@ def main() -> int:
         if args.time:
             name = args.time
             medians = {"new": [], "ref": []}
+            cpus = {"new": [], "ref": []}
             for _ in range(args.repeat):
                 for label, tree in (("new", HERE), ("ref", args.ref.resolve())):
                     out = os.path.join(tmp, f"time-{label}.npz")
                     info = run(tree, name, None, [], args.time_steps, out, warm=20, threads=args.threads)
                     medians[label].append(info["median"])
-            new, ref = statistics.median(medians["new"]), statistics.median(medians["ref"])
-            print(f"time per step, {name}, {args.threads} thread(s), median of {args.repeat}: new {new * 1e3:.2f} ms, "
-                  f"ref {ref * 1e3:.2f} ms, ratio new/ref {new / ref:.3f} "
-                  f"(runs new {[round(m * 1e3, 2) for m in medians['new']]}, ref "
-                  f"{[round(m * 1e3, 2) for m in medians['ref']]})")
+                    cpus[label].append(info["cpu"])
+            for what, runs in (("wall time", medians), ("CPU time", cpus)):
+                new, ref = statistics.median(runs["new"]), statistics.median(runs["ref"])
+                print(f"{what} per step, {name}, {args.threads} thread(s), median of {args.repeat}: new "
+                      f"{new * 1e3:.2f} ms, ref {ref * 1e3:.2f} ms, ratio new/ref {new / ref:.3f} (runs new "
+                      f"{[round(m * 1e3, 2) for m in runs['new']]}, ref {[round(m * 1e3, 2) for m in runs['ref']]})")
     return 1 if failed else 0
 
 
