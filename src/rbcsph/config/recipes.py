@@ -19,13 +19,13 @@ if TYPE_CHECKING:
 #: The measured recipes ``solver.recipe`` selects, each the value of the keys that only work together
 #: (a key given in the case overrides its recipe's value). "rbcsph": the walls in the SPH sums, the
 #: free-surface particles' kernel gradient corrected, and a tension limit of rho0 U^2 (the built-in dam-break,
-#: dam-break-obstacle and hydrostatic; docs/validation.md, section 5); "paper": the paper's walls, which act
+#: dam-break-obstacle and hydrostatic; docs/history.md section 5); "paper": the paper's walls, which act
 #: only through the collisions, no kernel-gradient correction and no tension limit (dam-break-paper). This is
 #: the one table of them: ``rbcsph bench --wall-model`` and the tools use it through
 #: :data:`WALL_RECIPES`, the case-file reference prints it.
 #: The density diffusion is a recipe key too, by its two keys of ``[solver.delta_sph]`` (named with a dot:
 #: each left out of the case's table takes its recipe's value): the Fourtakas form with delta = 0.1 in
-#: "rbcsph" (docs/validation.md, last section), off in "paper". So are the kernel and h/dx: the paper's cubic
+#: "rbcsph" (docs/history.md), off in "paper". So are the kernel and h/dx: the paper's cubic
 #: spline at h = 1.2 dx in "paper"; in "rbcsph" the Wendland C2 at 1.4 dx, on which the initial cubic lattice
 #: under pressure is a stable equilibrium (at 1.2 dx of the cubic spline its shear modes grow: section 23).
 RECIPES: dict[str, dict[str, Any]] = {

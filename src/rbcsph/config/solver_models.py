@@ -120,13 +120,13 @@ class Solver(Frozen):
         "'boundary-integral' and the standard form): 'exact' (the wall pressure P_a + rho g.(y - x_a) integrated "
         "over the walls) or 'lattice' (the particle lattice continued through the walls sums it, so that every "
         "particle of the initial lattice feels the interior's pressure sum and no circulation is driven along "
-        "the walls; rbcsph.walls.integrals.lattice_wall_moment, docs/validation.md section 22)")
+        "the walls; rbcsph.walls.integrals.lattice_wall_moment, docs/history.md section 22)")
     gradient_normalisation: Literal["off", "lattice"] = Field(
         None, json_schema_extra={"from_recipe": True}, description="'lattice': the kernel gradient in the pair sums and the wall terms divided by the "
         "initial lattice's first moment M_1 = sum_b V_b (z_b - z_a) dW_ab/dz_a (0.982 for the cubic kernel at "
         "h = 1.2 dx, 0.991 for the Wendland C2 at 1.4 dx), so that the SPH gradient of a linear field on that lattice is exact (the constant part of "
         "the kernel-gradient correction, derived from the kernel and the spacing; not where L^-1 corrects "
-        "it); 'off': the kernel's gradient (docs/validation.md section 22)")
+        "it); 'off': the kernel's gradient (docs/history.md section 22)")
     kernel_correction: Literal["walls", "all", "free-surface", "off"] = Field(
         None, json_schema_extra={"from_recipe": True}, description="kernel-gradient correction L^-1 grad W: "
         "for particles whose support reaches a wall ('walls', as the paper), for all particles ('all'), for "
@@ -146,7 +146,7 @@ class Solver(Frozen):
         None, json_schema_extra={"from_recipe": True}, description="interpolation function (rbcsph.physics.kernels); "
         "with h_factor a recipe key: the paper's cubic spline at h = 1.2 spacings, or this project's Wendland C2 "
         "at 1.4, the cheapest support on which the initial cubic lattice under pressure is a stable equilibrium "
-        "(docs/validation.md section 23; `python tools/lattice_stability.py KERNEL H`)")
+        "(docs/history.md section 23; `python tools/lattice_stability.py KERNEL H`)")
     h_factor: float = Field(None, gt=0.5, le=3.0, json_schema_extra={"from_recipe": True},
                             description="initial smoothing length h = h_factor x spacing")
     formulation: Literal["standard", "modified"] = Field(
