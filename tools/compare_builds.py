@@ -139,8 +139,11 @@ def main() -> int:
                     cpus[label].append(info["cpu"])
             for what, runs in (("wall time", medians), ("CPU time", cpus)):
                 new, ref = statistics.median(runs["new"]), statistics.median(runs["ref"])
+                rounds = statistics.median(a / b for a, b in zip(runs["new"], runs["ref"]))
                 print(f"{what} per step, {name}, {args.threads} thread(s), median of {args.repeat}: new "
-                      f"{new * 1e3:.2f} ms, ref {ref * 1e3:.2f} ms, ratio new/ref {new / ref:.3f} (runs new "
+                      f"{new * 1e3:.2f} ms, ref {ref * 1e3:.2f} ms, ratio new/ref {new / ref:.3f}; median of the "
+                      f"rounds' ratios {rounds:.3f}, ratio of the fastest runs "
+                      f"{min(runs['new']) / min(runs['ref']):.3f} (runs new "
                       f"{[round(m * 1e3, 2) for m in runs['new']]}, ref {[round(m * 1e3, 2) for m in runs['ref']]})")
     return 1 if failed else 0
 
