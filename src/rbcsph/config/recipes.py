@@ -32,11 +32,15 @@ RECIPES: dict[str, dict[str, Any]] = {
     "rbcsph": {"wall_model": "boundary-integral", "wall_gradient": "lattice", "wall_moment": "lattice",
                "gradient_normalisation": "lattice", "kernel_correction": "free-surface",
                "tension_limit": 1.0, "kernel": "wendland-c2", "h_factor": 1.4,
-               "delta_sph.form": "fourtakas", "delta_sph.delta": 0.1},
+               "delta_sph.form": "fourtakas", "delta_sph.delta": 0.1,
+               "scheme": "artificial-viscosity", "free_surface_zero_pressure": True, "shifting.enabled": False,
+               "integrator": "euler", "time_step": "fixed"},
     "paper": {"wall_model": "collisions", "wall_gradient": "exact", "wall_moment": "exact",
               "gradient_normalisation": "off", "kernel_correction": "off",
               "tension_limit": None, "kernel": "cubic", "h_factor": 1.2,
-              "delta_sph.form": "molteni", "delta_sph.delta": 0.0},
+              "delta_sph.form": "molteni", "delta_sph.delta": 0.0,
+              "scheme": "artificial-viscosity", "free_surface_zero_pressure": True, "shifting.enabled": False,
+              "integrator": "euler", "time_step": "fixed"},
 }
 #: The recipe of a case that does not name one: this project's.
 DEFAULT_RECIPE = "rbcsph"
@@ -77,9 +81,10 @@ def recipes_text() -> str:
 def recipe_overrides(recipe: str) -> tuple[str, ...]:
     """The ``--set`` overrides that give any case the recipe ``recipe`` of :data:`RECIPES`: the recipe's
     name and each of its keys (so that a case which spells a key gets the recipe's value too)."""
+    def word(value):  # as --set reads it: TOML's booleans, the unset word
+        return UNSET_WORD if value is None else str(value).lower() if isinstance(value, bool) else value
     values = RECIPES[recipe]
-    return (f"solver.recipe={recipe}",
-            *(f"solver.{key}={UNSET_WORD if value is None else value}" for key, value in values.items()))
+    return (f"solver.recipe={recipe}", *(f"solver.{key}={word(value)}" for key, value in values.items()))
 
 
 #: ``--set`` overrides that give a dam-break case one of the two wall recipes, by its wall model: the

@@ -65,8 +65,9 @@ class Shifting(Frozen):
     part, grad gamma), along the free surface only where the surface is detected, at most max_shift x
     spacing, and kept at least the radius from every wall (rbcsph.physics.shifting; docs/formulation.md)."""
 
-    enabled: bool = Field(False, description="shift the particles every step; needs solver.wall_model = "
-                          "'boundary-integral' (the walls' part of the sums, grad gamma)")
+    enabled: Optional[bool] = Field(None, json_schema_extra={"from_recipe": True},
+                                    description="shift the particles every step; needs solver.wall_model = "
+                                    "'boundary-integral' (the walls' part of the sums, grad gamma)")
     coefficient: float = Field(0.4, gt=0, le=10, description="C of the shift -C h c0 dt (...): Sun et al. "
                                "(2017) write CFL Ma (2h)^2, i.e. C = 4 Ma = 0.4 for c0 = 10 U")
     anti_clumping: float = Field(0.2, ge=0, le=1, description="R of the anti-clumping factor "
@@ -156,9 +157,27 @@ class Solver(Frozen):
         "form), or the 'difference' form sum (m_b/rho_b)(P_b - P_a) grad W / rho_a (eq. 3 as printed; in the "
         "standard form only where the kernel gradient is corrected). The difference form amplifies "
         "round-off (docs/formulation.md)")
+    scheme: Literal["artificial-viscosity", "riemann"] = Field(
+        None, json_schema_extra={"from_recipe": True}, description="the pair terms of continuity and momentum: "
+        "'artificial-viscosity' (eqs. 2 and 4 with Monaghan's viscosity and the density diffusion of "
+        "solver.delta_sph, the paper's and delta-plus-SPH's), or 'riemann' (the linearised acoustic Riemann "
+        "problem between each pair and, with the wall integrals, with each particle's mirrored state at the walls: "
+        "Zhang, Hu & Adams 2017; its dissipation replaces the artificial viscosity and the density diffusion; "
+        "rbcsph.physics.riemann)")
+    riemann_limiter: float = Field(3.0, gt=0, le=100, description="eta of the Riemann solver's dissipation "
+                                   "limiter beta = min(eta max(U_L - U_R, 0), c) (Zhang, Hu & Adams 2017: 3); "
+                                   "read only with scheme = 'riemann'")
     integrator: Literal["euler", "symplectic"] = Field(
-        "euler", description="'euler': first order as the paper; 'symplectic': second-order kick-drift-kick")
-    dt: float = Field(1.0e-4, gt=0, description="time step [s]; at most the stability limit, and at least "
+        None, json_schema_extra={"from_recipe": True},
+        description="'euler': first order as the paper; 'symplectic': second-order kick-drift-kick")
+    time_step: Literal["fixed", "adaptive"] = Field(
+        None, json_schema_extra={"from_recipe": True}, description="'fixed': every step is dt (the paper); "
+        "'adaptive': each step the largest the acoustic, advective, force and viscous limits allow (with the "
+        "factor cfl), at most dt, shortened to land on the output times (symplectic integrator only)")
+    cfl: float = Field(0.25, gt=0, le=1, description="Courant factor of the adaptive step (time_step = "
+                       "'adaptive'): dt = cfl x min(h / (c + |v|), sqrt(h / |a|)), and at most 0.125 h^2 / nu")
+    dt: float = Field(1.0e-4, gt=0, description="time step [s] (with time_step = 'adaptive': the largest "
+                      "step); at most the stability limit, and at least "
                       f"t_end / {MAX_STEPS_TEXT} (at most {MAX_STEPS_TEXT} steps)")
     t_end: float = Field(0.6, gt=0, description=f"end time [s]; at most {MAX_STEPS_TEXT} steps of dt")
     c0: Optional[float] = Field(None, gt=0, description="speed of sound [m/s]; default c0_factor x sqrt(2 g H); "
@@ -174,13 +193,16 @@ class Solver(Frozen):
     radius: Optional[float] = Field(None, gt=0, description="particle radius for the walls [m]; default spacing/2")
     variable_h: bool = Field(True, description="evolve h by dh/dt = -(h / (3 rho)) drho/dt (Liu & Liu 2003)")
     free_surface_zero_pressure: bool = Field(
-        True, description="mark the free-surface particles at t = 0 and keep their pressure at 0 (paper 3.2)")
+        None, json_schema_extra={"from_recipe": True},
+        description="mark the free-surface particles at t = 0 and keep their pressure at 0 (paper 3.2); false: "
+        "every particle's pressure from its density, the surface free to move")
     shepard_every: int = Field(30, ge=0, description="Shepard density renormalisation every N steps (0: never)")
     artificial_viscosity: ArtificialViscosity = ArtificialViscosity()
     artificial_pressure: ArtificialPressure = ArtificialPressure()
     delta_sph: DeltaSPH = Field(DeltaSPH.model_construct(form="fourtakas", delta=0.1),
                                 description="density diffusion (each key left out: its recipe's)")
-    shifting: Shifting = Shifting()
+    shifting: Shifting = Field(Shifting.model_construct(enabled=False),
+                               description="particle shifting (enabled: its recipe's, when left out)")
     skin: float = Field(0.2, ge=0, le=2, description="smallest neighbour-list skin, in units of the initial "
                         "spacing (fast particles get a wider one, up to 1 spacing). Which pairs are listed "
                         "does not change a result, but the particles are re-sorted by cells of this size, "
