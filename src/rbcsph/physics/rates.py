@@ -81,6 +81,7 @@ from rbcsph.physics.corrections import artificial_pressure_coefficient, invert_c
 from rbcsph.physics.eos import local_sound_speed
 from rbcsph.jit import njit, pnjit, prange
 from rbcsph.physics.kernels import kernel_f_fast, kernel_shape
+from rbcsph.physics.riemann import continuity_dissipation, dissipation_limiter, momentum_dissipation, wall_dissipation
 from rbcsph.physics.terms import (WALL_CONTINUITY, add_wall_pressure, artificial_pressure, artificial_viscosity,
                           continuity_pair, difference_pressure, dynamic_density, fourtakas_diffusion,
                           laminar_viscosity, molteni_diffusion, smoothing_length_rate, symmetric_pressure,
@@ -131,6 +132,10 @@ ALL_TERMS = (1 << (len(TERM_NAMES) + len(CONTINUITY_TERM_NAMES))) - 1
 MOLTENI = 0
 FOURTAKAS = 1
 
+# the pair terms' dissipation (RateParams.scheme; solver.scheme)
+ARTIFICIAL_VISCOSITY = 0  # Monaghan's viscosity and the density diffusion of solver.delta_sph
+RIEMANN = 1               # the acoustic Riemann solver's (rbcsph.physics.riemann)
+
 # columns of the per-particle terms (see particle_terms)
 P_OVER_RHO2 = 0   # P / rho^2 [m^2/s^2]
 SOUND = 1         # sound speed c [m/s]
@@ -163,7 +168,9 @@ RateParams = namedtuple("RateParams", [
     "grad_scale",   # the kernel gradient's factor 1 / M_1^s in the pair sums and the wall terms
                     # (solver.gradient_normalisation = "lattice"; 1: off), not where L^-1 corrects it
     "enabled",      # bit set of the terms summed (TERM_NAMES, CONTINUITY_TERM_NAMES; ALL_TERMS in a step)
-], defaults=(MOLTENI, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, ALL_TERMS))
+    "scheme",       # ARTIFICIAL_VISCOSITY or RIEMANN (solver.scheme)
+    "riemann_eta",  # eta of the Riemann solver's dissipation limiter (solver.riemann_limiter)
+], defaults=(MOLTENI, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, ALL_TERMS, ARTIFICIAL_VISCOSITY, 3.0))
 
 #: The particle arrays the rates read (internal order): positions (N, 3) [m], velocities (N, 3) [m/s],
 #: densities (N,) [kg/m^3], masses (N,) [kg], smoothing lengths (N,) [m], pressures (N,) [Pa] (P_mod in the
@@ -177,9 +184,11 @@ RateArrays = namedtuple("RateArrays", ["drho", "acc", "dh", "corrected"])
 #: The Euler step's pair cache: ``mode`` (NO_CACHE, STORE or REUSE) and the kept F and artificial-pressure
 #: factor of every neighbour-list entry.
 PairCache = namedtuple("PairCache", ["mode", "f", "ap"])
-#: The boundary-integral fields of every particle: gamma (N,), grad gamma (N, 3) [1/m], and the
-#: hydrostatic wall moment (N, 3) [1/s^2] (:func:`rbcsph.walls.fields.wall_fields`).
-WallFields = namedtuple("WallFields", ["gamma", "grad", "hydro"])
+#: The boundary-integral fields of every particle: gamma (N,), grad gamma (N, 3) [1/m], the
+#: hydrostatic wall moment (N, 3) [1/s^2] (:func:`rbcsph.walls.fields.wall_fields`), and the flux
+#: sum_w v_w . grad gamma_w (N,) [1/s] of walls that move (empty where they do not: the Riemann solver's
+#: wall dissipation takes the particle's velocity relative to the walls from it).
+WallFields = namedtuple("WallFields", ["gamma", "grad", "hydro", "flux"], defaults=(np.zeros(0),))
 
 _NO_PAIRS = np.empty(0)
 _NO_CACHE = PairCache(NO_CACHE, _NO_PAIRS, _NO_PAIRS)
@@ -359,6 +368,16 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
     diffusion_on = prm.delta > 0.0 and prm.enabled & DIFFUSION_BIT != 0
     fourtakas = prm.diffusion == FOURTAKAS
     wall_continuity_on = prm.enabled & WALL_CONTINUITY_BIT != 0
+    # the Riemann solver's dissipation (solver.scheme = "riemann") instead of the artificial viscosity and
+    # the density diffusion, under their bits (their columns of the budgets)
+    riemann = prm.scheme == RIEMANN
+    riemann_p_on = riemann and prm.enabled & ARTIFICIAL_VISCOSITY_BIT != 0
+    riemann_u_on = riemann and prm.enabled & DIFFUSION_BIT != 0
+    av_on = av_on and not riemann
+    diffusion_on = diffusion_on and not riemann
+    impedance = prm.rho0 * prm.c0
+    wall_flux = walls.flux
+    moving_walls = wall_flux.shape[0] > 0
     for i in prange(rows.shape[0]):
         a = rows[i]
         # --- 1. kernel-gradient correction (identity where not asked, or where L is near singular)
@@ -387,6 +406,7 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
             ca = terms[a, SOUND]
             ra = terms[a, AP_COEF]
             inv_rhoa = terms[a, INV_RHO]
+        p_own = p[a]
         sdrho = 0.0
         sx = 0.0
         sy = 0.0
@@ -419,9 +439,14 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
             vby = vya - vel[b, 1]
             vbz = vza - vel[b, 2]
             xdotg = dx * gx + dy * gy + dz * gz
+            inv_r = 1.0 / math.sqrt(r2) if riemann else 0.0
             if continuity:
                 if continuity_on:
                     sdrho += continuity_pair(mb, vbx, vby, vbz, gx, gy, gz)
+                if riemann_u_on:  # the pressure jump less its hydrostatic part
+                    dp = (p_own - p[b]) - 0.5 * (rhoa + rho[b]) * (prm.hydro_gx * dx + prm.hydro_gy * dy
+                                                                  + prm.hydro_gz * dz)
+                    sdrho += continuity_dissipation(rhoa, mb / rho[b], dp, impedance, -xdotg * inv_r)
                 if diffusion_on:
                     if fourtakas:
                         sdrho += fourtakas_diffusion(prm.delta, hab, prm.c0, dyn_a, terms[b, DYNAMIC_RHO], mb,
@@ -441,6 +466,10 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
                 coef += artificial_viscosity(mb, hab, vbx * dx + vby * dy + vbz * dz, inv_den,
                                              0.5 * (ca + terms[b, SOUND]), 0.5 * (rhoa + rho[b]), prm.alpha,
                                              prm.beta)
+            if riemann_p_on:  # U_L - U_R = (v_a - v_b) . e_ab, e_ab = -x_ab / r
+                du = -(vbx * dx + vby * dy + vbz * dz) * inv_r
+                coef += momentum_dissipation(mb, 0.5 * (rhoa + rho[b]), dissipation_limiter(du, prm.c0, prm.riemann_eta),
+                                             du, inv_rhoa, inv_rhob)
             if ap_on:
                 coef += artificial_pressure(mb, ra, terms[b, AP_COEF], fn)
             visc = laminar_viscosity(nu, mb, xdotg, inv_rhob, inv_den)
@@ -460,6 +489,17 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
             dh_out[a] = smoothing_length_rate(ha, rhoa, sdrho) if prm.variable_h else 0.0
         if not momentum:
             continue
+        if wall_terms and riemann_p_on:  # the mirrored state's dissipation at the walls
+            ggx = grad_gamma[a, 0]
+            ggy = grad_gamma[a, 1]
+            ggz = grad_gamma[a, 2]
+            gg2 = ggx * ggx + ggy * ggy + ggz * ggz
+            if gg2 > 0.0:
+                v_dot_gg = vxa * ggx + vya * ggy + vza * ggz - (wall_flux[a] if moving_walls else 0.0)
+                wd = gs * wall_dissipation(-v_dot_gg / math.sqrt(gg2), prm.c0, prm.riemann_eta)
+                sx += wd * ggx
+                sy += wd * ggy
+                sz += wd * ggz
         if wall_terms:  # the wall pressure (its own term), then every sum of the particle divided by gamma_a
             own = 2.0 * gs * terms[a, P_OVER_RHO2] * rhoa if symmetric and wall_p_on else 0.0
             hyd = gs if prm.form < MODIFIED and wall_p_on else 0.0

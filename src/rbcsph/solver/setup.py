@@ -26,8 +26,8 @@ from rbcsph.errors import InputError
 from rbcsph.physics.free_surface import free_surface_height, mark_free_surface
 from rbcsph.physics.kernels import kernel_info
 from rbcsph.solver.state import ParticleState
-from rbcsph.physics.rates import (FOURTAKAS, MODIFIED, MODIFIED_SYMMETRIC, MOLTENI, STANDARD_DIFFERENCE,
-                                  STANDARD_SYMMETRIC, RateParams)
+from rbcsph.physics.rates import (ARTIFICIAL_VISCOSITY, FOURTAKAS, MODIFIED, MODIFIED_SYMMETRIC, MOLTENI, RIEMANN,
+                                  STANDARD_DIFFERENCE, STANDARD_SYMMETRIC, RateParams)
 from rbcsph.physics.tension import tension_floor
 from rbcsph.walls.integrals import lattice_first_moment
 
@@ -177,7 +177,9 @@ def initial_particles(case: Case, const: Constants, planes: np.ndarray, boxes: n
         p_fixed = mark_free_surface(pos, const.spacing, const.radius, planes, boxes).astype(np.uint8)
     else:
         p_fixed = np.zeros(n, dtype=np.uint8)
-    return ParticleState(ids=np.arange(n, dtype=np.int64), pos=pos, vel=np.zeros((n, 3)),
+    vel = np.ascontiguousarray(np.vstack([np.broadcast_to(np.asarray(block.velocity, dtype=float), (len(b[0]), 3))
+                                          for block, b in zip(case.fluid, blocks)]))
+    return ParticleState(ids=np.arange(n, dtype=np.int64), pos=pos, vel=vel,
                          rho=np.ascontiguousarray(rho, dtype=float), h=np.full(n, const.h0),
                          mass=np.ascontiguousarray(mass), p_fixed=p_fixed)
 
@@ -213,4 +215,5 @@ def rate_params(case: Case, const: Constants) -> RateParams:
         hydro_gz=gz if s.formulation == "standard" else 0.0,
         hydro_ref=gz * free_surface_height(case) if s.formulation == "standard" else 0.0,
         grad_scale=(1.0 / lattice_first_moment(const.kid, const.support, const.spacing / const.h0)
-                    if s.gradient_normalisation == "lattice" else 1.0))
+                    if s.gradient_normalisation == "lattice" else 1.0),
+        scheme=RIEMANN if s.scheme == "riemann" else ARTIFICIAL_VISCOSITY, riemann_eta=s.riemann_limiter)

@@ -332,6 +332,8 @@ class Simulation:
                                                 fields, alloc)
             if not own:
                 self._wall_seconds += _time.perf_counter() - t0
+        if self._wall_flux is not None:  # walls that move: their flux, for the Riemann solver's wall term
+            fields = fields._replace(flux=self._wall_flux)
         return fields
 
     def _shepard(self) -> None:
