@@ -174,6 +174,9 @@ class FluidBlock(_Box):
     spacing: float = Field(gt=0, description="distance between neighbouring particles [m]")
     surface: Optional[Surface] = Field(None, description="initial free-surface elevation about hi_z (none: "
                                        "flat at hi_z)")
+    velocity: Vec3 = Field((0.0, 0.0, 0.0), description="initial velocity of every particle of the block "
+                           "[m/s] (default at rest; e.g. a block of water thrown at a wall, rbcsph validate "
+                           "wall-impact)")
 
     @model_validator(mode="after")
     def _surface_fits(self):
