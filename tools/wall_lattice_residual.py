@@ -41,7 +41,7 @@ def residuals(name: str, hf: float) -> dict[str, tuple[float, float]]:
     vl.update(pos, reach)
     geo = WallGeometry((0, 0, 0), (1.0, 1.0, 1.0), True, np.zeros((0, 6)), np.zeros((0, 6)))
     walls = WallFields(np.empty(n), np.empty((n, 3)), np.empty((n, 3)))
-    geo.fields(pos, h, wall_tables(info.kid, info.support), (0.0, 0.0, 0.0), *walls)
+    geo.fields(pos, h, wall_tables(info.kid, info.support), (0.0, 0.0, 0.0), *walls[:3])
     acc = {}
     for wall_bi in (0, 1):
         prm = RateParams(kid=info.kid, support=float(info.support), form=STANDARD_SYMMETRIC, rho0=RHO0, c0=20.0,

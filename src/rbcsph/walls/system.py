@@ -105,7 +105,7 @@ class WallSystem:
         """The wall fields ``out`` (gamma, grad gamma, hydrostatic moment) of the particles at ``pos`` with
         ``h`` at step ``step`` (time ``t``; :meth:`frame` of that step taken first); returns the wall flux of
         moving walls (None: the walls are at rest)."""
-        self.geometry.fields(pos, h, self.tables, self.gravity, *out)
+        self.geometry.fields(pos, h, self.tables, self.gravity, *out[:3])
         return None
 
     def collide(self, pos, vel, dt: float, t0: float, t1: float, ncoll) -> int:
@@ -189,7 +189,7 @@ class MovingTank(_Moving):
         return self._tank_frame(step, t) if self.integrals else Frame(None, None)
 
     def fields(self, pos, h, step: int, t: float, out, alloc: Alloc) -> None:
-        self.geometry.fields(pos, h, self.tables, self._gravity, *out, shift=self._shift)
+        self.geometry.fields(pos, h, self.tables, self._gravity, *out[:3], shift=self._shift)
         return None
 
 
@@ -243,7 +243,7 @@ class MovingWalls(_Moving):
         flux = alloc("wall_flux", out[0])
         arrays = self._face_arrays(step, t)
         tab = self.tables
-        wall_fields_moving(pos, h, *arrays, tab, *out, flux)
+        wall_fields_moving(pos, h, *arrays, tab, *out[:3], flux)
         if tab.moment_s > 0.0:  # the lattice moment for the gravity all faces share
             lattice_moment_correction(pos, h, arrays[0], arrays[3], arrays[4], tab, self._moment_gravity, out[0],
                                       alloc("wall_moment_work", pos, shape=(len(pos), 9)), out[2])
@@ -282,7 +282,7 @@ class TurningWalls(MovingWalls):
             flux = alloc("wall_flux", out[0])
             rigid_body_fields(pos, h, g.tank, g.union_boxes, g.union_signs, pose.origin, pose.centre, pose.rotation,
                               pose.velocity, pose.omega, pose.acceleration, pose.alpha, self.gravity, self.tables, 0,
-                              work, *out, flux)
+                              work, *out[:3], flux)
             return flux
         flux = super().fields(pos, h, step, t, out, alloc)
         free = np.array([-FAR, -FAR, -FAR, FAR, FAR, FAR])
@@ -290,7 +290,7 @@ class TurningWalls(MovingWalls):
             pose = self.motion.box_motions[j].pose(t)
             rigid_body_fields(pos, h, free, np.ascontiguousarray(self.motion.boxes0[j:j + 1]), np.ones(1),
                               pose.origin, pose.centre, pose.rotation, pose.velocity, pose.omega, pose.acceleration,
-                              pose.alpha, self.gravity, self.tables, 1, work, *out, flux)
+                              pose.alpha, self.gravity, self.tables, 1, work, *out[:3], flux)
         return flux
 
     def collide(self, pos, vel, dt: float, t0: float, t1: float, ncoll) -> int:
