@@ -74,7 +74,7 @@ def still():
 def probe(still, point, values=None):
     sim, f, volume, _ = still
     return pressure_at(point, f["position"], f["pressure"] if values is None else values, volume,
-                       f["smoothing_length"], sim.case.solver.kernel)
+                       f["smoothing_length"], sim.case.solver.kernel, sim.boxes, sim.planes)
 
 
 def test_lattice_is_hydrostatic(still):
@@ -102,7 +102,7 @@ def test_pressure_on_the_floor_is_read_at_the_weighted_mean_height(still):
 def hydrostatic_probe(still, point, gravity=(0.0, 0.0, -G)):
     sim, f, volume, _ = still
     return pressure_at(point, f["position"], f["pressure"], volume, f["smoothing_length"], sim.case.solver.kernel,
-                       density=f["density"], gravity=np.array(gravity))
+                       sim.boxes, sim.planes, density=f["density"], gravity=np.array(gravity))
 
 
 @pytest.mark.parametrize("point", [(0.5, 0.5, 0.0), (0.0, 0.5, 0.0), (0.0, 0.0, 0.0), (0.5, 0.5, 0.5),
@@ -194,8 +194,8 @@ def test_segment_parallel_to_a_box_face_outside_it_is_not_hidden():
     """A particle at the probe's x, beside a plate it does not reach in x, is seen (the slab of the axis
     along which the segment does not move is empty outside the plate)."""
     plate = np.array([[0.5, 0.0, 0.0, 0.52, 1.0, 1.0]])
-    pos = np.array([[0.3, 0.25, 0.5]])
-    value = pressure_at((0.3, 0.2, 0.5), pos, np.array([500.0]), np.array([1e-6]), np.array([0.06]),
+    pos = np.array([[0.3, 0.25, 0.5]])  # one particle of a large volume: its kernel sum at the probe is above 0.5
+    value = pressure_at((0.3, 0.2, 0.5), pos, np.array([500.0]), np.array([1.0]), np.array([0.06]),
                         boxes=plate)
     assert value == pytest.approx(500.0)
 
@@ -203,11 +203,13 @@ def test_segment_parallel_to_a_box_face_outside_it_is_not_hidden():
 def test_probe_behind_a_plane_does_not_read_through_it():
     """An inclined floor z = x (normal (-1, 0, 1)/sqrt 2 into the fluid above it), water at 300 Pa above:
     a probe on the plane reads the water; a probe 0.02 m under the plane (in the solid) reads it only
-    if the plane is not given, and NaN with the plane (every segment to the water crosses it)."""
+    if the plane is not given, and NaN with the plane (every segment to the water crosses it). The particles'
+    volumes are 4 times their lattice's cell, so that the kernel sum 0.02 m under the plane is above 0.5
+    (PROBE_KERNEL_SUM_MIN) when the plane is not given."""
     g = np.arange(-3, 4) * 0.05
     pos = np.array([[0.5 + dx, 0.5 + dy, 0.5 + dx + 0.03 + 0.05 * k] for dx in g for dy in g for k in range(4)])
     p = np.full(len(pos), 300.0)
-    vol, h = np.full(len(pos), 0.05 ** 3), np.full(len(pos), 0.06)
+    vol, h = np.full(len(pos), 4 * 0.05 ** 3), np.full(len(pos), 0.06)
     floor = make_planes([[0.0, 0.0, 0.0]], [[-1.0, 0.0, 1.0]])
     on = (0.5, 0.5, 0.5)
     under = (0.5 + 0.01 * math.sqrt(2), 0.5, 0.5 - 0.01 * math.sqrt(2))  # 0.02 m behind the plane
@@ -476,3 +478,85 @@ def test_probe_above_the_water_reads_the_air():
     tension = pressure_at([0.3, 0.3, top + 0.5 * dx], pos, p - 5000.0, vol, h, "cubic", density=rho,
                           gravity=[0, 0, -g])
     assert -5000.0 <= tension < -4000.0  # the particles' own tension (the top layers' -5000 Pa), not more
+
+
+# --------------------------------------------------------------------------------------------------
+# The kernel-sum rule: nothing where sum_b V_b W is below 0.5 of the support's open part
+# --------------------------------------------------------------------------------------------------
+def test_open_support_of_walls_normal_to_the_axes():
+    """The open part of the support (rbcsph.diagnostics.probes.open_support) is 1 away from the walls and,
+    by symmetry of the kernel, exactly 1/2 on a wall, 1/4 on an edge, 1/8 in a corner; 0 inside a box."""
+    from rbcsph.diagnostics.probes import open_support
+
+    tank = make_planes([[0.0, 0.0, 0.0]] * 3, [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    assert open_support((0.5, 0.5, 0.5), 0.1, "cubic", planes=tank) == pytest.approx(1.0, abs=1e-12)
+    assert open_support((0.0, 0.5, 0.5), 0.1, "cubic", planes=tank) == pytest.approx(0.5, abs=1e-12)
+    assert open_support((0.0, 0.0, 0.5), 0.1, "wendland-c2", planes=tank) == pytest.approx(0.25, abs=1e-12)
+    assert open_support((0.0, 0.0, 0.0), 0.1, "cubic", planes=tank) == pytest.approx(0.125, abs=1e-12)
+    box = np.array([[0.4, 0.4, 0.4, 0.6, 0.6, 0.6]])
+    assert open_support((0.4, 0.5, 0.5), 0.05, "cubic", boxes=box) == pytest.approx(0.5, abs=1e-12)
+    assert open_support((0.5, 0.5, 0.5), 0.05, "cubic", boxes=box) == 0.0
+
+
+def _kernel_sum(still, point):
+    from rbcsph.diagnostics.probes import _shepard_sums
+    from rbcsph.physics.kernels import kernel_info
+
+    sim, f, volume, _ = still
+    info = kernel_info(sim.case.solver.kernel)
+    pos = f["position"]
+    return _shepard_sums(*point, pos, volume, f["pressure"], f["smoothing_length"], np.arange(len(pos)),
+                         info.kid, info.support)[1]
+
+
+def test_probe_in_the_air_reads_nan():
+    """Particles within the support of a probe above the water but their kernel sum below 0.5: NaN (the
+    rule before read the few particles in reach). The water of the fixture's tank, 0.35 dx above its free
+    surface (the top centres + dx/2): within the support of the top layers, a kernel sum between 0 and 0.5."""
+    case = Case(name="still", tank=Tank(size=(1.0, 1.0, 1.5), open_top=True),
+                fluid=(FluidBlock(lo=(0.0, 0.0, 0.0), hi=(1.0, 1.0, 1.0), spacing=DX),),
+                solver=Solver(dt=1e-4, t_end=0.01),
+                probes={"pressure": [{"name": "air", "point": (0.5, 0.5, 1.0 + 0.35 * DX)},
+                                     {"name": "water", "point": (0.5, 0.5, 0.5)}]})
+    sim = Simulation.from_case(case)
+    f = sim.fields()
+    still = (sim, f, sim.state.mass[np.argsort(sim.state.ids)] / f["density"], free_surface_height(case))
+    assert 0.0 < _kernel_sum(still, (0.5, 0.5, 1.0 + 0.35 * DX)) < 0.5
+    row = ProbeSampler(case).sample(sim)
+    assert math.isnan(row["air"])
+    assert row["water"] == pytest.approx(RHO0 * G * (still[3] - 0.5), rel=4e-4)
+
+
+@pytest.mark.parametrize("point", [(0.5, 0.5, 0.5), (0.5, 0.5, 0.0), (0.0, 0.5, 0.3), (1.0, 0.0, 0.2)])
+def test_probe_in_still_water_reads_the_hydrostatic_value(still, point):
+    """The sampler's reading (the case's hydrostatic rule, its walls) of still water is rho0 g (H - z) inside,
+    on the floor, on a side wall and on an edge, where the kernel sum is only about the open part of the
+    support (1/2 on a wall, 1/4 on an edge): the 0.5 rule is taken relative to that part, so the sensors
+    on a wall read the water in contact with them."""
+    from rbcsph.diagnostics.probes import PROBE_KERNEL_SUM_MIN, open_support
+
+    sim = still[0]
+    case = sim.case.model_copy(update={"probes": sim.case.probes.model_copy(update={
+        "pressure": (PressurePoint(name="p", point=point),)})})
+    reading = ProbeSampler(case).sample(sim)["p"]
+    assert reading == pytest.approx(RHO0 * G * (still[3] - point[2]), rel=4e-4)
+    open_part = open_support(point, sim.const.h0, sim.case.solver.kernel, sim.boxes, sim.planes)
+    assert _kernel_sum(still, point) >= PROBE_KERNEL_SUM_MIN * open_part
+    if point[0] in (0.0, 1.0) or point[2] == 0.0:
+        assert open_part <= 0.5 + 1e-12
+
+
+def test_moving_averages_count_a_dry_sample_as_the_air():
+    """In the 5- and 10-ms averages of summary.json a dry sample (NaN) is 0 Pa: one wet sample of 1000 Pa
+    among dry ones, sampled every 1e-4 s, averages to 1000 / 51 over 5 ms and 1000 / 101 over 10 ms (the
+    mean of the wet samples alone would be 1000 Pa); a probe never wet has no average."""
+    from rbcsph.analysis.probes import pressure_summary
+
+    t = np.arange(1001) * 1e-4
+    p = np.full(len(t), np.nan)
+    p[500] = 1000.0
+    s = pressure_summary(t, p)
+    assert s["peak_Pa"] == 1000.0
+    assert s["avg_5ms_peak_Pa"] == pytest.approx(1000.0 / 51, rel=1e-9)
+    assert s["avg_10ms_peak_Pa"] == pytest.approx(1000.0 / 101, rel=1e-9)
+    assert math.isnan(pressure_summary(t, np.full(len(t), np.nan))["avg_5ms_peak_Pa"])

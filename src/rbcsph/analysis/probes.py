@@ -101,7 +101,10 @@ def wet_impulse(t, values) -> tuple[float, float]:
 
 def pressure_summary(t, values, windows=SUMMARY_WINDOWS) -> dict:
     """Peak, time of peak, impulse over the wet time, lowest reading and the peaks of the moving averages
-    of one pressure series (module docstring); NaN entries for a probe never wet."""
+    of one pressure series (module docstring); NaN entries for a probe never wet. In the moving averages
+    (``avg_5ms``, ``avg_10ms``) a dry sample (NaN) counts as 0 Pa, the gauge pressure of the air a sensor
+    reads, so that the average over a window where the water only touches the sensor is not the touch's
+    value."""
     t = np.asarray(t, dtype=float)
     v = np.asarray(values, dtype=float)
     peak, t_peak = _peak(t, v)
@@ -111,12 +114,16 @@ def pressure_summary(t, values, windows=SUMMARY_WINDOWS) -> dict:
            "lowest_Pa": float(np.min(v[wet])) if len(wet) else math.nan,
            "wet_from_s": float(t[wet[0]]) if len(wet) else None, "samples": int(len(t))}
     sampled = float(np.median(np.diff(t))) if len(t) > 1 else math.inf
+    # in the averages a dry sample is the air's gauge pressure, 0, as a sensor reads it (and as the
+    # validations average: rbcsph.validation.spheric_test2.first_peak): a window holding one wet sample among
+    # dry ones is not that sample's value
+    read = np.nan_to_num(v, nan=0.0)
     for window in windows:
         key = f"avg_{window * 1e3:g}ms"
-        if sampled > 0.5 * window:
+        if sampled > 0.5 * window or not len(wet):
             out[f"{key}_peak_Pa"], out[f"{key}_peak_time_s"] = math.nan, math.nan
             continue
-        out[f"{key}_peak_Pa"], out[f"{key}_peak_time_s"] = _peak(t, moving_average(t, v, window))
+        out[f"{key}_peak_Pa"], out[f"{key}_peak_time_s"] = _peak(t, moving_average(t, read, window))
     return out
 
 

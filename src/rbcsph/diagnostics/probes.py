@@ -68,7 +68,15 @@ tension the particles do not have. Both rules make a constant field exact. Parti
 (more than 1e-9 of the segment from the point to the particle runs through a solid: the inside of a box
 obstacle or the far side of a plane, tank walls included; :func:`rbcsph.walls.geometry.segment_blocked`) are left
 out, so a probe on one face of a thin obstacle does not read the water behind it, and a probe put behind a
-plane (inside the solid) reads nothing through it. **NaN** when no particle is within the support (dry).
+plane (inside the solid) reads nothing through it. **NaN** (dry) where the fluid's kernel sum
+:math:`\sum_b (m_b/\rho_b) W` at the point is below ``PROBE_KERNEL_SUM_MIN`` = 0.5 of the *open* part of the
+support, the share of the kernel's integral not behind a wall as seen from the point (:func:`open_support`:
+1 in the fluid, 1/2 on a flat wall, 1/4 on an edge): the measure tools' rule (DualSPHysics' MeasureTool
+reads nothing below a kernel sum of 0.5), taken relative to the open part because a sensor of the wall
+integrals sits on the wall face, where the water in full contact gives a kernel sum of about 1/2 (measured
+on the still-water lattice of tests/test_probes.py: just below 0.5 on a side wall, so the plain rule would
+read a wet wall as dry). A probe in spray, a film or the air above the water reads nothing, not the few
+particles in reach.
 Pressures are the gauge pressure of :meth:`rbcsph.solver.simulation.Simulation.fields` (``pressure``, Pa), so 0 at
 the free surface.
 
@@ -90,7 +98,7 @@ import math
 import numpy as np
 
 from rbcsph.config.models import Case
-from rbcsph.walls.geometry import floor_height_at, segment_blocked
+from rbcsph.walls.geometry import floor_height_at, nearest_wall_distance, segment_blocked
 from rbcsph.jit import njit
 from rbcsph.physics.kernels import kernel_info, kernel_w
 from rbcsph.physics.modifiers import update_pressure
@@ -240,6 +248,56 @@ def _rows(walls) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(walls, dtype=np.float64).reshape(-1, 6))
 
 
+#: A pressure probe reads nothing (NaN) where the fluid's kernel sum sum_b V_b W is below this share of the
+#: support's open part (the part of the support not behind a wall, :func:`open_support`; 1 in the fluid, 1/2
+#: on a flat wall): 0.5, the measure tools' rule (DualSPHysics' MeasureTool, ``-kclimit``), taken relative to
+#: the open part so that a sensor on the wall face of the wall integrals reads the water in contact with it.
+PROBE_KERNEL_SUM_MIN = 0.5
+#: Points per axis of the midpoint quadrature of :func:`open_support` (an even number: a point on a flat wall
+#: gets exactly 1/2).
+OPEN_SUPPORT_POINTS = 16
+
+
+@njit
+def _open_support(px, py, pz, h, kid, support, planes, boxes, n):
+    """The kernel's share over the points of the support seen from ``(px, py, pz)`` (no wall between them:
+    :func:`rbcsph.walls.geometry.segment_blocked`), by the midpoint rule on ``n^3`` cells, normalised by the
+    same rule over the whole support."""
+    cut = support * h
+    step = 2.0 * cut / n
+    total = 0.0
+    seen = 0.0
+    for i in range(n):
+        qx = px - cut + (i + 0.5) * step
+        for j in range(n):
+            qy = py - cut + (j + 0.5) * step
+            for k in range(n):
+                qz = pz - cut + (k + 0.5) * step
+                r = math.sqrt((qx - px) ** 2 + (qy - py) ** 2 + (qz - pz) ** 2)
+                if r >= cut:
+                    continue
+                w = kernel_w(kid, r, h)
+                total += w
+                if not segment_blocked(px, py, pz, qx, qy, qz, planes, boxes, HIDDEN_FRACTION):
+                    # a point on a wall's surface (a cell centre on the plane through the probe) is half open
+                    on_wall = abs(nearest_wall_distance(qx, qy, qz, planes, boxes)) < 1e-9 * cut
+                    seen += 0.5 * w if on_wall else w
+    return seen / total if total > 0.0 else 0.0
+
+
+def open_support(point, h: float, kernel: str = "cubic", boxes: np.ndarray | None = None,
+                 planes: np.ndarray | None = None) -> float:
+    """The share of the kernel's support at ``point`` (smoothing length ``h``) that is open to the fluid, not
+    behind a wall (``boxes``, ``planes`` as :func:`pressure_at`): int_open W / int W, 1 away from the walls,
+    1/2 on a flat wall, 1/4 on an edge, 1/8 in a corner (the midpoint rule on :data:`OPEN_SUPPORT_POINTS`^3
+    cells, a cell centre on a wall's surface counted half: exact on a wall normal to an axis, within a few
+    per cent on an inclined one, enough for the threshold it serves)."""
+    info = kernel_info(kernel)
+    point = np.asarray(point, dtype=float)
+    return float(_open_support(float(point[0]), float(point[1]), float(point[2]), float(h), info.kid,
+                               info.support, _rows(planes), _rows(boxes), OPEN_SUPPORT_POINTS))
+
+
 @njit
 def _visible(px, py, pz, pos, idx, planes, boxes):
     """The candidates ``idx`` whose segment to the point ``(px, py, pz)`` no wall blocks."""
@@ -255,7 +313,8 @@ def pressure_at(point, pos: np.ndarray, pressure: np.ndarray, volume: np.ndarray
                 kernel: str = "cubic", boxes: np.ndarray | None = None,
                 planes: np.ndarray | None = None, density: np.ndarray | None = None,
                 gravity=None) -> float:
-    """Shepard-normalised SPH interpolation of ``pressure`` at ``point`` [Pa]; NaN if no particle is in reach.
+    """Shepard-normalised SPH interpolation of ``pressure`` at ``point`` [Pa]; NaN where the kernel sum is below
+    :data:`PROBE_KERNEL_SUM_MIN` of the support's open part (:func:`open_support`; the module docstring).
 
     ``volume`` is m_b / rho_b per particle, ``h`` the smoothing lengths, ``kernel`` a name of
     :data:`rbcsph.physics.kernels.KERNELS`; particles hidden from the point by a wall, one of ``boxes`` (rows
@@ -288,7 +347,13 @@ def pressure_at(point, pos: np.ndarray, pressure: np.ndarray, volume: np.ndarray
     num, den = _shepard_sums(point[0], point[1], point[2], np.ascontiguousarray(pos),
                              np.ascontiguousarray(volume, dtype=float), values,
                              np.ascontiguousarray(h, dtype=float), idx.astype(np.int64), info.kid, info.support)
-    return float(num / den) if den > 0.0 else math.nan
+    if not den > 0.0:
+        return math.nan
+    if den < PROBE_KERNEL_SUM_MIN:  # dry unless the walls take enough of the support (open_support < 1)
+        h_here = float(np.median(np.asarray(h, dtype=float)[idx]))
+        if den < PROBE_KERNEL_SUM_MIN * open_support(point, h_here, kernel, boxes, planes):
+            return math.nan
+    return float(num / den)
 
 
 # --------------------------------------------------------------------------------------------------
