@@ -124,7 +124,9 @@ def validate_case(case: Case) -> None:
     - ``solver.c0``, when set, at least the largest expected speed sqrt(2 g H) (as ``c0_factor`` >= 1);
     - ``solver.artificial_pressure.delta_p``, when set, inside the kernel support at the initial h (the term
       divides by W(delta_p));
-    - ``solver.dt`` at most the stability limit (:func:`rbcsph.solver.setup.check_stability`);
+    - ``solver.dt`` at most the stability limit (:func:`rbcsph.solver.setup.check_stability`), with the fixed
+      step only (``solver.time_step = "adaptive"``: ``solver.dt`` is only the largest step, each step is
+      chosen within the limits: :mod:`rbcsph.solver.time_step`);
     - moving walls (``motion``) only where supported (:func:`rbcsph.walls.refusals.check_motion_support`), each
       motion table readable and at rest at t = 0.
 
@@ -148,7 +150,8 @@ def validate_case(case: Case) -> None:
     _check_derived_constants(case, const)
     _check_sound_speed(case, const)
     _check_delta_p(case, const)
-    check_stability(case, const)
+    if case.solver.time_step != "adaptive":
+        check_stability(case, const)
     _check_motion(case)
     for line in case_warnings(case):
         warnings.warn(line, CaseWarning, stacklevel=2)

@@ -332,4 +332,10 @@ class Solver(Frozen):
                 "form the difference form applies only to particles whose kernel gradient is corrected, so it "
                 'would never be used; set solver.kernel_correction = "walls" or "all", or '
                 'solver.pressure_gradient = "symmetric"')
+        if self.time_step == "adaptive" and self.integrator != "symplectic":
+            raise ValueError(
+                f'solver.time_step = "adaptive"{self.recipe_note("time_step")} with solver.integrator = '
+                f'{self.integrator!r}{self.recipe_note("integrator")}: the adaptive step is built on the '
+                'symplectic kick-drift-kick (the Euler step keeps a fixed dt); set solver.integrator = '
+                '"symplectic", or solver.time_step = "fixed"')
         return self

@@ -24,6 +24,12 @@ the walls (:mod:`rbcsph.walls.system`: one regime, chosen at set-up). The paper'
 The ``symplectic`` integrator splits 5 into two half kicks around 6 and evaluates both rates in one sweep
 at the predicted state; its Shepard filter and shift come last. :meth:`Simulation.rates` gives the rates of
 a state without stepping.
+
+The time step: with ``solver.time_step = "fixed"`` every step is ``solver.dt`` and the time is step x dt
+(no accumulated round-off); with ``"adaptive"`` (symplectic only) each step's dt is chosen at its start from
+the state and its rates (:mod:`rbcsph.solver.time_step`: acoustic, advective, force and viscous limits, at
+most ``solver.dt``), shortened by :meth:`Simulation.run` to end on the next of its ``stops`` (the output
+times), and the time is the sum of the steps, kept (and stored in the snapshots) as a value of its own.
 """
 
 from __future__ import annotations
@@ -53,6 +59,8 @@ from rbcsph.solver.search import ensure_neighbours, neighbours_covering, refresh
 from rbcsph.solver.setup import (Constants, check_stability, derived_constants, initial_particles, rate_params,
                                  wall_arrays)
 from rbcsph.solver.state import ParticleState, fastest, first_invalid
+from rbcsph.solver.time_step import STOP_TOLERANCE, StepLimits, adaptive_dt, landed_step, next_stop, reached, \
+    step_limits
 from rbcsph.walls.motion import WallMotion
 from rbcsph.walls.system import WallSystem, wall_system
 
@@ -100,6 +108,15 @@ class Simulation:
     #: the energy budget (:class:`rbcsph.diagnostics.energy.EnergyBudget`) when one is attached: the stages that
     #: change the energy outside the rates (the collisions, the Shepard filter) record it there
     energy: object | None = None
+    #: adaptive time step: the simulated time [s] (the sum of the steps; fixed: step x dt, not this) ...
+    _time: float = 0.0
+    #: ... the present step's dt (None: fixed, solver.dt) ...
+    _dt: float | None = None
+    #: ... the dt of every step this object took, the limits of the last one, and how many steps each limit
+    #: set ("acoustic", "force", "viscous", "dt_max": solver.dt, "output": shortened to land on an output time)
+    dt_taken: list = field(default_factory=list)
+    limits: StepLimits | None = None
+    bound_by: dict = field(default_factory=dict)
 
     # ----------------------------------------------------------------------------------------------
     @classmethod
@@ -107,7 +124,8 @@ class Simulation:
         """Set up a case at t = 0 (refusing unstable time steps, particles outside the domain and moving walls
         this version cannot take)."""
         const = derived_constants(case)
-        check_stability(case, const)
+        if case.solver.time_step != "adaptive":  # adaptive: solver.dt is only the largest step
+            check_stability(case, const)
         planes, boxes = wall_arrays(case)
         state = initial_particles(case, const, planes, boxes)
         params = rate_params(case, const)
@@ -118,11 +136,17 @@ class Simulation:
                    neighbours=VerletList(skin=case.solver.skin * const.spacing), walls=walls)
 
     @classmethod
-    def from_snapshot(cls, case: Case, step: int, arrays: dict) -> "Simulation":
-        """Rebuild a run from a snapshot written by :meth:`snapshot_arrays` (for ``--resume``)."""
+    def from_snapshot(cls, case: Case, step: int, arrays: dict, time: float | None = None) -> "Simulation":
+        """Rebuild a run from a snapshot written by :meth:`snapshot_arrays` (for ``--resume``) at step ``step``
+        and time ``time`` (needed with the adaptive step, whose time is not step x dt)."""
         sim = cls.from_case(case)
         sim.state = ParticleState.from_arrays(arrays)
         sim.step_count = int(step)
+        if sim.adaptive:
+            if time is None:
+                raise ValueError("Simulation.from_snapshot: an adaptive-step run (solver.time_step = 'adaptive') "
+                                 "needs the snapshot's time")
+            sim._time = float(time)
         sim.walls.move_to(sim.time)
         sim._rates_fresh = sim.case.solver.integrator == "symplectic" and step > 0
         sim.neighbours.invalidate()
@@ -154,13 +178,26 @@ class Simulation:
 
     # ----------------------------------------------------------------------------------------------
     @property
+    def adaptive(self) -> bool:
+        """Whether the step is chosen by the flow (``solver.time_step = "adaptive"``)."""
+        return self.case.solver.time_step == "adaptive"
+
+    @property
     def dt(self) -> float:
-        return self.case.solver.dt
+        """The step [s]: ``solver.dt``; with the adaptive step, the one being taken (after a step: the last one
+        taken; before the first: ``solver.dt``)."""
+        return self.case.solver.dt if self._dt is None else self._dt
 
     @property
     def time(self) -> float:
-        """Simulated time t = step × dt [s] (no accumulated round-off)."""
-        return self.step_count * self.dt
+        """Simulated time [s]: step × dt with the fixed step (no accumulated round-off); the sum of the steps
+        with the adaptive one (each landing on an output time set to it exactly)."""
+        return self._time if self.adaptive else self.step_count * self.dt
+
+    @property
+    def stop_tolerance(self) -> float:
+        """An output time closer than this to the present time counts as reached [s]."""
+        return STOP_TOLERANCE * self.case.solver.dt
 
     def snapshot_arrays(self) -> dict[str, np.ndarray]:
         """Everything needed to resume this run bit for bit (internal order, with ``ids``)."""
@@ -381,14 +418,15 @@ class Simulation:
         if settings.surface == "detected":
             np.less(st.work["shift_lambda"], settings.lambda_surface, out=st.p_fixed, casting="unsafe")
 
-    def _drift(self) -> None:
+    def _drift(self, dt: float, t1: float) -> None:
+        """The drift over the step of ``dt`` from the present time to ``t1``, with the collisions."""
         st = self.state
         s = self.case.solver
         if self.energy is not None:
             self.energy.before_drift(self)
         for observer in self.drift_observers:
             observer.before_drift(self)
-        bad = self.walls.collide(st.pos, st.vel, self.dt, self.time, (self.step_count + 1) * self.dt, st.ncoll)
+        bad = self.walls.collide(st.pos, st.vel, dt, self.time, t1, st.ncoll)
         if self.energy is not None:
             self.energy.after_drift(self)
         for observer in self.drift_observers:
@@ -396,7 +434,7 @@ class Simulation:
         if bad >= 0:
             raise CollisionError(
                 f"particle {st.ids[bad]} needed more than {s.max_collision_passes} collision passes in step "
-                f"{self.step_count + 1} (t = {self.time + self.dt:.6g} s) at {st.pos[bad].tolist()}: "
+                f"{self.step_count + 1} (t = {t1:.6g} s) at {st.pos[bad].tolist()}: "
                 "the step is too long for the domain (reduce solver.dt)")
 
     def _check(self) -> None:
@@ -415,13 +453,41 @@ class Simulation:
             f"position {st.pos[bad].tolist()}, velocity {st.vel[bad].tolist()}, density {st.rho[bad]:.6g}")
 
     # ----------------------------------------------------------------------------------------------
-    def step(self) -> None:
-        """Advance one time step (see the module docstring for the order)."""
+    def step(self, t_stop: float | None = None) -> None:
+        """Advance one time step (see the module docstring for the order). ``t_stop``: with the adaptive step,
+        a time the step must not pass (it ends exactly there when it would reach it; :meth:`run` gives the
+        next output time); not read with the fixed step."""
         if self.case.solver.integrator == "symplectic":
-            self._step_symplectic()
+            self._step_symplectic(t_stop)
         else:
             self._step_euler()
         self._check()
+
+    def _next_step(self, t_stop: float | None) -> tuple[float, float]:
+        """``(dt, t1)`` of the step about to be taken: ``solver.dt`` and (step + 1) x dt with the fixed step;
+        with the adaptive one the step the present state and its rates allow
+        (:func:`rbcsph.solver.time_step.step_limits`), at most ``solver.dt``, cut so as not to pass
+        ``t_stop``, kept as :attr:`dt` and in :attr:`dt_taken`."""
+        s = self.case.solver
+        if not self.adaptive:
+            return self.dt, (self.step_count + 1) * self.dt
+        st = self.state
+        work = (st.scratch("dt_acoustic", st.h), st.scratch("dt_force", st.h))
+        self.limits = step_limits(st.vel, st.acc, st.rho, st.h, self.case.physics.rho0, self.const.c0, s.gamma,
+                                  self.case.physics.nu, s.cfl, work)
+        dt = adaptive_dt(self.limits, s.dt)
+        bound = "dt_max" if dt == s.dt else min(self.limits._fields, key=lambda k: getattr(self.limits, k))
+        t0 = self._time
+        if t_stop is None:
+            t1 = t0 + dt
+        else:
+            cut, t1 = landed_step(t0, dt, t_stop, self.stop_tolerance)
+            bound = "output" if cut < dt else bound
+            dt = cut
+        self.bound_by[bound] = self.bound_by.get(bound, 0) + 1
+        self._dt = dt
+        self.dt_taken.append(dt)
+        return dt, t1
 
     def _step_euler(self) -> None:
         """The paper's step (forward Euler; the module docstring gives its stages)."""
@@ -449,23 +515,26 @@ class Simulation:
                 kick_scalar(st.h, st.dh, dt)
             self._shift()
         with phase("collisions"):
-            self._drift()
+            self._drift(dt, (self.step_count + 1) * dt)
         self.step_count += 1
         self._account_walls()
 
-    def _step_symplectic(self) -> None:
+    def _step_symplectic(self, t_stop: float | None = None) -> None:
         """The symplectic step: half kick, drift with the collisions, the rates at the predicted state in
-        one sweep, half kick, then the Shepard filter and the shift."""
-        st, dt, phase = self.state, self.dt, self.timers.phase
+        one sweep, half kick, then the Shepard filter and the shift. Its dt (:meth:`_next_step`) is chosen
+        once the rates of the present state are known."""
+        st, phase = self.state, self.timers.phase
         with phase("other"):
             if not self._rates_fresh:  # first step: rates of the initial state
                 self._refresh_neighbours()
                 self._pressure_and_flags(st.rho, st.h)
                 self._rates(st.vel, st.rho, st.h)
+            dt, t1 = self._next_step(t_stop)
             kick(st.vel, st.rho, st.h, st.acc, st.drho, st.dh, 0.5 * dt)
         with phase("collisions"):
-            self._drift()
+            self._drift(dt, t1)
         self.step_count += 1
+        self._time = t1
         with phase("neighbours"):
             self._refresh_neighbours()
         with phase("other"):
@@ -492,17 +561,24 @@ class Simulation:
 
     # ----------------------------------------------------------------------------------------------
     def run(self, t_end: float | None = None, callbacks: Iterable[Callable[["Simulation"], None]] = (),
-            progress: Callable[["Simulation"], None] | None = None) -> None:
-        """Step until ``t_end`` (default: the case's), calling each callback after every step."""
+            progress: Callable[["Simulation"], None] | None = None, stops: Iterable[float] = ()) -> None:
+        """Step until ``t_end`` (default: the case's), calling each callback after every step. The fixed step
+        takes round(t_end / dt) steps in all; the adaptive one ends exactly at ``t_end``, and every step that
+        would pass a multiple of one of the intervals ``stops`` [s] (the output times) ends on it."""
         t_end = self.case.solver.t_end if t_end is None else t_end
-        n_end = int(round(t_end / self.dt))
-        callbacks = list(callbacks)
-        while self.step_count < n_end:
-            self.step()
+        callbacks = list(callbacks) + ([progress] if progress is not None else [])
+        if not self.adaptive:
+            n_end = int(round(t_end / self.dt))
+            while self.step_count < n_end:
+                self.step()
+                for cb in callbacks:
+                    cb(self)
+            return
+        intervals, tol = tuple(stops), self.stop_tolerance
+        while not reached(self._time, t_end, tol):
+            self.step(min([t_end, *(next_stop(self._time, every, tol) for every in intervals)]))
             for cb in callbacks:
                 cb(self)
-            if progress is not None:
-                progress(self)
 
     # ----------------------------------------------------------------------------------------------
     def fields(self) -> dict[str, np.ndarray]:
