@@ -85,11 +85,14 @@ BUILTIN_RECIPES = {
     "spheric-test2": ("rbcsph", {}),
     "hydrostatic": ("rbcsph", {}),  # its tension limit is inactive on still water (a run is bit-identical)
     "dam-break-paper": ("paper", {}),
-    # the paper's walls with a tension limit, and the Molteni diffusion
+    # the paper's walls with a tension limit, the Molteni diffusion, the symplectic integrator and no
+    # zero-pressure surface
     "dam-break-modern": ("paper", {"tension_limit": 1.0, "kernel": "wendland-c2", "h_factor": 1.3,
-                                   "delta_sph.delta": 0.1}),
+                                   "delta_sph.delta": 0.1, "integrator": "symplectic",
+                                   "free_surface_zero_pressure": False}),
     "galilean-tank": ("rbcsph", {}),  # a translating tank: the wall integrals in the tank's frame
-    "uniform-acceleration": ("rbcsph", {}),  # a translating tank: the wall integrals in the tank's frame
+    # a translating tank: the wall integrals in the tank's frame, and shifting with the surface detected
+    "uniform-acceleration": ("rbcsph", {"shifting.enabled": True}),
     "piston-wavemaker": ("rbcsph", {}),  # measured with both wall models (history.md, section 14)
     # the force on a moving box is the collisions' (docs/moving-walls.md)
     "towed-box": ("rbcsph", {"wall_model": "collisions"}),
@@ -525,7 +528,9 @@ def test_command_line_prints_a_warning_as_one_line(tmp_path):
         "solver.kernel": {"value": "wendland-c2", "from": 'recipe "rbcsph"'},
         "solver.h_factor": {"value": 1.4, "from": 'recipe "rbcsph"'},
         "solver.delta_sph.form": {"value": "fourtakas", "from": 'recipe "rbcsph"'},
-        "solver.delta_sph.delta": {"value": 0.1, "from": 'recipe "rbcsph"'}}}
+        "solver.delta_sph.delta": {"value": 0.1, "from": 'recipe "rbcsph"'},
+        **{f"solver.{key}": {"value": RECIPES["rbcsph"][key], "from": 'recipe "rbcsph"'}
+           for key in ("scheme", "free_surface_zero_pressure", "shifting.enabled", "integrator", "time_step")}}}
 
 
 def test_show_resolved_prints_every_key_and_its_recipe():

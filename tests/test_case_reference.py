@@ -40,7 +40,7 @@ def test_case_reference_lists_every_key():
 
 
 def test_case_reference_documents_the_recipes():
-    """The recipe key, its table and that the three keys default to it (so a minimal case, docs and code
+    """The recipe key, its table and that each of its keys defaults to it (so a minimal case, docs and code
     agree: a case that leaves them out runs this project's recipe)."""
     from rbcsph.config.models import DEFAULT_RECIPE, RECIPE_KEYS, RECIPES
 

@@ -69,16 +69,17 @@ overrides)` returns the frozen `rbcsph.config.models.Case`, and `case_to_toml(ca
 
 RECIPES_INTRO = """## Recipes
 
-Three keys of `[solver]` only work together: `wall_model`, `kernel_correction` and `tension_limit`.
-`solver.recipe` names a measured set of the three, and each of them that a case leaves out takes its
-recipe's value; one given in the case (or with `--set`) overrides it. The default recipe is this
-project's, `"rbcsph"`, so a minimal case, a tank and one fluid block with its spacing, runs it
-(`examples/minimal_case.toml`):
+Some keys of `[solver]` only work together: the walls' keys, the kernel and h/dx, the density diffusion,
+the scheme, the free surface held at P = 0, the particle shifting, the integrator and the time step (the
+columns of the table below). `solver.recipe` names a measured set of them, and each of them that a case
+leaves out takes its recipe's value; one given in the case (or with `--set`) overrides it. The default
+recipe is this project's, `"rbcsph"`, so a minimal case, a tank and one fluid block with its spacing,
+runs it (`examples/minimal_case.toml`):
 
 ```toml
 {minimal}```
 
-So does a `Case(...)` built in Python with no `solver`, or a `Solver(...)` that leaves the three out. The
+So does a `Case(...)` built in Python with no `solver`, or a `Solver(...)` that leaves them out. The
 recipes (`rbcsph.config.models.RECIPES`, the one table of them; `rbcsph bench --wall-model` uses it too):
 """
 
@@ -195,7 +196,9 @@ def _recipe_key(field) -> str:
     for name, f in config.Solver.model_fields.items():
         if f is field:
             return name
-    return next(f"delta_sph.{name}" for name, f in config.DeltaSPH.model_fields.items() if f is field)
+    return next(key for key in config.RECIPE_KEYS if "." in key and
+                _model(config.Solver.model_fields[key.split(".")[0]].annotation)
+                .model_fields[key.split(".")[1]] is field)
 
 
 def _recipes_table() -> list[str]:
