@@ -17,6 +17,9 @@
   the MARIN dam break against a box, against the experiment (:mod:`rbcsph.validation.spheric_test2`).
 - ``rbcsph validate piston-wavemaker``, ``flap-wavemaker``, ``towed-box``: moving walls
   (:mod:`rbcsph.validation.wavemaker`, :mod:`rbcsph.validation.towed_box`).
+- ``rbcsph validate wall-impact [--spacing DX] [--set KEY=VALUE] [--out DIR]``: a block of water thrown at a wall,
+  the wall pressure against the water hammer rho0 c0 U, its release and the energy budget; in 3-D the
+  stagnation pressure (:mod:`rbcsph.validation.wall_impact`).
 
 Every command takes ``--json PATH``: the stored result, the numbers against their targets with the commit,
 recipe, machine, date and command line (:mod:`rbcsph.validation.results`); docs/results/ keeps them and
@@ -431,4 +434,39 @@ def hydrostatic(
            title="still water in the standard form: hydrostatic pressure, nothing moves",
            numbers={k: numbers[k] for k in ("particles", "spacing_m", "t_end_s", "wall_time_s")})
     if not passed:
+        raise typer.Exit(1)
+
+
+@validate_app.command("wall-impact")
+@user_errors
+def wall_impact(
+    spacing: Annotated[float, typer.Option("--spacing", help="Particle spacing of the 1-D impact in m (default "
+                                           "0.0025: 40 particles along the block); dt scales with it.")] = 0.0025,
+    spacing_3d: Annotated[float | None, typer.Option("--spacing-3d", help="Particle spacing of the 3-D impact in m "
+                                                     "(default 0.005).")] = None,
+    stagnation: Annotated[bool, typer.Option("--stagnation/--no-stagnation", help="Also run the 3-D impact (the "
+                                             "stagnation pressure; not yet meaningful: the water leaves the "
+                                             "centre of the wall after the acoustic phase).")] = False,
+    out: Annotated[Path, typer.Option("--out", help="Output directory (figure, wall_impact.json, .md).")] = Path(
+        "runs/validation/wall-impact"),
+    overrides: Annotated[list[str], typer.Option("--set", help="KEY=VALUE override of the case, repeatable (e.g. "
+                                                 "--set solver.recipe=paper).")] = [],
+    json_out: JsonOption = None,
+) -> None:
+    """A block of water (0.1 m, 1 m/s, c0 = 20 m/s, no gravity) thrown at a wall: the wall pressure over the
+    acoustic time 2L/c0 against rho0 c0 U, its release and the energy budget; with --stagnation a narrower block
+    in 3-D, the stagnation pressure against rho0 U^2 / 2; exit status 1 if the plateau is outside its band."""
+    from rbcsph.validation.wall_impact import impact_case, markdown, stored_checks, validate
+
+    result = validate(out, spacing=spacing, overrides=list(overrides), stagnation=stagnation, spacing_3d=spacing_3d)
+    _console().print(markdown(result), markup=False, highlight=False)
+    _console().print(f"figure, wall_impact.json and wall_impact.md in {out}/", markup=False, highlight=False)
+    m = result["one_d"]
+    _store(json_out, "wall-impact", stored_checks(result), result["plateau_target_met"],
+           case=impact_case(spacing, list(overrides)),
+           title="a block of water hitting a wall: the water hammer, its release, the energy budget",
+           numbers={"particles": m["particles"], "spacing_m": m["spacing_m"], "wall_time_s": m["wall_time_s"],
+                    "removed_over_kinetic": m["removed_over_kinetic"],
+                    "three_d": result["three_d"]})
+    if not result["plateau_target_met"]:
         raise typer.Exit(1)
