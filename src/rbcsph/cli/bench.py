@@ -214,6 +214,12 @@ def _print_runs(console, Table, results: list[dict], comparing: bool) -> None:
                 f"{r['bytes_per_particle']:.0f}", f"{r['startup_to_first_step_s']:.1f}"]
         table.add_row(*row)
     console.print(table)
+    for r in results:  # the cost to solution: the steps a simulated second takes at the timed steps' dt
+        if r.get("cost_per_simulated_s") is not None:
+            label = f"{_letter(r['variant_index'])} " if comparing else ""
+            console.print(f"{label}{r['particles']:,} particles, {r['threads']} thread(s): "
+                          f"{r['steps_per_simulated_s']:,.0f} steps per simulated second ({r['time_step']} step), "
+                          f"{r['cost_per_simulated_s']:.3g} s per simulated second")
 
 
 def _print_comparison(console, c: dict) -> None:
@@ -225,4 +231,7 @@ def _print_comparison(console, c: dict) -> None:
                       f"(runs {each}; CPU {v['step_cpu_median_s'] * 1e3:.2f} ms)")
     for k, q in enumerate(c["ratios"], start=1):
         each = ", ".join(f"{x:.3f}" for x in q["round_ratios"])
-        console.print(f"  {_letter(k)} / A = {q['ratio']:.3f} (each round: {each}; CPU {q['cpu_ratio']:.3f})")
+        solution = q.get("solution_ratio")
+        to_solution = "" if solution is None else f"; per simulated second {solution:.3f}"
+        console.print(f"  {_letter(k)} / A = {q['ratio']:.3f} (each round: {each}; CPU {q['cpu_ratio']:.3f}"
+                      f"{to_solution})")

@@ -14,6 +14,10 @@ compiled code are its own (:func:`run_worker`):
   search, neighbour loops, wall integrals, collisions, other;
   :class:`rbcsph.solver.timers.StepTimers`); then the time of one neighbour-list build on its own
   (median of 3), since few builds fall into a short timed window;
+- the cost to solution: the simulated time the timed steps covered, hence the steps per simulated second
+  and the cost of a simulated second, ``steps_per_simulated_s x step_median_s`` (with the adaptive step,
+  ``solver.time_step = "adaptive"``, the steps are as long as the flow allows at that moment of the run: a
+  few steps from rest say little of a whole run's; ``rbcsph run``'s summary gives the steps' dt over a run);
 - memory: peak resident memory, and per particle its increase over a baseline taken after a tiny run
   (interpreter, libraries and compiled code);
 - start-up: time from process start to the end of the first step, with the Numba cache warm (the tiny
@@ -150,7 +154,9 @@ def _worker(n: int | None, steps: int, warmup: int, threads: int | None, case_na
         sim.step()
     before = sim.timers.as_dict()
     builds0 = sim.neighbours.n_builds
+    t_sim = sim.time
     times, cpu = _timed_steps(sim, steps)
+    simulated = sim.time - t_sim
     after = sim.timers.as_dict()
     builds = _timed_builds(sim)
     total = sum(times)
@@ -163,6 +169,9 @@ def _worker(n: int | None, steps: int, warmup: int, threads: int | None, case_na
             "step_median_s": med, "step_min_s": min(times), "step_max_s": max(times),
             "step_cpu_median_s": statistics.median(cpu),
             "particle_steps_per_s": sim.state.n / med, "phase_share": share,
+            "time_step": case.solver.time_step, "simulated_s": simulated,
+            "steps_per_simulated_s": steps / simulated if simulated > 0 else None,
+            "cost_per_simulated_s": med * steps / simulated if simulated > 0 else None,
             "neighbour_builds": sim.neighbours.n_builds - builds0 - len(builds),
             "neighbour_build_median_s": statistics.median(builds),
             "peak_memory_MB": peak_kb / 1024.0, "bytes_per_particle": (peak_kb - baseline_kb) * 1024.0 / sim.state.n,
@@ -249,11 +258,16 @@ def comparison(runs: list[list[dict]], variants: list[Variant]) -> dict:
     for variant, results in zip(variants, runs):
         wall = [r["step_median_s"] for r in results]
         cpu = [r["step_cpu_median_s"] for r in results]
+        solution = [r.get("cost_per_simulated_s") for r in results]
+        solution = statistics.median(solution) if solution and None not in solution else None
         rows.append({"label": variant.label, "overrides": list(variant.overrides), "runs_step_median_s": wall,
-                     "step_median_s": statistics.median(wall), "step_cpu_median_s": statistics.median(cpu)})
+                     "step_median_s": statistics.median(wall), "step_cpu_median_s": statistics.median(cpu),
+                     "cost_per_simulated_s": solution})
     base, base_runs = rows[0], runs[0]
     ratios = [{"label": row["label"], "ratio": row["step_median_s"] / base["step_median_s"],
                "cpu_ratio": row["step_cpu_median_s"] / base["step_cpu_median_s"],
+               "solution_ratio": (row["cost_per_simulated_s"] / base["cost_per_simulated_s"]
+                                  if row["cost_per_simulated_s"] and base["cost_per_simulated_s"] else None),
                "round_ratios": [r["step_median_s"] / b["step_median_s"] for r, b in zip(results, base_runs)]}
               for row, results in zip(rows[1:], runs[1:])]
     first = runs[0][0]

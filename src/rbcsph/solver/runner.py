@@ -6,7 +6,8 @@
   modified pressure, smoothing length, ...), every ``output.snapshot_every`` seconds;
 - ``snapshots.h5``: the same instants, with every array needed to resume (``--resume``);
 - ``timeseries.csv``: every ``output.timeseries_every`` seconds (columns depend on the case kind; with
-  ``output.energy``, the energy budget of :mod:`rbcsph.diagnostics.energy`, drawn in ``energy.png``);
+  ``output.energy``, the energy budget of :mod:`rbcsph.diagnostics.energy`, drawn in ``energy.png``; with the
+  adaptive step, ``dt``: the step that ended at the row's time, 0 at t = 0);
 - ``probes.csv``: the case's gauges and pressure probes every ``probes.every`` seconds, when it has any
   (see :mod:`rbcsph.diagnostics.probes`);
 - ``summary.json``: inputs (every key, resolved), the recipe and which of its keys came from it, the case's
@@ -14,8 +15,15 @@
   probe's statistics (``probes``: peak, time of peak, impulse, 5 and 10 ms moving averages; see
   :func:`rbcsph.analysis.probes.pressure_summary`), and the share of isolated particles (``isolated_share``:
   fewer than 5 others within 2.4 initial spacings, :mod:`rbcsph.diagnostics.isolated`; at the end, and its
-  largest over the snapshots with its time);
+  largest over the snapshots with its time), the steps' dt (smallest, median, largest over this run's steps)
+  and, with the adaptive step, how many steps each limit set;
 - the figures of the case kind (see :mod:`rbcsph.cases.analysis`).
+
+The schedule: with the fixed step (``solver.time_step = "fixed"``) each output comes every round(interval /
+dt) steps; with the adaptive one at every multiple of its interval, on which the steps land
+(:meth:`Simulation.run` ``stops``), and the run ends exactly at t_end. A resumed adaptive run starts from the
+last snapshot on the schedule (not from an end state written off it, which the run in one go did not stop
+at), so that it takes the same steps as the run in one go.
 
 A NaN or a blow-up stops the run with a :class:`~rbcsph.errors.SimulationError` naming the step, the time and
 the particle; the snapshots already written (the last good state) stay, and ``summary.json`` records the
@@ -25,6 +33,7 @@ error.
 from __future__ import annotations
 
 import json
+import statistics
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +51,7 @@ from rbcsph.io.jsonfile import jsonable
 from rbcsph.jit import set_threads
 from rbcsph.diagnostics.probes import ProbeSampler
 from rbcsph.solver.simulation import Simulation
+from rbcsph.solver.time_step import STOP_TOLERANCE, next_stop, reached
 
 SUMMARY = "summary.json"
 SNAPSHOTS = "snapshots.h5"
@@ -69,6 +79,10 @@ class Recorder:
     wall_series: ParaViewSeries | None = None
     energy: EnergyBudget | None = None
     isolated: list[tuple[float, float]] = field(default_factory=list)  # (t, share) at each snapshot
+    #: the adaptive step: each output's interval [s] and the next time it is due (fixed: the step counts)
+    intervals: dict[str, float] = field(default_factory=dict)
+    due: dict[str, float] = field(default_factory=dict)
+    last_snapshot_step: int = -1
 
     def __post_init__(self):
         case = self.sim.case
@@ -76,6 +90,7 @@ class Recorder:
         self.snap_every = _every(case.output.snapshot_every, self.sim.dt)
         self.ts_every = _every(case.output.timeseries_every, self.sim.dt)
         t0 = self.sim.time
+        self.intervals = {"snapshot": case.output.snapshot_every, "timeseries": case.output.timeseries_every}
         if case.output.vtk:
             self.series = ParaViewSeries(self.out_dir, append=self.resume,
                                          restart_time=t0 if self.resume else None)
@@ -91,13 +106,18 @@ class Recorder:
         if case.output.energy:  # the energy budget (rbcsph.diagnostics.energy): its columns, and its stages in the step
             every = case.output.energy_every or case.output.timeseries_every
             self.energy = EnergyBudget(self.sim, _every(every, self.sim.dt)).attach(self.sim)
+            self.intervals["energy"] = every
             columns = columns + energy_columns()
             comments = comments + ENERGY_COMMENTS
+        if self.sim.adaptive:
+            columns = columns + ["dt"]
+            comments = comments + ["dt: the step that ended at t [s] (adaptive step; 0 at t = 0)"]
         self.timeseries = TimeSeriesWriter(self.out_dir / TIMESERIES, columns, append=self.resume,
                                            resume_time=t0 if self.resume else None, comments=comments)
         self.probe_sampler = ProbeSampler(case)
         self.probe_every = _every(case.probes.every, self.sim.dt)
         if len(self.probe_sampler):
+            self.intervals["probes"] = case.probes.every
             self.probes = TimeSeriesWriter(self.out_dir / PROBES, self.probe_sampler.columns(),
                                            append=self.resume, resume_time=t0 if self.resume else None,
                                            comments=self.probe_sampler.column_comments())
@@ -123,7 +143,28 @@ class Recorder:
                             self.sim.boxes if len(self.sim.boxes) else None)
             self(self.sim)  # the initial state
 
+    @property
+    def stops(self) -> tuple[float, ...]:
+        """The outputs' intervals, on whose multiples the adaptive steps land (:meth:`Simulation.run`; an
+        interval of 0, every step, is none)."""
+        return tuple(every for every in self.intervals.values() if every > 0)
+
+    def _due(self, name: str, t: float) -> bool:
+        """The adaptive step: whether output ``name`` is due at ``t`` (then its next time is set)."""
+        tol = self.sim.stop_tolerance
+        if self.intervals[name] <= 0:  # every step
+            return True
+        if name not in self.due:  # the first call: t = 0, or after a resume the first step past t0
+            self.due[name] = next_stop(self.sim.time, self.intervals[name], tol) if self.resume else 0.0
+        if not reached(t, self.due[name], tol):
+            return False
+        self.due[name] = next_stop(t, self.intervals[name], tol)
+        return True
+
     def __call__(self, sim: Simulation) -> None:
+        if sim.adaptive:
+            self._adaptive_call(sim)
+            return
         step = sim.step_count
         if step % self.ts_every == 0 and not (self.resume and self.rows and step * sim.dt <= self.rows[-1]["t"] + 1e-12):
             row = self.analysis.sample(sim)
@@ -136,7 +177,23 @@ class Recorder:
         if step % self.snap_every == 0 and not (self.resume and step == self.resume_step):
             self.write_snapshot(sim)
 
+    def _adaptive_call(self, sim: Simulation) -> None:
+        """The outputs due at the present time (the adaptive step, which lands on them)."""
+        t = sim.time
+        if self._due("timeseries", t):
+            row = self.analysis.sample(sim)
+            if self.energy is not None:
+                row.update(self.energy.row(sim))
+            row["dt"] = sim.dt_taken[-1] if sim.dt_taken else 0.0
+            self.rows.append(row)
+            self.timeseries.write_row(row)
+        if self.probes is not None and self._due("probes", t):
+            self.probes.write_row(self.probe_sampler.sample(sim))
+        if self._due("snapshot", t):
+            self.write_snapshot(sim)
+
     def write_snapshot(self, sim: Simulation) -> None:
+        self.last_snapshot_step = sim.step_count
         share = isolated_share(sim.state.pos, sim.const.spacing)
         self.isolated.append((sim.time, share))
         fields = sim.fields()
@@ -163,23 +220,28 @@ class Recorder:
                 f.close()
 
 
-def _progress_bar(sim: Simulation, n_end: int, enabled: bool):
-    """A rich progress bar with the time left; returns (callback, context manager)."""
+def _progress_bar(sim: Simulation, n_end: int, enabled: bool, t_end: float | None = None):
+    """A rich progress bar with the time left; returns (callback, context manager). With the adaptive step
+    (``t_end`` given) the bar counts simulated time, not steps."""
     from contextlib import nullcontext
 
     if not enabled:
         return None, nullcontext()
-    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
-                               TimeRemainingColumn)
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TaskProgressColumn, TextColumn,
+                               TimeElapsedColumn, TimeRemainingColumn)
 
-    progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+    count = MofNCompleteColumn() if t_end is None else TaskProgressColumn()
+    progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), count,
                         TextColumn("t = {task.fields[t]:.4f} s"), TimeElapsedColumn(), TextColumn("left"),
                         TimeRemainingColumn())
-    task = progress.add_task(sim.case.name, total=n_end, completed=sim.step_count, t=sim.time)
+    if t_end is None:
+        task = progress.add_task(sim.case.name, total=n_end, completed=sim.step_count, t=sim.time)
+    else:
+        task = progress.add_task(sim.case.name, total=t_end, completed=sim.time, t=sim.time)
 
     def update(s: Simulation) -> None:
         if s.step_count % 20 == 0 or s.step_count == n_end:
-            progress.update(task, completed=s.step_count, t=s.time)
+            progress.update(task, completed=s.step_count if t_end is None else s.time, t=s.time)
 
     return update, progress
 
@@ -199,7 +261,7 @@ def run_case(case: Case, out_dir: str | Path, *, t_end: float | None = None, res
     n_end = int(round(t_end / sim.dt))
     recorder = Recorder(sim, out_dir, resume=resume, resume_step=resume_step)
     t_setup = time.perf_counter() - t_start
-    update, bar = _progress_bar(sim, n_end, progress)
+    update, bar = _progress_bar(sim, n_end, progress, t_end if sim.adaptive else None)
     steps_before = sim.step_count
     t_loop = time.perf_counter()
     error = _run(sim, recorder, t_end, [recorder, *callbacks, *([update] if update else [])], bar)
@@ -232,8 +294,12 @@ def _run(sim: Simulation, recorder: Recorder, t_end: float, callbacks: list, bar
     error = None
     try:
         with bar:
-            sim.run(t_end=t_end, callbacks=callbacks)
-        if sim.step_count % recorder.snap_every != 0:  # the end state, when it is off the schedule
+            sim.run(t_end=t_end, callbacks=callbacks, stops=recorder.stops)
+        if sim.adaptive:
+            off_schedule = recorder.last_snapshot_step != sim.step_count
+        else:
+            off_schedule = sim.step_count % recorder.snap_every != 0
+        if off_schedule:  # the end state, when it is off the schedule
             recorder.write_snapshot(sim)
     except RbcsphError as exc:
         error = str(exc)
@@ -247,6 +313,7 @@ def _summary(case: Case, sim: Simulation, recorder: Recorder, out_dir: Path, res
     """The summary of the run: the case and its recipe, the derived constants, the run's steps and times
     (``timing``: threads, set-up and loop wall time), the isolated particles' share, the error."""
     wall = timing["wall_time_s"]
+    steps_dt = sim.dt_taken if sim.adaptive else [sim.dt] * min(steps, 1)
     return {
         "case": case.name, "kind": case.kind, "version": __version__, "inputs": case.model_dump(mode="json"),
         "recipe": recipe_provenance(case), "warnings": case_warnings(case),
@@ -257,7 +324,12 @@ def _summary(case: Case, sim: Simulation, recorder: Recorder, out_dir: Path, res
                 "resumed_from_step": resumed_from, "threads": timing["threads"],
                 "setup_s": timing["setup_s"], "wall_time_s": wall,
                 "particle_steps_per_s": sim.state.n * steps / wall if wall > 0 and steps else None,
-                "neighbour_builds": sim.neighbours.n_builds, "phase_times_s": sim.timers.as_dict()},
+                "neighbour_builds": sim.neighbours.n_builds, "phase_times_s": sim.timers.as_dict(),
+                "time_step": case.solver.time_step,
+                "dt_min_s": min(steps_dt) if steps_dt else None,
+                "dt_median_s": float(statistics.median(steps_dt)) if steps_dt else None,
+                "dt_max_s": max(steps_dt) if steps_dt else None,
+                **({"dt_set_by": dict(sim.bound_by)} if sim.adaptive else {})},
         "isolated_share": isolated_summary(recorder.isolated),
         "error": error,
         "probes_csv": str(out_dir / PROBES) if recorder.probes is not None else None,
@@ -295,16 +367,28 @@ def _add_checks_and_figures(summary: dict, case: Case, sim: Simulation, recorder
 
 
 def _load_for_resume(case: Case, out_dir: Path) -> tuple[Simulation, int]:
+    """The run from the last snapshot in ``out_dir`` (the adaptive step: the last one on the snapshot
+    schedule; module docstring), the later ones deleted; and its step."""
     path = out_dir / SNAPSHOTS
     if not path.exists():
         raise InputError(f"--resume {out_dir}: no {SNAPSHOTS} there to resume from")
     with SnapshotFile(path, mode="r") as f:
         if not f.steps():
             raise InputError(f"--resume {out_dir}: {SNAPSHOTS} holds no snapshot")
-        step, _, arrays = f.read_snapshot()
+        chosen = _scheduled_snapshot(case, f) if case.solver.time_step == "adaptive" else None
+        step, t, arrays = f.read_snapshot(chosen)
     with SnapshotFile(path, mode="a") as f:
         f.truncate_after(step)
-    return Simulation.from_snapshot(case, step, arrays), step
+    return Simulation.from_snapshot(case, step, arrays, time=t), step
+
+
+def _scheduled_snapshot(case: Case, snapshots: SnapshotFile) -> int:
+    """The step of the last snapshot at a multiple of ``output.snapshot_every`` (t = 0 is one)."""
+    every = case.output.snapshot_every
+    tol = STOP_TOLERANCE * case.solver.dt
+    on = [step for step, t in zip(snapshots.steps(), snapshots.times())
+          if abs(t - round(t / every) * every) <= tol]
+    return on[-1] if on else snapshots.steps()[0]
 
 
 def _flatten(value, prefix: str = "") -> dict:
