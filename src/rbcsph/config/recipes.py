@@ -72,7 +72,7 @@ _RECIPE_ABOUT = {"rbcsph": "this project's, closer to hydrostatics and to the ex
 def recipes_text() -> str:
     """``'rbcsph' (this project's...: wall_model = '...', ...) or 'paper' (...)``, from :data:`RECIPES`."""
     def shown(value):
-        return repr(UNSET_WORD if value is None else value)
+        return repr(UNSET_WORD if value is None else value) if not isinstance(value, bool) else str(value).lower()
     return " or ".join(f"'{name}' ({_RECIPE_ABOUT[name]}: " + ", ".join(f"{key} = {shown(value)}"
                                                                        for key, value in table.items()) + ")"
                        for name, table in RECIPES.items())

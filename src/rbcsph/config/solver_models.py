@@ -65,7 +65,7 @@ class Shifting(Frozen):
     part, grad gamma), along the free surface only where the surface is detected, at most max_shift x
     spacing, and kept at least the radius from every wall (rbcsph.physics.shifting; docs/formulation.md)."""
 
-    enabled: Optional[bool] = Field(None, json_schema_extra={"from_recipe": True},
+    enabled: bool = Field(None, json_schema_extra={"from_recipe": True},
                                     description="shift the particles every step; needs solver.wall_model = "
                                     "'boundary-integral' (the walls' part of the sums, grad gamma)")
     coefficient: float = Field(0.4, gt=0, le=10, description="C of the shift -C h c0 dt (...): Sun et al. "
@@ -101,7 +101,8 @@ class Solver(Frozen):
 
     recipe: Literal[tuple(RECIPES)] = Field(
         DEFAULT_RECIPE, description="the measured set of the keys that only work together (the walls' keys "
-        f"below, the kernel and h/dx, the density diffusion): {recipes_text()}. Each of these keys not given takes its recipe's value; one given overrides it "
+        f"below, the kernel and h/dx, the density diffusion, the pair terms' scheme, the free-surface hold, the "
+        f"shifting, the integrator and the time step): {recipes_text()}. Each of these keys not given takes its recipe's value; one given overrides it "
         "(a combination measured to fail is allowed, with a warning)")
     wall_model: Literal["collisions", "boundary-integral"] = Field(
         None, json_schema_extra={"from_recipe": True}, description="what the SPH sums know of the walls: "
