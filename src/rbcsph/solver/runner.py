@@ -105,7 +105,7 @@ class Recorder:
         comments = self.analysis.column_comments()
         if case.output.energy:  # the energy budget (rbcsph.diagnostics.energy): its columns, and its stages in the step
             every = case.output.energy_every or case.output.timeseries_every
-            self.energy = EnergyBudget(self.sim, _every(every, self.sim.dt)).attach(self.sim)
+            self.energy = EnergyBudget(self.sim, _every(every, self._typical_dt())).attach(self.sim)
             self.intervals["energy"] = every
             columns = columns + energy_columns()
             comments = comments + ENERGY_COMMENTS
@@ -142,6 +142,14 @@ class Recorder:
             write_walls_vtk(self.out_dir / "tank.vtu", t.origin, tuple(o + s for o, s in zip(t.origin, t.size)),
                             self.sim.boxes if len(self.sim.boxes) else None)
             self(self.sim)  # the initial state
+
+    def _typical_dt(self) -> float:
+        """The step the energy budget counts its sampling in: solver.dt; with the adaptive step the acoustic
+        limit at rest, cfl h0 / c0, when smaller (the budget samples every so many steps, not by time)."""
+        s = self.sim.case.solver
+        if not self.sim.adaptive:
+            return self.sim.dt
+        return min(s.dt, s.cfl * self.sim.const.h0 / self.sim.const.c0)
 
     @property
     def stops(self) -> tuple[float, ...]:
