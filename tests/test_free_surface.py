@@ -74,3 +74,27 @@ def test_floating_block():
 def test_empty():
     """No particles: an empty mask."""
     assert mark_free_surface(np.zeros((0, 3)), DX, RADIUS, tank_planes(1.0, 1.0, 1.0)).shape == (0,)
+
+
+def test_a_live_surface_is_detected_for_the_output():
+    """With the hold off (solver.free_surface_zero_pressure = false) nothing is marked at t = 0: the output's
+    free_surface field is the surface detected as it is now: the top layer of still water and nothing at the
+    walls (whose sums the wall integrals complete). The wall integrals complete the top layer's sums at the
+    side walls too, which lifts lambda above the threshold there (0.68 against 0.55 measured), so only the
+    top layer clear of the side walls is asked for."""
+    from rbcsph.config.models import Case, FluidBlock, Solver, Tank
+    from rbcsph.solver.simulation import Simulation
+
+    case = Case(name="still", kind="hydrostatic", tank=Tank(size=(0.2, 0.2, 0.3)),
+                fluid=(FluidBlock(lo=(0.0, 0.0, 0.0), hi=(0.2, 0.2, 0.2), spacing=0.02),),
+                solver=Solver(dt=1e-4, t_end=0.01, free_surface_zero_pressure=False, kernel_correction="off"))
+    sim = Simulation.from_case(case)
+    assert not sim.state.p_fixed.any()
+    fields = sim.fields()
+    surface = fields["free_surface"].astype(bool)
+    z = fields["position"][:, 2]
+    x, y = fields["position"][:, 0], fields["position"][:, 1]
+    top = z > 0.2 - 0.02
+    clear = (np.minimum(x, 0.2 - x) > 0.02) & (np.minimum(y, 0.2 - y) > 0.02)
+    assert not np.any(surface & ~top)
+    assert np.all(surface[top & clear])

@@ -123,6 +123,7 @@ class EnergyBudget:
         self._eos = (sim.case.physics.rho0, c.b, s.gamma, c.p_min, c.rho_min)
         self._g = np.asarray(sim.case.physics.gravity, dtype=float)
         self._drift_before = 0.0
+        self._held: dict[str, float] | None = None  # adaptive step: the last sampled powers [W]
 
     # -------------------------------------------------------------------------------------------------
     def attach(self, sim) -> "EnergyBudget":
@@ -167,8 +168,20 @@ class EnergyBudget:
     # -------------------------------------------------------------------------------------------------
     def observe(self, sim, vel, rho, h) -> None:
         """Force observer: every ``every`` steps, the powers of the sampled terms at the step's forces
-        (``sim.state.acc``), times ``every`` dt (rectangle rule)."""
-        if sim.step_count % self.every != sample_offset(sim.step_count // self.every, self.every):
+        (``sim.state.acc``), times ``every`` dt (rectangle rule); with the adaptive step
+        (``solver.time_step``), whose steps differ in length, each step adds the last sampled powers times
+        its own dt."""
+        sampled = sim.step_count % self.every == sample_offset(sim.step_count // self.every, self.every)
+        if sim.case.solver.time_step == "adaptive":
+            # steps of different lengths: the last sampled powers held over every step, times its own dt
+            if sampled or self._held is None:
+                self._held = self.powers(sim, vel, rho, h, sim.state.acc)
+            if sim.step_count == 0:  # the rates of the initial state, before any step
+                return
+            for name, power in self._held.items():
+                self.removed[name] -= power * sim.dt
+            return
+        if not sampled:
             return
         powers = self.powers(sim, vel, rho, h, sim.state.acc)
         span = self.every * sim.dt

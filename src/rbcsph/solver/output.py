@@ -11,9 +11,10 @@ from rbcsph.physics.free_surface import free_surface_height
 from rbcsph.physics.modifiers import update_pressure
 
 
-def particle_fields(st, case, const) -> dict[str, np.ndarray]:
+def particle_fields(st, case, const, surface: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Output fields of the state ``st`` in the original particle order (``ids`` 0..N-1), SI units: position,
-    velocity, speed, density, smoothing length, the free-surface mark, the collisions of the last step, the
+    velocity, speed, density, smoothing length, the free-surface mark (``surface``, internal order, where
+    given: the surface detected now; else the particles held at P = 0), the collisions of the last step, the
     kernel-correction flag, and both pressures: P and the modified P_mod = P - rho0 g (H - z), H the initial
     free-surface height (the one of them the solver does not carry is derived from the other)."""
     order = np.argsort(st.ids, kind="stable")
@@ -22,7 +23,7 @@ def particle_fields(st, case, const) -> dict[str, np.ndarray]:
     update_pressure(st.rho, st.p_fixed, case.physics.rho0, const.b, case.solver.gamma, const.p_min, p)
     out = {
         "velocity": st.vel[order], "speed": speed[order], "density": st.rho[order],
-        "smoothing_length": st.h[order], "free_surface": st.p_fixed[order].astype(np.int32),
+        "smoothing_length": st.h[order], "free_surface": (st.p_fixed if surface is None else surface)[order].astype(np.int32),
         "collisions": st.ncoll[order], "kernel_corrected": st.corrected[order].astype(np.int32),
     }
     pos = st.pos[order]

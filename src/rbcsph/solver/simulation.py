@@ -45,7 +45,7 @@ from rbcsph.config.models import Case
 from rbcsph.errors import CollisionError, SimulationError
 from rbcsph.physics.corrections import CORRECTION_MODE, correction_flags, hydrostatic_densities, shepard_filter, \
     shepard_filter_dynamic
-from rbcsph.physics.free_surface import density_sweep_needs_correction
+from rbcsph.physics.free_surface import SURFACE, density_sweep_needs_correction, detect_free_surface
 from rbcsph.physics.modifiers import modify_filtered_density, modify_rates, update_pressure
 from rbcsph.physics.rates import (BOTH, CONTINUITY, FOURTAKAS, MOMENTUM, N_TERMS, NO_CACHE, REUSE, STORE, Neighbours,
                                   PairCache, Particles, RateArrays, RateParams, WallFields, add_wall_flux,
@@ -583,5 +583,20 @@ class Simulation:
     # ----------------------------------------------------------------------------------------------
     def fields(self) -> dict[str, np.ndarray]:
         """Output fields in the original particle order (``ids`` 0..N-1), SI units
-        (:func:`rbcsph.solver.output.particle_fields`)."""
-        return particle_fields(self.state, self.case, self.const)
+        (:func:`rbcsph.solver.output.particle_fields`); the ``free_surface`` mark is the held surface of
+        paper 3.2 where it is held, else the surface as it is now (:meth:`detected_surface`)."""
+        surface = None if self.case.solver.free_surface_zero_pressure else self.detected_surface()
+        return particle_fields(self.state, self.case, self.const, surface)
+
+    def detected_surface(self) -> np.ndarray:
+        """1 (uint8, internal order) for the particles on the free surface now: the smallest eigenvalue of
+        their renormalisation matrix, completed by the walls, below ``solver.shifting.lambda_surface``
+        (:func:`rbcsph.physics.free_surface.detect_free_surface`; Sun et al. 2017). Nothing of the run
+        changes."""
+        st = self.state
+        nbr = self.neighbours_covering(st.h)
+        settings = self.case.solver.shifting
+        _, _, cls = detect_free_surface(st.pos, st.mass, st.rho, st.h, nbr.offsets, nbr.indices, self.const.kid,
+                                        self.const.support, self.wall_terms(own=True), self.planes, self.boxes,
+                                        settings.lambda_surface, settings.lambda_near)
+        return (cls == SURFACE).astype(np.uint8)
