@@ -91,8 +91,7 @@ BUILTIN_RECIPES = {
                                    "delta_sph.delta": 0.1, "integrator": "symplectic",
                                    "free_surface_zero_pressure": False}),
     "galilean-tank": ("rbcsph", {}),  # a translating tank: the wall integrals in the tank's frame
-    # a translating tank: the wall integrals in the tank's frame, and shifting with the surface detected
-    "uniform-acceleration": ("rbcsph", {"shifting.enabled": True}),
+    "uniform-acceleration": ("rbcsph", {}),  # an accelerating tank: the wall integrals in the tank's frame
     "piston-wavemaker": ("rbcsph", {}),  # measured with both wall models (history.md, section 14)
     # the force on a moving box is the collisions' (docs/moving-walls.md)
     "towed-box": ("rbcsph", {"wall_model": "collisions"}),

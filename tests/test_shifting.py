@@ -236,19 +236,15 @@ def test_shifting_off_by_default_and_needs_the_wall_integrals():
     assert not Solver(recipe="paper").shifting.enabled
     with pytest.raises(ValidationError, match="solver.shifting.enabled = true with solver.wall_model"):
         Solver(recipe="paper", shifting={"enabled": True})
-    with pytest.raises(ValidationError, match='surface = "detected" with solver.free_surface_zero_pressure'):
-        Solver(free_surface_zero_pressure=False, kernel_correction="off",
-               shifting={"enabled": True, "surface": "detected"})
     with pytest.raises(ValidationError, match="lambda_near"):
         Solver(shifting={"lambda_surface": 0.8, "lambda_near": 0.6})
 
 
 @pytest.mark.parametrize("integrator", ["euler", "symplectic"])
 def test_a_step_with_shifting(integrator):
-    """The stage in both integrators: a few steps of the still water; every centre clear of the walls; with
-    surface = "detected" the held particles are those the last detection found (lambda < lambda_surface)."""
-    case = respace(load_case("hydrostatic", ["solver.shifting.enabled=true", "solver.shifting.surface=detected",
-                                             f"solver.integrator={integrator}"]), 0.1)
+    """The stage in both integrators: a few steps of the still water; every centre clear of the walls."""
+    case = respace(load_case("hydrostatic", ["solver.shifting.enabled=true", f"solver.integrator={integrator}"]
+                             + (["solver.time_step=fixed"] if integrator == "euler" else [])), 0.1)
     sim = Simulation.from_case(case)
     for _ in range(3):
         sim.step()
@@ -256,6 +252,3 @@ def test_a_step_with_shifting(integrator):
     bad = np.empty(st.n, dtype=np.bool_)
     clearance_mask(st.pos, sim.const.radius, sim.planes, sim.boxes, 1e-12 * sim.const.radius, bad)
     assert not bad.any()
-    lam = st.work["shift_lambda"]
-    assert np.array_equal(st.p_fixed, (lam < case.solver.shifting.lambda_surface).astype(np.uint8))
-    assert st.p_fixed.sum() > 0

@@ -17,24 +17,29 @@ if TYPE_CHECKING:
     from rbcsph.config.models import Case
 
 #: The measured recipes ``solver.recipe`` selects, each the value of the keys that only work together
-#: (a key given in the case overrides its recipe's value). "rbcsph": the walls in the SPH sums, the
-#: free-surface particles' kernel gradient corrected, and a tension limit of rho0 U^2 (the built-in dam-break,
-#: dam-break-obstacle and hydrostatic; docs/history.md section 5); "paper": the paper's walls, which act
-#: only through the collisions, no kernel-gradient correction and no tension limit (dam-break-paper). This is
-#: the one table of them: ``rbcsph bench --wall-model`` and the tools use it through
-#: :data:`WALL_RECIPES`, the case-file reference prints it.
-#: The density diffusion is a recipe key too, by its two keys of ``[solver.delta_sph]`` (named with a dot:
-#: each left out of the case's table takes its recipe's value): the Fourtakas form with delta = 0.1 in
-#: "rbcsph" (docs/history.md), off in "paper". So are the kernel and h/dx: the paper's cubic
-#: spline at h = 1.2 dx in "paper"; in "rbcsph" the Wendland C2 at 1.4 dx, on which the initial cubic lattice
-#: under pressure is a stable equilibrium (at 1.2 dx of the cubic spline its shear modes grow: section 23).
+#: (a key given in the case overrides its recipe's value). This is the one table of them: ``rbcsph bench
+#: --wall-model`` and the tools use it through :data:`WALL_RECIPES`, the case-file reference prints it.
+#:
+#: "rbcsph", this project's: the walls in the SPH sums (wall integrals with the lattice terms, docs/history.md
+#: sections 5, 21-22), the Wendland C2 kernel at 1.4 dx (the initial lattice under pressure is a stable
+#: equilibrium on it: section 23), a live free surface (every particle's pressure from its density, nothing
+#: held at P = 0: no kernel-gradient correction is then needed), a tension limit of rho0 U^2, the pair terms of
+#: the acoustic Riemann solver (Zhang, Hu & Adams 2017: rbcsph.physics.riemann; its continuity dissipation
+#: replaces the density diffusion, whose keys it does not read), no particle shifting, and the second-order
+#: kick-drift-kick step with dt chosen by the flow (solver.dt its largest value). Measured against the
+#: alternatives (the held surface; delta-plus-SPH: the artificial viscosity, the Fourtakas diffusion and
+#: shifting; the Riemann solver with shifting) in docs/validation.md and docs/history.md section 30.
+#:
+#: "paper": the paper's walls, which act only through the collisions, its cubic spline at 1.2 dx, its
+#: free-surface particles held at P = 0, its artificial viscosity, no kernel-gradient correction, no tension
+#: limit, no density diffusion, no shifting, and its fixed forward Euler step (dam-break-paper).
 RECIPES: dict[str, dict[str, Any]] = {
     "rbcsph": {"wall_model": "boundary-integral", "wall_gradient": "lattice", "wall_moment": "lattice",
-               "gradient_normalisation": "lattice", "kernel_correction": "free-surface",
+               "gradient_normalisation": "lattice", "kernel_correction": "off",
                "tension_limit": 1.0, "kernel": "wendland-c2", "h_factor": 1.4,
-               "delta_sph.form": "fourtakas", "delta_sph.delta": 0.1,
-               "scheme": "artificial-viscosity", "free_surface_zero_pressure": True, "shifting.enabled": False,
-               "integrator": "euler", "time_step": "fixed"},
+               "delta_sph.form": "fourtakas", "delta_sph.delta": 0.0,
+               "scheme": "riemann", "free_surface_zero_pressure": False, "shifting.enabled": False,
+               "integrator": "symplectic", "time_step": "adaptive"},
     "paper": {"wall_model": "collisions", "wall_gradient": "exact", "wall_moment": "exact",
               "gradient_normalisation": "off", "kernel_correction": "off",
               "tension_limit": None, "kernel": "cubic", "h_factor": 1.2,
@@ -65,7 +70,8 @@ def recipe_values(solver) -> dict[str, Any]:
 
 
 #: What each recipe is, for the description of ``solver.recipe``.
-_RECIPE_ABOUT = {"rbcsph": "this project's, closer to hydrostatics and to the experiment, docs/validation.md",
+_RECIPE_ABOUT = {"rbcsph": "this project's: a live free surface, the Riemann solver, a step chosen by the flow; "
+                           "docs/validation.md",
                  "paper": "the paper's"}
 
 

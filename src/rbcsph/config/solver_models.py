@@ -81,12 +81,6 @@ class Shifting(Frozen):
                                "support, a particle is near the surface: it and the surface particles are shifted "
                                "along the surface only, (I - n n) delta r (Sun et al. 2017: 0.9)")
 
-    surface: Literal["marked", "detected"] = Field(
-        "marked", description="which particles are held at P = 0 (solver.free_surface_zero_pressure) and get "
-        "the free-surface kernel correction: 'marked' (those marked at t = 0, the paper's rule) or 'detected' "
-        "(those this step's detection finds on the surface, lambda < lambda_surface, updated every step; "
-        "needs solver.free_surface_zero_pressure = true)")
-
     @model_validator(mode="after")
     def _ordered(self):
         if self.lambda_near < self.lambda_surface:
@@ -307,11 +301,6 @@ class Solver(Frozen):
                 f"{self.recipe_note('wall_model')}: the shift needs the walls' part of the kernel sums (grad "
                 'gamma of the wall integrals); set solver.wall_model = "boundary-integral", or '
                 "solver.shifting.enabled = false")
-        if self.shifting.enabled and self.shifting.surface == "detected" and not self.free_surface_zero_pressure:
-            raise ValueError(
-                'solver.shifting.surface = "detected" with solver.free_surface_zero_pressure = false: the '
-                "detected surface is held at P = 0, which that key switches off; set "
-                'solver.free_surface_zero_pressure = true, or solver.shifting.surface = "marked"')
         if (self.wall_gradient == "lattice" and self.wall_model != "boundary-integral"
                 and "wall_gradient" not in self.from_recipe):  # the recipe's value is not used there
             raise ValueError(

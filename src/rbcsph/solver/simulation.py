@@ -400,9 +400,7 @@ class Simulation:
     def _shift(self) -> None:
         """The particle-shifting stage (``solver.shifting``; :mod:`rbcsph.physics.shifting`): every centre moved by
         its shift, computed at the present positions with the wall fields of the step's last rates (at
-        these positions); velocities, densities and h unchanged. With ``solver.shifting.surface =
-        "detected"`` the particles held at P = 0 from the next step on are those detected on the surface
-        (lambda < ``lambda_surface``). Nothing when shifting is off."""
+        these positions); velocities, densities and h unchanged. Nothing when shifting is off."""
         settings = self.case.solver.shifting
         if not settings.enabled:
             return
@@ -415,8 +413,6 @@ class Simulation:
                         shift_work(st))
         if self.energy is not None:
             self.energy.record_stage("shifting", before, self.energy.total(self))
-        if settings.surface == "detected":
-            np.less(st.work["shift_lambda"], settings.lambda_surface, out=st.p_fixed, casting="unsafe")
 
     def _drift(self, dt: float, t1: float) -> None:
         """The drift over the step of ``dt`` from the present time to ``t1``, with the collisions."""
