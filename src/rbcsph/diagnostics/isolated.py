@@ -90,9 +90,17 @@ def isolated_share(pos: np.ndarray, spacing: float) -> float:
 
 def isolated_summary(samples: list[tuple[float, float]]) -> dict | None:
     """The ``"isolated_share"`` entry of ``summary.json`` from ``(t, share)`` samples (one per snapshot, in
-    time order): the share at the last, the largest and its time, and the rule; None without samples."""
+    time order): the share at the last, the largest and its time, the largest over the snapshots of
+    :data:`LATE_WINDOW` (the dam break's spray after the far wall: the target of the main job), and the
+    rule; None without samples."""
     if not samples:
         return None
     t_max, largest = max(samples, key=lambda s: s[1])
+    late = [share for t, share in samples if LATE_WINDOW[0] - 1e-9 <= t <= LATE_WINDOW[1] + 1e-9]
     return {"end": samples[-1][1], "largest": largest, "t_largest_s": t_max, "snapshots": len(samples),
+            "largest_late": max(late) if late else None, "late_window_s": list(LATE_WINDOW),
             "rule": f"fewer than {FEWER_THAN} other particles within {WITHIN} initial spacings"}
+
+
+#: The window of ``largest_late`` [s]: 0.4-0.6 s, the dam break's run-up and splash off the far wall.
+LATE_WINDOW = (0.4, 0.6)

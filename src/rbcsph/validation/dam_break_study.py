@@ -33,6 +33,8 @@ METRICS = ("front_rms_m", "front_max_m", "front_rms_over_a", "height_rms_m", "he
 HEIGHT_TARGET = 0.05
 #: The target of the energy budget: the total's largest drift over the potential energy released.
 ENERGY_TARGET = 0.01
+#: The target of the spray: the share of particles with fewer than 5 others within 2.4 spacings at 0.4-0.6 s.
+ISOLATED_TARGET = 0.005
 
 
 def _run_dir(out: Path, name: str, dx: float) -> Path:
@@ -67,6 +69,7 @@ def _one(name: str, dx: float, out: Path, t_end: float | None, reuse: bool, prog
             "particle_count_constant": checks.get("particle_count_constant"),
             "max_particles_outside": checks.get("max_particles_outside"),
             "energy_drift_over_released": (summary.get("energy") or {}).get("drift_over_released"),
+            "isolated_late": (summary.get("isolated_share") or {}).get("largest_late"),
             "dir": str(run_dir)}
 
 
@@ -138,6 +141,10 @@ def stored_checks(results: list[dict]) -> list[dict]:
             drift = r["energy_drift_over_released"]
             rows.append(check("energy budget: largest drift of the total / potential energy released", drift, "%", 1,
                               f"<= {100 * ENERGY_TARGET:g} %", drift <= ENERGY_TARGET))
+        if r.get("isolated_late") is not None:
+            rows.append(check("particles with fewer than 5 others within 2.4 spacings, largest share at "
+                              "0.4-0.6 s", r["isolated_late"], "%", 2, f"< {100 * ISOLATED_TARGET:g} %",
+                              r["isolated_late"] < ISOLATED_TARGET))
         if r.get("max_particles_outside") is not None:
             kept = bool(r["particle_count_constant"])
             rows.append(check("particles outside the tank, largest at any sample (count constant: "
