@@ -147,7 +147,7 @@ def test_one_recipe_by_default():
     assert case_from_dict(data) == minimal
     single = load_case("dam-break", ["solver.wall_model=collisions"]).solver
     assert (single.recipe, single.wall_model, single.kernel_correction, single.tension_limit) == \
-        ("rbcsph", "collisions", "free-surface", 1.0)
+        ("rbcsph", "collisions", RECIPES["rbcsph"]["kernel_correction"], 1.0)
     assert single.overridden == ("wall_model",)
     off = Solver(tension_limit="off")
     assert off.tension_limit is None and off.overridden == ("tension_limit",)
@@ -163,10 +163,10 @@ def test_recipe_errors_name_the_recipe():
     message = _error(["solver.recipe=ours"])
     assert message.startswith('solver.recipe = "ours": must be one of \'rbcsph\', \'paper\'')
     assert ";" not in message  # only that error: the keys left to the recipe are not reported too
-    # the modern set has no zero-pressure surface: this project's recipe would correct it
-    message = _error(["solver.recipe=rbcsph"], name="dam-break-modern")
-    for text in ('solver.kernel_correction = "free-surface" (from solver.recipe = "rbcsph")',
-                 "free_surface_zero_pressure = false", "(from --set solver.recipe=rbcsph)"):
+    # the Euler step asked for with this project's recipe, whose adaptive step needs the symplectic one
+    message = _error(["solver.recipe=rbcsph", "solver.integrator=euler"], name="dam-break-paper")
+    for text in ('solver.time_step = "adaptive" (from solver.recipe = "rbcsph")', "solver.integrator = 'euler'",
+                 "(from --set solver.recipe=rbcsph)"):
         assert text in message, message
     assert "wall_model = 'boundary-integral' (from solver.recipe" in \
         _error(['solver.kernel_correction="walls"'])
@@ -235,13 +235,13 @@ def _error(overrides, name="dam-break") -> str:
     ("obstacles=[{lo = [0.05, 0.0, 0.0], hi = [0.2, 0.1, 0.1]}]",                  # block overlaps obstacle
      ["fluid[0]", "overlaps obstacles[0]", "[0.05, 0.0, 0.0]"]),
     ("obstacles=[{lo = [0.3, 0.0, 0.0], hi = [0.5, 0.1, 0.1]}]", ["obstacles[0].hi[0] = 0.5", "outside the tank"]),
-    ("solver.dt=0.01", ["solver.dt = 0.01", "stability limit"]),                   # dt above the limit
+    (["solver.time_step=fixed", "solver.dt=0.01"], ["solver.dt = 0.01", "stability limit"]),  # above the limit
     ("solver.t_end=inf", ["solver.t_end = inf", "finite"]),
     ("solver.radius=0.01", ["fluid[0]", "radius 0.01"]),
     ("probes.gauges=[{name = 'g', x = 0.5, y = 0.1}]", ["probes.gauges[0].x = 0.5", "outside the tank"]),
 ])
 def test_bad_values_name_key_and_value(override, expected):
-    message = _error([override])
+    message = _error(override if isinstance(override, list) else [override])
     for text in expected:
         assert text in message, (text, message)
 
@@ -485,7 +485,9 @@ def test_a_combination_measured_to_fail_runs_with_one_warning(name, overrides, e
     *[(name, []) for name in sorted(builtin_cases())],
     ("hydrostatic", ["solver.formulation=standard"]),          # no tension limit, but not a dam break
     ("dam-break-obstacle", ["solver.tension_limit=off", "solver.kernel_correction=off"]),  # not measured there
-    ("dam-break", ["solver.tension_limit=off"]),  # with the free-surface correction it ran to 0.6 s (11.4 mm)
+    # with the held surface and its free-surface correction it ran to 0.6 s (11.4 mm)
+    ("dam-break", ["solver.tension_limit=off", "solver.free_surface_zero_pressure=true",
+                   "solver.kernel_correction=free-surface"]),
     ("dam-break-paper", ['solver.kernel_correction="all"']),   # not measured
     ("dam-break-paper", ['solver.kernel_correction="walls"', 'solver.pressure_gradient="difference"']),
 ])
@@ -522,14 +524,13 @@ def test_command_line_prints_a_warning_as_one_line(tmp_path):
         "solver.wall_gradient": {"value": "lattice", "from": 'recipe "rbcsph"'},
         "solver.wall_moment": {"value": "lattice", "from": 'recipe "rbcsph"'},
         "solver.gradient_normalisation": {"value": "lattice", "from": 'recipe "rbcsph"'},
-        "solver.kernel_correction": {"value": "off", "from": "case", "recipe_value": "free-surface"},
+        "solver.kernel_correction": {"value": "off", "from": 'recipe "rbcsph"'},
         "solver.tension_limit": {"value": None, "from": "case", "recipe_value": 1.0},
         "solver.kernel": {"value": "wendland-c2", "from": 'recipe "rbcsph"'},
         "solver.h_factor": {"value": 1.4, "from": 'recipe "rbcsph"'},
-        "solver.delta_sph.form": {"value": "fourtakas", "from": 'recipe "rbcsph"'},
-        "solver.delta_sph.delta": {"value": 0.1, "from": 'recipe "rbcsph"'},
         **{f"solver.{key}": {"value": RECIPES["rbcsph"][key], "from": 'recipe "rbcsph"'}
-           for key in ("scheme", "free_surface_zero_pressure", "shifting.enabled", "integrator", "time_step")}}}
+           for key in ("delta_sph.form", "delta_sph.delta", "scheme", "free_surface_zero_pressure",
+                       "shifting.enabled", "integrator", "time_step")}}}
 
 
 def test_show_resolved_prints_every_key_and_its_recipe():
@@ -543,11 +544,9 @@ def test_show_resolved_prints_every_key_and_its_recipe():
     assert 'tension_limit = 1.0  # overrides recipe "paper": "off"' in lines
     assert Case.model_validate(tomllib.loads(shown.stdout)) == load_case("dam-break-modern")
     # edited to the other recipe, the file follows it but for the key it overrides
-    mine = Case.model_validate(tomllib.loads(shown.stdout.replace('recipe = "paper"', 'recipe = "rbcsph"')
-                                            .replace("free_surface_zero_pressure = false",
-                                                     "free_surface_zero_pressure = true")))
-    assert (mine.solver.wall_model, mine.solver.kernel_correction, mine.solver.tension_limit) == \
-        ("boundary-integral", "free-surface", 1.0)
+    mine = Case.model_validate(tomllib.loads(shown.stdout.replace('recipe = "paper"', 'recipe = "rbcsph"')))
+    assert (mine.solver.wall_model, mine.solver.scheme, mine.solver.time_step, mine.solver.tension_limit) == \
+        ("boundary-integral", "riemann", "adaptive", 1.0)
 
 
 def test_resume_compares_the_resolved_values_not_the_recipe_name(tmp_path):
@@ -561,8 +560,8 @@ def test_resume_compares_the_resolved_values_not_the_recipe_name(tmp_path):
     stored = Case.model_validate(old)
     assert stored.solver.recipe == "rbcsph" and stored.solver.wall_model == "collisions"
     check_resume_case(paper, stored, tmp_path)
-    # the first key that differs, in sorted order (the recipes differ in the diffusion too)
-    with pytest.raises(InputError, match="made with solver.delta_sph.delta = 0.0, not 0.1"):
+    # the first key that differs, in sorted order (the recipes differ in the diffusion's form too)
+    with pytest.raises(InputError, match="made with solver.delta_sph.form = 'molteni', not 'fourtakas'"):
         check_resume_case(paper.model_copy(update={"solver": load_case("dam-break").solver}), stored, tmp_path)
 
 
