@@ -10,9 +10,11 @@ run records
   above the tank's floor, ``H`` the free surface of the case at rest), over ``rho0 g H``;
 
 and at the end the largest distance between the particle positions relative to the tank in the two runs.
-The steps are timed in interleaved chunks (the two runs alternate every ``chunk`` steps after a warm-up of
-``chunk`` steps each, where Numba compiles), so that the cost ratio moving / at rest is measured in one run
-on a shared machine. Outputs in ``OUT``: ``galilean.json``, ``galilean.md``, ``galilean.png``.
+The samples are taken in simulated time: at the first step that reaches each multiple of ``sample_every``
+(with the adaptive step, ``solver.time_step = "adaptive"``, the steps land on them, and each run takes its
+own steps; both end at ``t_end``). The steps are timed in interleaved chunks (the two runs alternate every
+``chunk`` steps after a warm-up of ``chunk`` steps each, where Numba compiles), so that the cost ratio
+moving / at rest (per step) is measured in one run on a shared machine. Outputs in ``OUT``: ``galilean.json``, ``galilean.md``, ``galilean.png``.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import numpy as np
 from rbcsph.config.case_files import load_case
 from rbcsph.config.models import Case
 from rbcsph.physics.free_surface import free_surface_height
+from rbcsph.solver.time_step import next_stop, reached
 
 #: The issue's target: the largest speed relative to the tank over the run [m/s].
 SPEED_TARGET = 0.01
@@ -42,6 +45,7 @@ class _Run:
     step_seconds: float = 0.0
     timed_steps: int = 0
     collision_seconds: float = 0.0
+    due: float = 0.0  # the next sampling time [s]
 
     def tank_shift(self, t: float) -> np.ndarray:
         motion = self.sim.wall_motion
@@ -66,6 +70,30 @@ class _Run:
         self.rel_speed.append(float(np.max(rel)))
         self.p_error.append(float(np.sqrt(np.mean((p - hydro) ** 2)) / scale))
 
+    def done(self, t_end: float) -> bool:
+        """Whether the run has reached ``t_end``: round(t_end / dt) steps with the fixed step, the time with
+        the adaptive one (as :meth:`rbcsph.solver.simulation.Simulation.run`)."""
+        sim = self.sim
+        if not sim.adaptive:
+            return sim.step_count >= int(round(t_end / sim.dt))
+        return reached(sim.time, t_end, sim.stop_tolerance)
+
+    def advance(self, case: Case, steps: int, t_end: float, sample_every: float) -> float:
+        """At most ``steps`` steps towards ``t_end``, sampling at each multiple of ``sample_every`` reached;
+        the seconds spent sampling (not the step's cost)."""
+        sim, spent = self.sim, 0.0
+        tol = sim.stop_tolerance
+        for _ in range(steps):
+            if self.done(t_end):
+                break
+            sim.step(min(t_end, self.due))  # the adaptive step lands on it; the fixed one does not read it
+            if reached(sim.time, self.due, tol):
+                t1 = time.perf_counter()
+                self.sample(case)
+                spent += time.perf_counter() - t1
+                self.due = next_stop(sim.time, sample_every, tol)
+        return spent
+
     def relative_positions(self) -> np.ndarray:
         return self.sim.fields()["position"] - self.tank_shift(self.sim.time)
 
@@ -81,31 +109,24 @@ def run_check(case: Case | None = None, t_end: float | None = None, sample_every
     t_end = case.solver.t_end if t_end is None else float(t_end)
     at_rest = Case.model_validate({**case.model_dump(), "tank": {**case.tank.model_dump(), "motion": None}})
     runs = [_Run("at rest", Simulation.from_case(at_rest)), _Run("moving", Simulation.from_case(case))]
-    n_end = int(round(t_end / case.solver.dt))
-    every = max(1, int(round(sample_every / case.solver.dt)))
     for run in runs:
         run.sample(case)
-    done = 0
-    while done < n_end:
-        n = min(chunk, n_end - done)
+        run.due = next_stop(run.sim.time, sample_every, run.sim.stop_tolerance)
+    first = True
+    while not all(run.done(t_end) for run in runs):
         for run in runs:
-            t0 = time.perf_counter()
-            c0 = run.sim.timers.collisions
-            for _ in range(n):
-                run.sim.step()
-                if run.sim.step_count % every == 0:
-                    t1 = time.perf_counter()
-                    run.sample(case)
-                    t0 += time.perf_counter() - t1  # sampling is not the step's cost
-            if done >= chunk:  # the first chunk compiles
-                run.step_seconds += time.perf_counter() - t0
+            t0, c0, n0 = time.perf_counter(), run.sim.timers.collisions, run.sim.step_count
+            sampling = run.advance(case, chunk, t_end, sample_every)
+            if not first:  # the first chunk compiles
+                run.step_seconds += time.perf_counter() - t0 - sampling
                 run.collision_seconds += run.sim.timers.collisions - c0
-                run.timed_steps += n
-        done += n
+                run.timed_steps += run.sim.step_count - n0
+        first = False
     rest, moving = runs
     gap = float(np.max(np.linalg.norm(moving.relative_positions() - rest.relative_positions(), axis=1)))
     result = {
         "case": case.name, "particles": int(rest.sim.state.n), "t_end_s": t_end, "dt_s": case.solver.dt,
+        "time_step": case.solver.time_step, "steps": {r.label: r.sim.step_count for r in runs},
         "tank_velocity_m_s": list(case.tank.motion.velocity),
         "max_relative_speed_m_s": {r.label: max(r.rel_speed) for r in runs},
         "final_pressure_error": {r.label: r.p_error[-1] for r in runs},
@@ -114,7 +135,7 @@ def run_check(case: Case | None = None, t_end: float | None = None, sample_every
         "formulation": case.solver.formulation,
         "step_ms": {r.label: 1e3 * r.step_seconds / max(r.timed_steps, 1) for r in runs},
         "collisions_ms": {r.label: 1e3 * r.collision_seconds / max(r.timed_steps, 1) for r in runs},
-        "timed_steps": rest.timed_steps,
+        "timed_steps": {r.label: r.timed_steps for r in runs},
         "speed_target_m_s": SPEED_TARGET,
         "series": {r.label: {"t": r.times, "max_relative_speed": r.rel_speed, "pressure_error": r.p_error}
                    for r in runs},
@@ -165,7 +186,11 @@ def markdown(result: dict) -> str:
                            ("collisions_ms", "of which the drift with the collisions [ms]", ".3f")):
         rows.append(f"| {what} | {result[key]['at rest']:{fmt}} | {result[key]['moving']:{fmt}} |")
     ratio = result["step_cost_ratio"]
-    cost = (f"{ratio:.3f} ({result['timed_steps']} steps each, interleaved)" if ratio is not None
+    timed = result["timed_steps"]
+    if isinstance(timed, dict):  # one count per run (a result stored before had one for both)
+        timed = " and ".join(f"{timed[label]}" for label in ("at rest", "moving")) if \
+            timed["at rest"] != timed["moving"] else timed["at rest"]
+    cost = (f"{ratio:.3f} per step ({timed} steps each, interleaved)" if ratio is not None
             else "not measured (the run is shorter than the steps that compile)")
     rows.append(f"\nLargest distance between the positions relative to the tank, moving vs at rest, at "
                 f"t = {result['t_end_s']:g} s: {result['max_position_difference_m']:.3g} m. Step cost ratio moving / "

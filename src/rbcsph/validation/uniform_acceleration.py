@@ -31,6 +31,7 @@ import numpy as np
 
 from rbcsph.config.case_files import load_case
 from rbcsph.config.models import Case
+from rbcsph.solver.time_step import next_stop, reached
 
 #: The issue's target: the relative error of the tilt angle theta.
 ANGLE_TARGET = 0.02
@@ -107,18 +108,24 @@ def _sample(sim, tilt: _Tilt, spacing: float, series: dict) -> None:
 
 
 def _run_sampled(sim, case: Case, tilt: _Tilt, sample_every: float, progress) -> dict:
-    """Step ``sim`` to ``t_end``, sampling at the start and every ``sample_every`` seconds."""
-    every = max(1, int(round(sample_every / case.solver.dt)))
-    n_end = int(round(case.solver.t_end / case.solver.dt))
+    """Step ``sim`` to ``t_end``, sampling at the start and at the first step that reaches each multiple of
+    ``sample_every`` seconds of simulated time (the adaptive step lands on them: ``Simulation.run``'s
+    ``stops``)."""
     series = {"t": [], "tan_theta": [], "slope_x": [], "slope_y": [], "max_relative_speed": [],
               "tan_theta_quasi_static": []}
     _sample(sim, tilt, case.spacing, series)
-    while sim.step_count < n_end:
-        sim.step()
-        if sim.step_count % every == 0:
+    tol = sim.stop_tolerance
+    due = next_stop(sim.time, sample_every, tol)
+
+    def sample(sim) -> None:
+        nonlocal due
+        if reached(sim.time, due, tol):
             _sample(sim, tilt, case.spacing, series)
+            due = next_stop(sim.time, sample_every, tol)
             if progress is not None:
                 progress(sim)
+
+    sim.run(t_end=case.solver.t_end, callbacks=[sample], stops=[sample_every])
     return series
 
 
@@ -149,6 +156,7 @@ def _result(case: Case, sim, tilt: _Tilt, series: dict) -> dict:
     c, sx, sy = fit_plane(final_tops)
     result = {
         "case": case.name, "particles": int(sim.state.n), "spacing_m": case.spacing, "dt_s": case.solver.dt,
+        "time_step": case.solver.time_step, "steps": sim.step_count,
         "t_end_s": t_end, "acceleration_m_s2": tilt.acc.tolist(), "ramp_s": tilt.ramp, "g_m_s2": tilt.g,
         "recipe": case.solver.recipe, "wall_model": case.solver.wall_model,
         "first_mode_period_s": tilt.period, "averaging_window": what,
@@ -193,7 +201,9 @@ def markdown(result: dict) -> str:
             f"| largest speed relative to the tank, over the window [m/s] | "
             f"{result['max_relative_speed_window_m_s']:.4f} | 0 |"]
     a = result["acceleration_m_s2"]
-    rows.append(f"\n{result['particles']} particles (spacing {result['spacing_m']:g} m), dt = {result['dt_s']:g} s, "
+    step = (f"dt = {result['dt_s']:g} s" if result.get("time_step", "fixed") == "fixed" else
+            f"{result['steps']} steps of dt chosen by the flow, at most {result['dt_s']:g} s")
+    rows.append(f"\n{result['particles']} particles (spacing {result['spacing_m']:g} m), {step}, "
                 f"t_end = {result['t_end_s']:g} s, a = ({a[0]:g}, {a[1]:g}, {a[2]:g}) m/s^2 ramped in over "
                 f"{result['ramp_s']:g} s, recipe '{result['recipe']}' ({result['wall_model']}); window: "
                 f"{result['averaging_window']} ({result['window_samples']} samples).")
