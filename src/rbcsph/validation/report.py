@@ -65,11 +65,32 @@ def measured_at(result: dict) -> str:
     return f"commit {result['commit']}" + (" + local changes" if result.get("dirty") else "")
 
 
+def earlier_recipe(result: dict) -> bool:
+    """True when the result was measured with a recipe whose keys differ from that recipe's today
+    (:data:`rbcsph.config.recipes.RECIPES`): a number of an earlier version of the recipe, not re-measured."""
+    from rbcsph.config.recipes import RECIPES
+
+    recipe = result.get("recipe")
+    if not recipe or recipe.get("name") not in RECIPES:
+        return False
+    today = RECIPES[recipe["name"]]
+    return any(key in recipe["keys"] and recipe["keys"][key] != value for key, value in today.items()) or \
+        any(key not in recipe["keys"] for key in today)
+
+
+def recipe_words(result: dict) -> str:
+    """``recipe "rbcsph"``, with a warning when that was an earlier version of it (:func:`earlier_recipe`)."""
+    recipe = result["recipe"]
+    if not recipe:
+        return "no SPH recipe"
+    return f"recipe \"{recipe['name']}\"" + (" **as it was before the recipe changed: not re-measured**"
+                                             if earlier_recipe(result) else "")
+
+
 def provenance_line(result: dict) -> str:
     """One line: the command, where and when it ran, and with which recipe."""
     machine = result["machine"]
-    recipe = result["recipe"]
-    recipe_text = f"recipe \"{recipe['name']}\"" if recipe else "no SPH recipe"
+    recipe_text = recipe_words(result)
     return (f"*`{result['command']}`: {measured_at(result)}, {result['date'][:10]}, {recipe_text}, "
             f"{machine['threads']} thread(s) on {machine['cpus']} CPUs ({machine['platform']}, Python "
             f"{machine['python']}); passed: {'yes' if result['passed'] else 'no'}.*")
@@ -89,7 +110,8 @@ def summary_table(results: dict[str, dict]) -> str:
     for name, result in results.items():
         rows = [r for r in result["checks"] if r["target"] is not None or r["met"] is not None]
         for i, row in enumerate(rows):
-            where = f"`{result['command']}`, {measured_at(result)}" if i == 0 else ""
+            where = (f"`{result['command']}`, {measured_at(result)}"
+                     + (", an earlier recipe: not re-measured" if earlier_recipe(result) else "")) if i == 0 else ""
             lines.append(f"| {name if i == 0 else ''} | {_cell(row['quantity'])} | {format_value(row)} | "
                          f"{_cell(row['target'])} | {_met(row)} | {where} |")
     return "\n".join(lines) + "\n"
