@@ -262,7 +262,9 @@ def test_a_rotated_tank_has_the_rates_of_the_tank_at_rest_under_the_rotated_grav
     table = tmp_path / "turn.csv"
     table.write_text("t,dx,dy,dz,angle\n" + "\n".join(f"{a:.17g},0,0,0,{b:.17g}" for a, b in zip(t, angle)) + "\n")
     motion = f"{{kind='table', table='{table}', centre=[0.2, 0.1, 0.15], axis=[0, 1, 0]}}"
-    rest, moving = _pair(motion, None, "solver.delta_sph.delta=0", "fluid[0].hi=[0.4, 0.2, 0.1]")
+    # the fixed step: the time is step x dt, set below
+    rest, moving = _pair(motion, None, "solver.delta_sph.delta=0", "fluid[0].hi=[0.4, 0.2, 0.1]",
+                         "solver.time_step=fixed")
     assert isinstance(moving.walls, TurningWalls) and moving.wall_motion.rotates
     moving.step_count = int(round(1.0 / moving.dt))
     moving.planes, moving.boxes = moving.wall_motion.walls_at(moving.time)
@@ -498,6 +500,7 @@ def _paddle_case(tmp_path, degrees=90.0, box="lo=[0.26, 0.17, 0.13], hi=[0.34, 0
         "solver.artificial_pressure.enabled=true", "solver.delta_sph.delta=0",
         # the boxes and the distances checked (2 kappa h0 + a spacing = 0.116 m) are for the cubic at 1.2 dx
         "solver.kernel=cubic", "solver.h_factor=1.2",
+        "solver.time_step=fixed",  # the time is step x dt, which the tests set
         f"obstacles=[{{{box}, motion={motion}}}]", *more])
 
 
@@ -507,9 +510,12 @@ def test_a_box_turned_on_its_own_by_90_degrees_has_the_rates_of_the_box_at_rest_
     swapped (its part of the wall fields in its own frame, added to the tank's), to the tables' accuracy: in
     the box's frame the faces' in-plane axes take other roles in the quadrature of the corners' quarter planes
     within 2e-5 of the largest rate, the tables' accuracy (measured with the exact wall gradient: 2.0e-6 of
-    6.1 m/s^2, 5.6e-3 of 3927 kg/m^3/s; with the lattice gradient of the recipe, whose half-plane sums are a
-    table too: 1.2e-5 of the largest acceleration)."""
-    moving = Simulation.from_case(_paddle_case(tmp_path))
+    6.1 m/s^2, 5.6e-3 of 3927 kg/m^3/s). The exact wall gradient and moment: with the recipe's lattice forms
+    the turned box's rates differ by 2.5e-2 of the largest acceleration and 3.4e-3 of the largest density
+    rate (measured with the live surface, whose top layer, next to the box, has its pressure and density
+    rate; with the surface held at P = 0 and corrected, as the earlier recipe, 1.2e-5)."""
+    moving = Simulation.from_case(_paddle_case(tmp_path, more=["solver.wall_gradient=exact",
+                                                               "solver.wall_moment=exact"]))
     assert isinstance(moving.walls, TurningWalls) and moving.walls.turning_boxes == (0,)
     moving.step_count = int(round(1.0 / moving.dt))
     data = moving.case.model_dump()
@@ -679,7 +685,8 @@ def test_a_box_turning_in_the_water_with_the_wall_integrals_runs():
     seen = []
     sim.run(callbacks=[lambda s: seen.append(len(s.wall_motion.clearance_violations(
         s.state.pos, s.const.radius, s.time, tol=1e-9)))])
-    assert len(seen) == 200 and max(seen) == 0
+    assert len(seen) == sim.step_count >= 200 and max(seen) == 0   # dt at most 5e-4 s, up to 0.1 s
+    assert abs(sim.time - 0.1) < 1e-12
     speed = np.linalg.norm(sim.state.vel, axis=1)
     assert speed.max() > 0.1            # the corners move at up to 0.22 m/s
     assert np.all(np.isfinite(sim.state.rho)) and np.abs(sim.state.rho / 1000.0 - 1.0).max() < 0.01
