@@ -13,6 +13,8 @@
   break against Martin & Moyce (1952), for one or more option sets.
 - ``rbcsph validate sloshing-decay``, ``rbcsph validate sloshing-forced``: sloshing in a rectangular tank, the
   first mode's period against linear theory, and surge near resonance (:mod:`rbcsph.validation.sloshing`).
+- ``rbcsph validate dam-break-obstacle [--spacing DX] [--t-end T] [--set KEY=VALUE]``: the dam break against a
+  box on the floor, the box probe's lowest reading and noise (:mod:`rbcsph.validation.dam_break_obstacle`).
 - ``rbcsph validate spheric-test2 [--spacing DX] [--from-run DIR] [--out DIR] [--strict]``: SPHERIC test 2,
   the MARIN dam break against a box, against the experiment (:mod:`rbcsph.validation.spheric_test2`).
 - ``rbcsph validate piston-wavemaker``, ``flap-wavemaker``, ``towed-box``: moving walls
@@ -146,6 +148,40 @@ def dam_break(
            title="the dam break against Martin & Moyce (1952)",
            numbers={"runs": [{k: r[k] for k in ("case", "spacing", "particles", "wall_time_s")} for r in results]})
     if not all(r["finished"] for r in results):
+        raise typer.Exit(1)
+
+
+@validate_app.command("dam-break-obstacle")
+@user_errors
+def dam_break_obstacle(
+    out: Annotated[Path, typer.Option("--out", help="Output directory (figure, dam_break_obstacle.json, .md; the "
+                                      "run in OUT/run-<mm>mm).")] = Path("runs/validation/dam-break-obstacle"),
+    spacing: Annotated[float | None, typer.Option("--spacing", help="Particle spacing in m (default: the case's, "
+                                                  "11.4 mm).")] = None,
+    t_end: Annotated[float | None, typer.Option("--t-end", help="End time in s (default: the case's, 0.6 s).")] = None,
+    set_: Annotated[list[str], typer.Option("--set", help="Override a key of the case (repeatable).")] = [],
+    reuse: Annotated[bool, typer.Option("--reuse/--no-reuse", help="Keep a finished run of the same case.")] = True,
+    threads: Annotated[int | None, typer.Option("--threads", help="Number of threads (default: 1).")] = 1,
+    json_out: JsonOption = None,
+) -> None:
+    """The dam break against a box on the floor (case dam-break-obstacle, probes every 0.5 ms): the box probe
+    p_front's lowest reading once wet (>= -0.1 rho0 g a) and noise about its 5-ms average (<= 0.2 rho0 g a),
+    none lost, the energy drift (<= 1 %); exit status 1 if a target is missed."""
+    from rbcsph.validation.dam_break_obstacle import markdown, obstacle_case, stored_checks, targets_met, validate
+
+    result = validate(out, spacing=spacing, t_end=t_end, overrides=list(set_), reuse=reuse, threads=threads)
+    rows = stored_checks(result)
+    _console().print(markdown(result, rows), markup=False, highlight=False)
+    _console().print(f"figure and dam_break_obstacle.json in {out}/", markup=False, highlight=False)
+    passed = targets_met(rows)
+    m = result["probe"]
+    _store(json_out, "dam-break-obstacle", rows, passed, case=obstacle_case(spacing, t_end, list(set_)),
+           threads=result["threads"], title="the dam break against a box: the box probe's lowest reading and noise",
+           numbers={"particles": result["particles"], "spacing_m": result["spacing_m"], "t_end_s": result["t_end_s"],
+                    "wall_time_s": result["wall_time_s"], "scale_Pa": m["scale_Pa"],
+                    "probe_every_s": m["sampled_every_s"], "lowest_Pa": m["lowest_Pa"],
+                    "noise_rms_Pa": m["noise_rms_Pa"], "highest_average_Pa": m["highest_average_Pa"]})
+    if not passed:
         raise typer.Exit(1)
 
 
