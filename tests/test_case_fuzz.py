@@ -13,13 +13,13 @@ From each built-in case file the test makes, deterministically (a fixed seed):
 - *impossible geometry*: a fluid block reaching outside the tank, inside an obstacle or too close to one,
   a block with hi < lo, a tank of zero size, a plane through the fluid (random normals), a plane with a
   zero normal, a spacing whose particles could not fit in this machine's memory, a gauge outside the tank,
-  a time step above the stability limit;
+  a time step above the stability limit (with the fixed step: the adaptive one stays within it);
 - *wrong overrides*: the same wrong kinds of value given as ``--set KEY=VALUE``;
 - *extremes*: every time and physics key at values that cannot run (intervals, t_end and the settling of
   more than 1e9 steps, up to 1e308 s whose step count overflows; a dt of 1e-300 s; rho0 where rho^2 leaves
   the floating-point range; gamma 1e300; c0 below the flow's speed; delta_p outside the kernel support; g,
-  nu and c0 too large for any time step), each refused in one line naming the key and the value, and at
-  values that run but are far from any fluid (rho0 = 1e-12, 1e30 kg/m^3), accepted with one warning.
+  nu and c0 too large for any time step (g and nu: of the fixed step)), each refused in one line naming the
+  key and the value, and at values that run but are far from any fluid (rho0 = 1e-12, 1e30 kg/m^3), accepted with one warning.
 
 Each is decided by :func:`rbcsph.config.case_files.load_case`, the code ``rbcsph run`` calls before it writes
 anything: every one must be refused with a one-line :class:`InputError` naming the key (or the line of the
@@ -356,12 +356,15 @@ def _generate(name: str, rng: random.Random) -> list[Mutation]:
     add("geometry", "gauge outside the tank", d, refuse=("probes.gauges[0].x = ", "outside the tank"))
     d = copy.deepcopy(data)
     d["solver"]["dt"] = 0.5 * d["solver"]["t_end"]
+    d["solver"]["time_step"] = "fixed"  # with the adaptive step solver.dt is only the largest step
     add("geometry", "dt above the stability limit", d, refuse=("solver.dt = ", "stability limit"))
 
     # extremes of every time and physics key: refused in one line where they cannot run, warned of where they
     # run but are far from any fluid
-    def extreme(loc, value, refuse=(), warns=()):
+    def extreme(loc, value, refuse=(), warns=(), fixed_step=False):
         d = copy.deepcopy(data)
+        if fixed_step:  # the stability limit of solver.dt: the fixed step's (the adaptive one stays within it)
+            d["solver"]["time_step"] = "fixed"
         node = d
         for part in loc[:-1]:
             node = node.setdefault(part, {})
@@ -385,9 +388,10 @@ def _generate(name: str, rng: random.Random) -> list[Mutation]:
     for value in (1e-12, 1e30):
         extreme(("physics", "rho0"), value, warns=(f"physics.rho0 = {value:g} kg/m^3 is far from the density of "
                                                    "any fluid", "check the unit"))
-    extreme(("physics", "nu"), 1e300, refuse=("solver.dt = ", "stability limit", "viscous"))
+    extreme(("physics", "nu"), 1e300, refuse=("solver.dt = ", "stability limit", "viscous"), fixed_step=True)
     extreme(("physics", "gravity"), [0.0, 0.0, -1e300], refuse=("|physics.gravity| = inf", "must be a finite"))
-    extreme(("physics", "gravity"), [0.0, 0.0, -1e10], refuse=("solver.dt = ", "stability limit", "body force"))
+    extreme(("physics", "gravity"), [0.0, 0.0, -1e10], refuse=("solver.dt = ", "stability limit", "body force"),
+            fixed_step=True)
     extreme(("solver", "c0"), 1e-3, refuse=("solver.c0 = 0.001 m/s is below the largest expected speed",))
     extreme(("solver", "c0"), 1e300, refuse=("the Tait coefficient B = inf", "solver.c0"))
     extreme(("solver", "c0_factor"), 1e300, refuse=("the Tait coefficient B = inf", "solver.c0_factor"))
