@@ -28,7 +28,7 @@ if TYPE_CHECKING:
 #: replaces the density diffusion, whose keys it does not read), no particle shifting, and the second-order
 #: kick-drift-kick step with dt chosen by the flow (solver.dt its largest value). Measured against the
 #: alternatives (the held surface; delta-plus-SPH: the artificial viscosity, the Fourtakas diffusion and
-#: shifting; the Riemann solver with shifting) in docs/validation.md and docs/history.md section 30.
+#: shifting; the Riemann solver with shifting) in docs/validation.md and docs/history.md section 25.
 #:
 #: "paper": the paper's walls, which act only through the collisions, its cubic spline at 1.2 dx, its
 #: free-surface particles held at P = 0, its artificial viscosity, no kernel-gradient correction, no tension
