@@ -129,10 +129,11 @@ def test_collision_column_equals_the_drift_in_a_run():
 
 
 def test_cli_writes_the_budget(tmp_path):
-    """``rbcsph budget`` on the paper case at 22.8 mm (500 particles) for 0.01 s: budget.csv holds every
-    term of both selections at the two sample times, sph_sum equals the solver's acceleration (up to its
-    float32 pair cache), total is the sum of the terms; selection.csv and budget.png are written; a bad
-    selection is a one-line error."""
+    """``rbcsph budget`` on the dam break at 22.8 mm (500 particles) for 0.01 s, with the Euler step and its
+    float32 pair cache at the fixed dt (the windows are 50 steps each): budget.csv holds every term of both
+    selections at the two sample times, sph_sum equals the solver's acceleration (up to its float32 pair
+    cache), total is the sum of the terms; selection.csv and budget.png are written; a bad selection is a
+    one-line error."""
     import csv
 
     from typer.testing import CliRunner
@@ -143,7 +144,8 @@ def test_cli_writes_the_budget(tmp_path):
     result = CliRunner().invoke(app, ["budget", "dam-break", "--spacing", "0.0228", "--t-end", "0.01",
                                       "--every", "0.005", "--select", "back-wall-layer", "--select-box", "0",
                                       "0", "0.1", "0.0228", "0.228", "0.228", "--out", str(out), "--quiet",
-                                      "--threads", "1"])
+                                      "--threads", "1", "--set", "solver.integrator=euler", "--set",
+                                      "solver.time_step=fixed"])
     assert result.exit_code == 0, result.output
     rows = list(csv.DictReader(line for line in open(out / "budget.csv") if not line.startswith("#")))
     times = sorted({float(r["t"]) for r in rows})  # window means: steps 0-49 and 50-99
