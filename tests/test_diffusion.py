@@ -26,8 +26,9 @@ pytestmark = pytest.mark.usefixtures("one_thread")
 
 def tank(form: str, delta: float = 0.1, **solver) -> Case:
     """Still water, 0.3 x 0.2 x 0.3 m, full, spacing 0.025 (1,152 particles), this project's recipe with the
+    artificial-viscosity scheme, whose density diffusion this is (the Riemann scheme reads none), and the
     given diffusion."""
-    opts = dict(dt=1e-4, t_end=1.0, delta_sph=DeltaSPH(form=form, delta=delta))
+    opts = dict(dt=1e-4, t_end=1.0, scheme="artificial-viscosity", delta_sph=DeltaSPH(form=form, delta=delta))
     opts.update(solver)
     return Case(name="still", kind="hydrostatic", tank=Tank(size=(0.3, 0.2, 0.3), open_top=True),
                 fluid=(FluidBlock(lo=(0.0, 0.0, 0.0), hi=(0.3, 0.2, 0.3), spacing=0.025),),
