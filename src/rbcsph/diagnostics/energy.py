@@ -56,7 +56,7 @@ import math
 
 import numpy as np
 
-from rbcsph.physics.rates import (CONTINUITY, CONTINUITY_TERM_NAMES, MOMENTUM, TERM_NAMES, RateArrays,
+from rbcsph.physics.rates import (CONTINUITY, CONTINUITY_TERM_NAMES, MOMENTUM, RIEMANN, TERM_NAMES, RateArrays,
                               compute_rates)
 from rbcsph.physics.modifiers import modify_rates
 
@@ -198,9 +198,12 @@ class EnergyBudget:
         out = RateArrays(np.zeros(n), np.zeros((n, 3)), np.zeros(n), np.zeros(n, dtype=np.uint8))
         mass = st.mass
         prm = sim.params
+        # the Riemann solver's dissipation is summed under the bits of the artificial viscosity (momentum) and
+        # the density diffusion (continuity), whatever their coefficients (rbcsph.physics.rates)
+        riemann = prm.scheme == RIEMANN
         result = {}
         for name in POWER_TERMS:
-            on = {"artificial_viscosity": prm.alpha + prm.beta > 0.0, "laminar_viscosity": prm.nu > 0.0,
+            on = {"artificial_viscosity": prm.alpha + prm.beta > 0.0 or riemann, "laminar_viscosity": prm.nu > 0.0,
                   "artificial_pressure": prm.ap_epsilon > 0.0}[name]
             if not on:
                 result[name] = 0.0
@@ -221,7 +224,7 @@ class EnergyBudget:
 
         bit = {name: 1 << (len(TERM_NAMES) + k) for k, name in enumerate(CONTINUITY_TERM_NAMES)}
         result["density_diffusion"] = (float(np.dot(weight, density_rate(bit["density_diffusion"])))
-                                       if prm.delta > 0.0 else 0.0)
+                                       if prm.delta > 0.0 or riemann else 0.0)
         if prm.wall_bi:
             compute_rates(part, nbr, prm._replace(enabled=1 << TERM_NAMES.index("wall_pressure")), out, MOMENTUM,
                           walls=walls_now)
