@@ -79,7 +79,7 @@ def probe(still, point, values=None):
 
 def test_lattice_is_hydrostatic(still):
     sim, f, _, H = still
-    assert sim.state.n == 1000 and H == pytest.approx(0.95)
+    assert sim.state.n == 1000 and H == pytest.approx(1.0)  # a live surface: the block's top, dx/2 above
     assert np.allclose(f["pressure"], RHO0 * G * (H - f["position"][:, 2]), rtol=0, atol=1e-6)
 
 

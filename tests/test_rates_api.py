@@ -3,7 +3,8 @@
 Theory checked:
 
 - asking for the rates changes nothing of the run: a run that calls rates() every few steps (Euler with
-  the pair cache, and symplectic) ends bit for bit where the same run without the calls ends;
+  the pair cache, symplectic, and this project's recipe with its adaptive step) ends bit for bit where the
+  same run without the calls ends;
 - the rate modifiers are applied: the free-surface particles held at P = 0 have no density rate, and
   their pressure is 0;
 - still water in the modified-pressure form (paper 3.1) has P_mod = 0 and so no acceleration at all;
@@ -29,8 +30,10 @@ def column(**solver) -> Case:
 
 
 @pytest.mark.parametrize("options", [
-    dict(wall_model="boundary-integral", kernel_correction="free-surface", tension_limit=1.0),
-    dict(wall_model="collisions", kernel_correction="off", integrator="symplectic"),
+    dict(wall_model="boundary-integral", kernel_correction="free-surface", tension_limit=1.0,
+         free_surface_zero_pressure=True, scheme="artificial-viscosity", integrator="euler", time_step="fixed"),
+    dict(wall_model="collisions", kernel_correction="off", integrator="symplectic", time_step="fixed"),
+    dict(),  # the recipe: the Riemann scheme, the adaptive step
 ])
 def test_asking_for_the_rates_leaves_the_run_unchanged(options):
     plain = Simulation.from_case(column(**options))
@@ -46,7 +49,8 @@ def test_asking_for_the_rates_leaves_the_run_unchanged(options):
 
 
 def test_held_surface_has_no_density_rate_and_zero_pressure():
-    sim = Simulation.from_case(column(wall_model="boundary-integral", kernel_correction="free-surface"))
+    sim = Simulation.from_case(column(wall_model="boundary-integral", kernel_correction="free-surface",
+                                      free_surface_zero_pressure=True))
     for _ in range(30):
         sim.step()
     rates = sim.rates()
@@ -55,7 +59,7 @@ def test_held_surface_has_no_density_rate_and_zero_pressure():
     assert np.all(rates.density_rate[held] == 0.0) and np.all(rates.smoothing_length_rate[held] == 0.0)
     assert np.all(rates.pressure[held] == 0.0)
     assert np.any(rates.density_rate[~held] != 0.0)
-    # the held particles get the corrected kernel gradient (the recipe's free-surface correction)
+    # the held particles get the corrected kernel gradient (the free-surface correction)
     assert np.array_equal(rates.kernel_corrected, held)
 
 
