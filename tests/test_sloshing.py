@@ -52,8 +52,9 @@ def test_surface_refused_with_the_modified_form_and_above_the_tank():
                                      {"kind": "slope", "slope": -0.1, "axis": "y"}])
 def test_surface_lattice_and_hydrostatic_start(surface):
     """Each column is stretched to its surface: the bottom centre dx/2 above the floor, the top one dx/2 below
-    the surface; the columns hold the block's volume; the marked free surface is the top layer; the initial
-    pressure is rho0 g (top - dx/2 - z) (the top layer at P = 0)."""
+    the surface; the columns hold the block's volume; the initial pressure is rho0 g (top - z) with the live
+    surface of the recipe (nothing held), and with the surface held (free_surface_zero_pressure = true) the
+    marked free surface is the top layer and the pressure rho0 g (top - dx/2 - z) (the top layer at P = 0)."""
     from rbcsph.physics.eos import tait_pressure
     from rbcsph.solver.setup import block_lattice, surface_elevation
     from rbcsph.solver.simulation import Simulation
@@ -77,9 +78,15 @@ def test_surface_lattice_and_hydrostatic_start(surface):
     sim = Simulation.from_case(case)
     st = sim.state
     assert np.allclose(st.mass, 1000.0 * volumes)
+    assert not case.solver.free_surface_zero_pressure and not st.p_fixed.any()
+    p = tait_pressure(st.rho, 1000.0, sim.const.b, case.solver.gamma)
+    np.testing.assert_allclose(p, 1000.0 * 9.81 * (tops - st.pos[:, 2]), atol=1e-6 * 1000 * 9.81 * 0.3)
+    held = case_from_dict(_tank(surface, free_surface_zero_pressure=True, kernel_correction="free-surface"))
+    sim = Simulation.from_case(held)
+    st = sim.state
     top_layer = np.isclose(st.pos[:, 2], tops - dx / 2, atol=1e-12)
     assert np.array_equal(st.p_fixed.astype(bool), top_layer)
-    p = tait_pressure(st.rho, 1000.0, sim.const.b, case.solver.gamma)
+    p = tait_pressure(st.rho, 1000.0, sim.const.b, held.solver.gamma)
     np.testing.assert_allclose(p, 1000.0 * 9.81 * (tops - dx / 2 - st.pos[:, 2]), atol=1e-6 * 1000 * 9.81 * 0.3)
 
 
@@ -96,7 +103,8 @@ def test_flat_block_unchanged():
 # Probes and views in the tank's frame
 # --------------------------------------------------------------------------------------------------
 def _probe_case(motion, frame="tank"):
-    data = _tank({"kind": "cosine", "amplitude": 0.02}, wall_model="collisions")
+    # the fixed step: the time of a state is step x dt, which _displaced sets
+    data = _tank({"kind": "cosine", "amplitude": 0.02}, wall_model="collisions", time_step="fixed")
     data["tank"]["motion"] = motion
     data["probes"] = {"frame": frame, "gauges": [{"name": "h_l", "x": 0.1, "y": 0.03},
                                                   {"name": "h_r", "x": 0.5, "y": 0.03}],

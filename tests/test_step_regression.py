@@ -90,7 +90,8 @@ def test_pair_cache_settings_agree_closely():
     import numpy as np
 
     def run(setting: str) -> np.ndarray:
-        case = with_spacing(load_case("dam-break"), 0.0114)
+        # the Euler step, whose pair cache this is (the symplectic step does not read it)
+        case = with_spacing(load_case("dam-break", ["solver.integrator=euler", "solver.time_step=fixed"]), 0.0114)
         case = case.model_copy(update={"solver": case.solver.model_copy(update={"pair_cache": setting})})
         sim = Simulation.from_case(case)
         for _ in range(60):
