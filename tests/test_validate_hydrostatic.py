@@ -11,6 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from rbcsph.cli.main import app
+from rbcsph.config.recipes import RECIPE_KEYS
 
 
 @pytest.mark.slow
@@ -34,7 +35,7 @@ def test_validate_hydrostatic_tiny_reservoir(tmp_path, one_thread, monkeypatch):
     assert rows["largest speed after 0.1 s"]["value"] < 0.01
     assert rows["floor probe"]["met"] is True
     assert result["passed"] is True and result["numbers"]["particles"] == 1000
-    assert result["recipe"]["name"] == "rbcsph" and len(result["recipe"]["keys"]) == 10
+    assert result["recipe"]["name"] == "rbcsph" and len(result["recipe"]["keys"]) == len(RECIPE_KEYS)
     assert result["machine"]["threads"] == 1 and result["command"] == shlex.join(["rbcsph", *args])
 
     missed = CliRunner().invoke(app, ["validate", "hydrostatic", "--from-run", str(run), "--rms-target", "1e-6",

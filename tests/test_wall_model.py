@@ -216,8 +216,7 @@ def test_paper_recipe_resumed_from_a_snapshot_is_the_same_run():
 def _hydro_rms(overrides, t_end, n=10):
     case = with_spacing(load_case("hydrostatic", ["solver.formulation=standard", *overrides]), 1.0 / n)
     sim = Simulation.from_case(case)
-    for _ in range(int(round(t_end / sim.dt))):
-        sim.step()
+    sim.run(t_end=t_end)  # the fixed step: round(t_end / dt) steps; the adaptive one: to t_end
     f = sim.fields()
     from rbcsph.solver.setup import free_surface_height
 
@@ -225,19 +224,24 @@ def _hydro_rms(overrides, t_end, n=10):
     return float(np.sqrt(np.mean(err ** 2))) / (RHO0 * G * 1.0)
 
 
-PAPER_WALLS = ["solver.wall_model=collisions", "solver.kernel_correction=off"]
+#: the paper's walls (collisions only) with the rest of the recipe measured with them (the surface held, the
+#: artificial viscosity and the Fourtakas diffusion, Euler steps; with the live surface, the Riemann scheme
+#: and the adaptive step they give 0.102 at 0.15 s)
+PAPER_WALLS = ["solver.wall_model=collisions", "solver.kernel_correction=off", "solver.free_surface_zero_pressure=true",
+               "solver.scheme=artificial-viscosity", "solver.delta_sph.delta=0.1", "solver.integrator=euler",
+               "solver.time_step=fixed"]
 
 
 @pytest.mark.slow
 def test_standard_form_still_water_is_closer_to_hydrostatic():
-    """10^3 particles, 0.15 s, RMS pressure error / (rho0 g H), measured 2026-12-25 (this project's recipe,
-    1 thread): the built-in case (the wall integrals, the free-surface correction) 0.00168; without the
-    free-surface correction 0.0666; the paper's walls (collisions only) 0.228. The bound on the built-in
-    case, 0.0035, is 2.1 times its measured error: an error grown past that fails (round-off between
-    machines moves it by far less)."""
+    """10^3 particles, 0.15 s, RMS pressure error / (rho0 g H), measured 2026-12-25 (the recipe of then, 1
+    thread): the built-in case (the wall integrals, the surface held and its free-surface correction)
+    0.00168; the held surface without the free-surface correction 0.0666; the paper's walls (collisions
+    only) 0.228. The bound on the built-in case, 0.0035, is 2.1 times its measured error then: an error
+    grown past that fails (round-off between machines moves it by far less)."""
     ours = _hydro_rms([], 0.15)
     assert ours <= 0.0035, ours
-    assert _hydro_rms(["solver.kernel_correction=off"], 0.15) > ours
+    assert _hydro_rms(["solver.free_surface_zero_pressure=true", "solver.kernel_correction=off"], 0.15) > ours
     assert _hydro_rms(PAPER_WALLS, 0.15) > 0.15
 
 
@@ -245,6 +249,7 @@ def _surface_start(correction, n=20):
     """Still water, standard form, boundary-integral model, n^3 particles, t = 0 (Simulation.rates, id
     order): (layer index, a_z, kernel-corrected flags, held free-surface flags)."""
     case = with_spacing(load_case("hydrostatic", ["solver.formulation=standard", "solver.wall_model=boundary-integral",
+                                                  "solver.free_surface_zero_pressure=true",  # the held surface
                                                   f"solver.kernel_correction={correction}"]), 1.0 / n)
     sim = Simulation.from_case(case)
     rates = sim.rates()

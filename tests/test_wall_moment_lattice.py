@@ -106,11 +106,16 @@ def test_lattice_moment_tends_to_the_exact_moment_as_the_spacing_falls():
     assert errors[1] < errors[0] / 4 and errors[2] < 3e-3, errors
 
 
+#: the surface held at P = 0 and its free-surface correction, with which these were measured
+HELD = ["solver.free_surface_zero_pressure=true", "solver.kernel_correction=free-surface"]
+
+
 def _vertical_spread(moment):
-    """10^3 still water at t = 0, standard form, the recipe: per layer, the largest difference of the
-    vertical acceleration between any two particles of that layer (layers 1 to 8: not touching the floor,
-    not the held surface)."""
-    case = with_spacing(load_case("hydrostatic", ["solver.formulation=standard",
+    """10^3 still water at t = 0, standard form, the recipe with its surface held at P = 0 and corrected (as
+    measured; the walls' moment is what is compared): per layer, the largest difference of the vertical
+    acceleration between any two particles of that layer (layers 1 to 8: not touching the floor, not the
+    held surface)."""
+    case = with_spacing(load_case("hydrostatic", ["solver.formulation=standard", *HELD,
                                                   f"solver.wall_moment={moment}"]), 0.1)
     rates = Simulation.from_case(case).rates()
     layer = np.round(rates.position[:, 2] / 0.1 - 0.5).astype(int)
@@ -160,7 +165,7 @@ def test_the_normalisation_divides_the_pressure_force_by_the_first_moment():
     1 / M_1^s times that without (the pair sums' gradient), so that the interior is in balance."""
     forces = {}
     for norm in ("off", "lattice"):
-        case = with_spacing(load_case("hydrostatic", ["solver.formulation=standard",
+        case = with_spacing(load_case("hydrostatic", ["solver.formulation=standard", *HELD,
                                                       f"solver.gradient_normalisation={norm}"]), 0.1)
         sim = Simulation.from_case(case)
         rates = sim.rates()
