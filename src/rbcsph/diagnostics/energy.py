@@ -68,6 +68,28 @@ REMOVED = (*POWER_TERMS, "pressure_terms", "density_diffusion", "wall_terms", "h
 EXTRA_STAGES = ("shifting",)
 
 
+def typical_step(sim) -> float:
+    """The step the energy budget counts its sampling in [s]: ``solver.dt``; with the adaptive step the
+    acoustic limit at rest, cfl h0 / c0, when smaller."""
+    s = sim.case.solver
+    if s.time_step != "adaptive":
+        return s.dt
+    return min(s.dt, s.cfl * sim.const.h0 / sim.const.c0)
+
+
+def sample_instants(t0: float, t1: float, interval: float) -> int:
+    """How many of the sample instants ``(k + u_k) interval``, k = 0, 1, ..., lie in ``(t0, t1]``; ``u_k`` in
+    [0, 1) a fixed scramble of k (:func:`sample_offset`), so that a periodic stage is not always sampled at
+    the same phase."""
+    count = 0
+    first = max(0, int(math.floor(t0 / interval)) - 1)
+    for k in range(first, int(math.floor(t1 / interval)) + 2):
+        at = (k + sample_offset(k, 1024) / 1024.0) * interval
+        if t0 < at <= t1:
+            count += 1
+    return count
+
+
 def sample_offset(block: int, every: int) -> int:
     """The step of block ``block`` (steps ``block * every`` to ``block * every + every - 1``) at which the
     powers are sampled: a fixed scramble of the block number (Knuth's multiplicative hash), so that a
@@ -123,7 +145,8 @@ class EnergyBudget:
         self._eos = (sim.case.physics.rho0, c.b, s.gamma, c.p_min, c.rho_min)
         self._g = np.asarray(sim.case.physics.gravity, dtype=float)
         self._drift_before = 0.0
-        self._held: dict[str, float] | None = None  # adaptive step: the last sampled powers [W]
+        #: the adaptive step's sampling interval [s]: ``every`` steps of :func:`typical_step`
+        self.interval = self.every * typical_step(sim)
 
     # -------------------------------------------------------------------------------------------------
     def attach(self, sim) -> "EnergyBudget":
@@ -169,19 +192,23 @@ class EnergyBudget:
     def observe(self, sim, vel, rho, h) -> None:
         """Force observer: every ``every`` steps, the powers of the sampled terms at the step's forces
         (``sim.state.acc``), times ``every`` dt (rectangle rule); with the adaptive step
-        (``solver.time_step``), whose steps differ in length, each step adds the last sampled powers times
-        its own dt."""
-        sampled = sim.step_count % self.every == sample_offset(sim.step_count // self.every, self.every)
+        (``solver.time_step``), whose steps differ in length, once per ``interval`` of simulated time, times
+        that interval (:func:`sample_instants`)."""
         if sim.case.solver.time_step == "adaptive":
-            # steps of different lengths: the last sampled powers held over every step, times its own dt
-            if sampled or self._held is None:
-                self._held = self.powers(sim, vel, rho, h, sim.state.acc)
+            # steps of different lengths: one sample instant in each interval of length ``interval`` (at a
+            # scrambled phase, as sample_offset does for blocks of steps); a step that holds k of them
+            # samples the powers once, for k intervals (rectangle rule in time; from the time alone, so that
+            # a resumed run samples where the run in one go did)
             if sim.step_count == 0:  # the rates of the initial state, before any step
                 return
-            for name, power in self._held.items():
-                self.removed[name] -= power * sim.dt
+            held = sample_instants(sim.time - sim.dt, sim.time, self.interval)
+            if held == 0:
+                return
+            powers = self.powers(sim, vel, rho, h, sim.state.acc)
+            for name, power in powers.items():
+                self.removed[name] -= power * held * self.interval
             return
-        if not sampled:
+        if sim.step_count % self.every != sample_offset(sim.step_count // self.every, self.every):
             return
         powers = self.powers(sim, vel, rho, h, sim.state.acc)
         span = self.every * sim.dt

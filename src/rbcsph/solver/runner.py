@@ -44,7 +44,8 @@ from rbcsph.config.case_files import case_warnings, check_step_counts, recipe_pr
 from rbcsph.cases.analysis import analysis_for
 from rbcsph.config.models import Case
 from rbcsph.diagnostics.isolated import isolated_share, isolated_summary
-from rbcsph.diagnostics.energy import ENERGY_COMMENTS, EnergyBudget, energy_columns, energy_summary, plot_energy
+from rbcsph.diagnostics.energy import (ENERGY_COMMENTS, EnergyBudget, energy_columns, energy_summary, plot_energy,
+                                       typical_step)
 from rbcsph.errors import InputError, RbcsphError
 from rbcsph.io import ParaViewSeries, SnapshotFile, TimeSeriesWriter, write_walls_vtk
 from rbcsph.io.jsonfile import jsonable
@@ -144,12 +145,8 @@ class Recorder:
             self(self.sim)  # the initial state
 
     def _typical_dt(self) -> float:
-        """The step the energy budget counts its sampling in: solver.dt; with the adaptive step the acoustic
-        limit at rest, cfl h0 / c0, when smaller (the budget samples every so many steps, not by time)."""
-        s = self.sim.case.solver
-        if not self.sim.adaptive:
-            return self.sim.dt
-        return min(s.dt, s.cfl * self.sim.const.h0 / self.sim.const.c0)
+        """The step the energy budget counts its sampling in (:func:`rbcsph.diagnostics.energy.typical_step`)."""
+        return typical_step(self.sim)
 
     @property
     def stops(self) -> tuple[float, ...]:
