@@ -5,9 +5,11 @@ in linear acoustics the wall pressure is rho0 c0 U until the release comes back 
 for the Tait water (gamma = 7) at U/c0 = 0.05 the exact shock gives 1.100 rho0 c0 U, the release at 0.870 of
 2L/c0 (tait_shock, checked here against the first-order expansion 1 + (gamma + 1) U / (4 c0)).
 
-The coarse run (5 mm: 20 x 5 x 5 particles, the default recipe) must read a plateau, the mean wall pressure
+The run (2.5 mm: 40 x 10 x 10 particles, the default recipe) must read a plateau, the mean wall pressure
 over [0.2, 0.8] x 2L/c0, within PLATEAU_BAND = [1.0, 1.15] rho0 c0 U (the acoustic value and the Tait
-shock's, 5 % above it for the smoothing of the front; measured at 5 mm: 1.05, at 2.5 mm: 1.10), and
+shock's, 5 % above it for the smoothing of the front). Measured with the recipe of the Riemann solver: 1.036
+at 2.5 mm, 0.960 at 5 mm, where the front, smoothed over about 2h = 14 mm, takes a seventh of the block
+(the recipe before, with the artificial viscosity: 1.10 and 1.05). And
 nothing after the release (the mean over [1.2, 1.8] x 2L/c0 within 2 % of rho0 c0 U of 0), with the block
 moving away from the wall at the end.
 """
@@ -29,7 +31,7 @@ def test_tait_shock_against_its_weak_limit():
 
 @pytest.fixture(scope="module")
 def coarse():
-    case = impact_case(0.005)
+    case = impact_case(0.0025)
     return measure_1d(run_impact(case), case)
 
 
