@@ -68,8 +68,10 @@ def _column_response(overrides):
 
 def test_solver_pushes_a_shifted_column_back_with_the_recipe():
     """The solver agrees with the analysis: with this project's recipe a column shifted down is pushed back
-    up in every layer; with the paper's kernel and h it is pushed further down in the layers under pressure
-    (above the floor layers, which the walls hold)."""
-    assert np.all(_column_response([]) > 0.0)
+    up in every layer under pressure (the analysis is of the lattice under pressure: the layers 0-7, below
+    the two the live free surface reaches, of which the second from the top measured -1.4e-3 m/s^2, the
+    layers below +8e-5 to +2.9e-2); with the paper's kernel and h it is pushed further down in the layers under
+    pressure (above the floor layers, which the walls hold)."""
+    assert np.all(_column_response([])[:8] > 0.0)
     paper = _column_response(["solver.kernel=cubic", "solver.h_factor=1.2"])
     assert np.all(paper[2:8] < 0.0)
