@@ -256,3 +256,17 @@ def test_euler_with_the_adaptive_step_is_refused():
     Solver(recipe="paper", integrator="symplectic", time_step="adaptive")  # the symplectic step takes it
     with pytest.raises(InputError, match="solver.dt"):  # and the fixed step keeps its stability check
         Simulation.from_case(column(time_step="fixed"))
+
+
+def test_an_adaptive_run_whose_steps_would_be_too_many_is_refused():
+    """The adaptive step is not refused for solver.dt above the stability limit (it is a cap), but a viscosity
+    whose limit would take more than MAX_STEPS steps is refused at set-up, naming the key."""
+    from rbcsph.config.case_files import load_case
+    from rbcsph.config.checks import validate_case
+    from rbcsph.errors import InputError
+
+    with pytest.raises(InputError, match="physics.nu"):
+        load_case("hydrostatic", ["physics.nu=1e300"])  # (loading a case validates it)
+    case = load_case("hydrostatic", ["solver.dt=0.5"])  # a large cap alone is fine
+    assert case.solver.time_step == "adaptive"
+    validate_case(case)

@@ -152,9 +152,28 @@ def validate_case(case: Case) -> None:
     _check_delta_p(case, const)
     if case.solver.time_step != "adaptive":
         check_stability(case, const)
+    else:
+        _check_adaptive_steps(case, const)
     _check_motion(case)
     for line in case_warnings(case):
         warnings.warn(line, CaseWarning, stacklevel=2)
+
+
+def _check_adaptive_steps(case: Case, const) -> None:
+    """With the adaptive step, refuse a run whose step at rest (the acoustic limit cfl h0 / c0 and the viscous
+    limit 0.125 h0^2 / nu, at most solver.dt: rbcsph.solver.time_step) would take more than MAX_STEPS steps to
+    reach t_end: a viscosity or a sound speed that makes every step tiny (nu = 1e300 would need 1e305)."""
+    s, nu = case.solver, case.physics.nu
+    acoustic = s.cfl * const.h0 / const.c0
+    viscous = 0.125 * const.h0 ** 2 / nu if nu > 0 else math.inf
+    step = min(s.dt, acoustic, viscous)
+    if s.t_end / step <= MAX_STEPS:
+        return
+    which = ("the viscous limit 0.125 h^2 / nu, physics.nu = " + f"{nu:g}" if viscous <= acoustic and viscous < s.dt
+             else "the acoustic limit cfl h / c0, solver.cfl = " + f"{s.cfl:g}")
+    raise InputError(f"solver.t_end = {s.t_end:g} s would take {s.t_end / step:.3g} adaptive steps of {step:.3g} s "
+                     f"({which}), more than the {MAX_STEPS:,} a run can take; reduce solver.t_end, or check the "
+                     "value named")
 
 
 class _Solids(NamedTuple):

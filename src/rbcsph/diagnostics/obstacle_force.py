@@ -157,7 +157,7 @@ class ObstacleForce:
         st = sim.state
         motion = getattr(sim, "wall_motion", None)
         if motion is not None and motion.boxes_rotate:  # turned boxes: the distances in each box's frame
-            t = (sim.step_count + 1) * sim.dt  # (the drift ends the step: the walls are those at t_n+1)
+            t = sim.time + sim.dt  # (the drift ends the step: the walls are those at t_n+1; sim.dt: this step's)
             distance = lambda p: turned_box_distance(p, motion, t)  # noqa: E731
             inside, close = turned_inside_counts(st.pos, motion, t, sim.const.radius)
         else:
