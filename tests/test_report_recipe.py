@@ -21,3 +21,15 @@ def test_a_result_of_an_earlier_recipe_is_marked():
     assert earlier_recipe(_result(missing))
     assert "not re-measured" in recipe_words(_result(missing))
     assert not earlier_recipe({"recipe": None})
+
+
+def test_a_case_that_overrides_recipe_keys_is_compared_with_itself():
+    """flap-wavemaker overrides recipe keys (the paper's walls): its result of today's code is not marked,
+    one stored before a key of its recipe changed is."""
+    from rbcsph.config.case_files import load_case
+    from rbcsph.config.recipes import recipe_values
+
+    keys = recipe_values(load_case("flap-wavemaker").solver)
+    assert keys != dict(RECIPES["rbcsph"])
+    assert not earlier_recipe({"case": "flap-wavemaker", "recipe": {"name": "rbcsph", "keys": keys}})
+    assert earlier_recipe({"case": "flap-wavemaker", "recipe": {"name": "rbcsph", "keys": {**keys, "scheme": "x"}}})

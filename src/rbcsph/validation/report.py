@@ -66,16 +66,22 @@ def measured_at(result: dict) -> str:
 
 
 def earlier_recipe(result: dict) -> bool:
-    """True when the result was measured with a recipe whose keys differ from that recipe's today
-    (:data:`rbcsph.config.recipes.RECIPES`): a number of an earlier version of the recipe, not re-measured."""
-    from rbcsph.config.recipes import RECIPES
+    """True when the result was measured with recipe keys that differ from those its case resolves to today
+    (a built-in case: :func:`rbcsph.config.recipes.recipe_values` of it, its own overrides included; any other:
+    the recipe's table, :data:`rbcsph.config.recipes.RECIPES`), or without a key the recipe has now: a number
+    of an earlier version of the recipe, not re-measured."""
+    from rbcsph.config.case_files import builtin_cases, load_case
+    from rbcsph.config.recipes import RECIPES, recipe_values
 
     recipe = result.get("recipe")
     if not recipe or recipe.get("name") not in RECIPES:
         return False
-    today = RECIPES[recipe["name"]]
-    return any(key in recipe["keys"] and recipe["keys"][key] != value for key, value in today.items()) or \
-        any(key not in recipe["keys"] for key in today)
+    case = result.get("case")
+    if case in builtin_cases():
+        today = recipe_values(load_case(case).solver)
+    else:
+        today = RECIPES[recipe["name"]]
+    return any(key not in recipe["keys"] or recipe["keys"][key] != value for key, value in today.items())
 
 
 def recipe_words(result: dict) -> str:
