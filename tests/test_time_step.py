@@ -243,7 +243,7 @@ def test_the_adaptive_run_does_not_depend_on_the_thread_count():
 def test_the_fixed_step_keeps_its_time_as_step_times_dt():
     sim = Simulation.from_case(column(dt=2e-4, time_step="fixed"))
     sim.run(t_end=0.002)
-    assert sim.step_count == 10 and sim.time == 10 * 2e-4 and sim.dt == 2e-4 and sim.dt_taken == []
+    assert sim.step_count == 10 and sim.time == 10 * 2e-4 and sim.dt == 2e-4 and len(sim.dt_taken) == 0
 
 
 def test_euler_with_the_adaptive_step_is_refused():

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+from array import array
 from dataclasses import dataclass, field
 from typing import Callable, Iterable
 
@@ -114,7 +115,7 @@ class Simulation:
     _dt: float | None = None
     #: ... the dt of every step this object took, the limits of the last one, and how many steps each limit
     #: set ("acoustic", "force", "viscous", "dt_max": solver.dt, "output": shortened to land on an output time)
-    dt_taken: list = field(default_factory=list)
+    dt_taken: array = field(default_factory=lambda: array("d"))  # 8 bytes a step
     limits: StepLimits | None = None
     bound_by: dict = field(default_factory=dict)
 
