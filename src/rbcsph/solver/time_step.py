@@ -36,6 +36,7 @@ from typing import NamedTuple
 import numpy as np
 
 from rbcsph.jit import njit, pnjit, prange
+from rbcsph.physics.eos import local_sound_speed
 
 #: A stop closer than this fraction of solver.dt to the present time counts as reached (the times k x
 #: interval of two outputs can differ by a rounding: 3 x 0.1 against 0.3).
@@ -53,12 +54,6 @@ class StepLimits(NamedTuple):
 
     def smallest(self) -> float:
         return min(self.acoustic, self.force, self.viscous)
-
-
-@njit(inline="always")
-def local_sound_speed(rho, rho0, c0, gamma):
-    """c = c0 (rho / rho0)^((gamma - 1) / 2): the sound speed of the Tait equation at density rho."""
-    return c0 * (rho / rho0) ** (0.5 * (gamma - 1.0))
 
 
 @njit(inline="always")
