@@ -52,6 +52,14 @@ from the analytic walls (:mod:`rbcsph.walls.integrals`):
     gradient :math:`\mathbf{L}_a^{-1}\nabla W` is already exact for a linear field over the support cut by the
     walls and the free surface together, which the wall integrals alone do not see.
 
+Pair dissipation, ``solver.scheme`` (``RateParams.scheme``): ``"artificial-viscosity"`` as above (Monaghan's
+:math:`\Pi_{ab}` and the density diffusion), or ``"riemann"``, this project's recipe: the acoustic Riemann
+solver's two dissipations instead (:mod:`rbcsph.physics.riemann`, Zhang, Hu & Adams 2017), in continuity
+:math:`-\rho_a V_b\,\Delta P_{ab}\,(\mathbf{e}_{ab}\cdot\nabla W_{ab})/(\rho_0 c_0)` with the pressure jump
+less its hydrostatic part, in momentum :math:`-m_b\bar\rho\beta(U_L-U_R)/(\rho_a\rho_b)\,\nabla W_{ab}`, and at
+the walls the mirrored state's :math:`2\beta_w U_{rel}\nabla\gamma_a` beside the wall pressure; they are
+summed under the bits of the artificial viscosity and the density diffusion (the budgets' columns).
+
 Smoothing length, variable (Liu & Liu 2003, sect. 4.5): :math:`\dot h_a = -\frac{h_a}{3\rho_a}\dot\rho_a`.
 
 Each term is one function of :mod:`rbcsph.physics.terms`; this module is the loop that calls them. All in one
