@@ -1,4 +1,5 @@
-"""Shared helpers for CLI commands: one-line errors with exit status 2, one-line warnings."""
+"""Shared helpers for CLI commands: one-line errors with exit status 2, one-line warnings, the ``--device``
+option."""
 
 from __future__ import annotations
 
@@ -6,11 +7,33 @@ import contextlib
 import functools
 import sys
 import warnings
+from enum import Enum
+from typing import Annotated, Optional
 
 import typer
 from typer.core import TyperGroup
 
 from rbcsph.errors import CaseWarning, RbcsphError
+
+
+class Device(str, Enum):
+    """The processors ``--device`` names (the key ``solver.device``)."""
+
+    cpu = "cpu"
+    cuda = "cuda"
+
+
+#: ``--device cpu|cuda`` of every command that runs a case: the same as ``--set solver.device=...``.
+DeviceOption = Annotated[Optional[Device], typer.Option(
+    "--device", case_sensitive=False,
+    help="where the step runs: 'cpu' (Numba's threads on this machine's cores; the default) or 'cuda' (an "
+         "NVIDIA GPU, after pip install 'rbcsph\\[cuda]'; it runs the recipe \"rbcsph\" with walls at rest and "
+         "refuses, on one line, any option it does not take). The same as --set solver.device=...")]
+
+
+def device_overrides(device: Optional[Device]) -> list[str]:
+    """The ``--set`` override of ``--device`` (none when it is not given: the case's own ``solver.device``)."""
+    return [] if device is None else [f'solver.device="{Device(device).value}"']
 
 
 def _click_exception_types() -> tuple[type[Exception], ...]:

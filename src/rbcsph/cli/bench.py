@@ -10,7 +10,7 @@ from typing import Optional
 
 import typer
 
-from rbcsph.cli._common import fail, user_errors
+from rbcsph.cli._common import DeviceOption, device_overrides, fail, user_errors
 
 DEFAULT_SIZES = [4000, 32000, 256000, 1000000]
 COMPARE_SIZE = 32000  # the paper's dam break
@@ -48,6 +48,7 @@ def bench(
     wall_models: list[str] = typer.Option(
         [], "--wall-model", help="collisions | boundary-integral: the case with that wall model's recipe "
                                  "(repeatable: two or more are compared as with --compare)"),
+    device: DeviceOption = None,
 ) -> None:
     """Time the step loop: particle-steps per second, phases, memory, start-up.
 
@@ -60,12 +61,18 @@ def bench(
         prints each one's median step and the ratio B/A
       rbcsph bench --case towed-box --compare solver.skin=0.2,0.4
         another case, at its own spacing (or --spacing)
+      rbcsph bench --device cuda --sizes 1000000 --sizes 4000000
+        on an NVIDIA GPU (pip install 'rbcsph\\[cuda]'); B/particle is then
+        the GPU memory the run allocated
+      rbcsph bench --sizes 1000000 --compare solver.device=cpu,cuda
+        the GPU against this machine's CPU, alternated
 
     Each run is a fresh process. The machine's load varies: compare
     only what one command measured side by side.
     """
     from rbcsph.solver.bench import cold_start
 
+    set_ = list(set_) + device_overrides(device)
     variants, size_list, rounds = _plan(case, set_, compare, wall_models, sizes, spacing, repeat)
     runs = _Runs(case, tuple(set_), steps, warmup, spacing)
     console = _console()
@@ -77,7 +84,8 @@ def bench(
             _measure(console, runs, n, t, rounds, variants, results, comparisons)
     if not results:
         fail("no run finished (the failures are above)", code=1)
-    compile_s = cold_start(thread_list[0]) if cold and not comparing else None
+    on_cpu = all(r.get("device", "cpu") == "cpu" for r in results)  # the cold start is the CPU's compilation
+    compile_s = cold_start(thread_list[0]) if cold and not comparing and on_cpu else None
     _report(console, results, comparisons, compile_s, comparing, json_out)
 
 
@@ -198,28 +206,39 @@ def _letter(k: int) -> str:
 def _print_runs(console, Table, results: list[dict], comparing: bool) -> None:
     table = Table(title=f"rbcsph bench: {results[0]['case'] if results else ''} step loop")
     cols = (["variant"] if comparing else []) + [
-        "particles", "wall model", "threads", "step (ms) median (min-max)", "CPU (ms)", "particle-steps/s",
-        "neighbours", "loops", "wall integrals", "collisions", "other", "one build (ms)", "peak MB", "B/particle",
-        "start-up (s)"]
+        "particles", "device", "wall model", "threads", "step (ms) median (min-max)", "CPU (ms)",
+        "particle-steps/s", "neighbours", "loops", "wall integrals", "collisions", "other", "one build (ms)",
+        "peak MB", "B/particle", "start-up (s)"]
     for col in cols:
         table.add_column(col, justify="right")
     for r in results:
-        s = r["phase_share"]
+        s = r["phase_share"] or {}  # none on the GPU: its stages are not the CPU's timers
         row = [_letter(r["variant_index"])] if comparing else []
-        row += [f"{r['particles']:,}", r["wall_model"], str(r["threads"]),
+        row += [f"{r['particles']:,}", r.get("device", "cpu"), r["wall_model"], str(r["threads"]),
                 f"{r['step_median_s'] * 1e3:.2f} ({r['step_min_s'] * 1e3:.2f}-{r['step_max_s'] * 1e3:.2f})",
-                f"{r['step_cpu_median_s'] * 1e3:.2f}", f"{r['particle_steps_per_s']:,.0f}", f"{s['neighbours']:.0%}",
-                f"{s['rates']:.0%}", f"{s['wall_integrals']:.0%}", f"{s['collisions']:.0%}", f"{s['other']:.0%}",
-                f"{r['neighbour_build_median_s'] * 1e3:.1f}", f"{r['peak_memory_MB']:.0f}",
-                f"{r['bytes_per_particle']:.0f}", f"{r['startup_to_first_step_s']:.1f}"]
+                f"{r['step_cpu_median_s'] * 1e3:.2f}", f"{r['particle_steps_per_s']:,.0f}",
+                *(_share(s, k) for k in ("neighbours", "rates", "wall_integrals", "collisions", "other")),
+                _number(r["neighbour_build_median_s"], 1e3, ".1f"), f"{r['peak_memory_MB']:.0f}",
+                _number(r["bytes_per_particle"], 1.0, ".0f"), f"{r['startup_to_first_step_s']:.1f}"]
         table.add_row(*row)
     console.print(table)
+    if any(r.get("memory") == "device" for r in results):
+        console.print("device cuda: B/particle is the GPU memory the run allocated per particle (peak MB: the "
+                      "host's); the phases and the list build are the CPU step's, not measured on the GPU")
     for r in results:  # the cost to solution: the steps a simulated second takes at the timed steps' dt
         if r.get("cost_per_simulated_s") is not None:
             label = f"{_letter(r['variant_index'])} " if comparing else ""
             console.print(f"{label}{r['particles']:,} particles, {r['threads']} thread(s): "
                           f"{r['steps_per_simulated_s']:,.0f} steps per simulated second ({r['time_step']} step), "
                           f"{r['cost_per_simulated_s']:.3g} s per simulated second")
+
+
+def _share(shares: dict, key: str) -> str:
+    return f"{shares[key]:.0%}" if key in shares else "-"
+
+
+def _number(value, scale: float, spec: str) -> str:
+    return "-" if value is None else format(value * scale, spec)
 
 
 def _print_comparison(console, c: dict) -> None:

@@ -36,11 +36,13 @@ def register(app: typer.Typer) -> None:
         """
         from rbcsph.api import load_case
         from rbcsph.diagnostics.budget_recorder import Box, record_budget
+        from rbcsph.gpu.support import refuse_device
 
         selections: dict = {name: name for name in select}
         if select_box is not None:
             selections["box"] = Box(lo=tuple(select_box[:3]), hi=tuple(select_box[3:]))
         loaded = load_case(case, set_, spacing=spacing)
+        refuse_device(loaded, "rbcsph budget (the force sweep term by term)")
         record = record_budget(loaded, out, selections or None, every=every, t_end=t_end, threads=threads,
                                progress=not quiet)
         _report(record, out)

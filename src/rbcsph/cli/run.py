@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from rbcsph.cli._common import user_errors
+from rbcsph.cli._common import DeviceOption, device_overrides, user_errors
 
 
 def register(app: typer.Typer) -> None:
@@ -23,19 +23,21 @@ def register(app: typer.Typer) -> None:
         set_: list[str] = typer.Option([], "--set", help="override any key, e.g. --set solver.dt=5e-5 (repeatable)"),
         resume: Optional[Path] = typer.Option(None, "--resume", help="continue the interrupted run in this directory"),
         threads: Optional[int] = typer.Option(None, "--threads", help="number of threads (default: all cores)"),
+        device: DeviceOption = None,
         no_figures: bool = typer.Option(False, "--no-figures", help="skip the figures at the end"),
         quiet: bool = typer.Option(False, "--quiet", help="no progress bar"),
     ) -> None:
         """Run a case and write ParaView files, HDF5 snapshots, timeseries.csv, summary.json and figures.
 
         Examples: 'rbcsph run dam-break', 'rbcsph run hydrostatic --kernel quintic',
-        'rbcsph run my_case.toml --set solver.dt=5e-5', 'rbcsph run dam-break --resume runs/dam-break'.
+        'rbcsph run my_case.toml --set solver.dt=5e-5', 'rbcsph run dam-break --resume runs/dam-break',
+        'rbcsph run dam-break --device cuda' (on an NVIDIA GPU).
         """
         from rbcsph.config.case_files import load_case, respace
         from rbcsph.errors import InputError
         from rbcsph.solver.runner import run_case
 
-        overrides = list(set_)
+        overrides = list(set_) + device_overrides(device)
         if t_end is not None:
             overrides.append(f"solver.t_end={t_end!r}")
         if kernel is not None:

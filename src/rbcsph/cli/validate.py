@@ -23,7 +23,9 @@
   the wall pressure against the water hammer rho0 c0 U, its release and the energy budget; in 3-D the
   stagnation pressure (:mod:`rbcsph.validation.wall_impact`).
 
-Every command takes ``--json PATH``: the stored result, the numbers against their targets with the commit,
+The validations of walls at rest (``dam-break``, ``dam-break-obstacle``, ``hydrostatic``, ``spheric-test2``) take
+``--device cpu|cuda``: where the step runs (``solver.device``; the GPU's runs have no energy budget). Every
+command takes ``--json PATH``: the stored result, the numbers against their targets with the commit,
 recipe, machine, date and command line (:mod:`rbcsph.validation.results`); docs/results/ keeps them and
 ``rbcsph report`` builds the README's and docs/validation.md's tables from them.
 """
@@ -35,7 +37,7 @@ from typing import Annotated
 
 import typer
 
-from rbcsph.cli._common import user_errors
+from rbcsph.cli._common import DeviceOption, device_overrides, user_errors
 
 validate_app = typer.Typer(
     name="validate",
@@ -134,17 +136,19 @@ def dam_break(
     out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("runs/validation/dam-break"),
     t_end: Annotated[float | None, typer.Option("--t-end", help="End time in s (default: the case's).")] = None,
     reuse: Annotated[bool, typer.Option("--reuse/--no-reuse", help="Keep finished runs with the same inputs.")] = True,
+    device: DeviceOption = None,
     json_out: JsonOption = None,
 ) -> None:
     """Resolution study of the dam break against Martin & Moyce (1952): runs, table, figures."""
     from rbcsph.config.case_files import load_case
     from rbcsph.validation.dam_break_study import resolution_study, stored_checks
 
-    results = resolution_study(list(cases), list(spacings), out, t_end=t_end, reuse=reuse)
+    overrides = device_overrides(device)
+    results = resolution_study(list(cases), list(spacings), out, t_end=t_end, reuse=reuse, overrides=overrides)
     _console().print((out / "study.md").read_text())
     _console().print(f"figures and study.json in {out}/")
     rows = stored_checks(results)
-    _store(json_out, "dam-break", rows, all(r["met"] is not False for r in rows), case=load_case(cases[0]),
+    _store(json_out, "dam-break", rows, all(r["met"] is not False for r in rows), case=load_case(cases[0], overrides),
            title="the dam break against Martin & Moyce (1952)",
            numbers={"runs": [{k: r[k] for k in ("case", "spacing", "particles", "wall_time_s")} for r in results]})
     if not all(r["finished"] for r in results):
@@ -162,6 +166,7 @@ def dam_break_obstacle(
     set_: Annotated[list[str], typer.Option("--set", help="Override a key of the case (repeatable).")] = [],
     reuse: Annotated[bool, typer.Option("--reuse/--no-reuse", help="Keep a finished run of the same case.")] = True,
     threads: Annotated[int | None, typer.Option("--threads", help="Number of threads (default: 1).")] = 1,
+    device: DeviceOption = None,
     json_out: JsonOption = None,
 ) -> None:
     """The dam break against a box on the floor (case dam-break-obstacle, probes every 0.5 ms): the box probe
@@ -169,7 +174,8 @@ def dam_break_obstacle(
     none lost, the energy drift (<= 1 %); exit status 1 if a target is missed."""
     from rbcsph.validation.dam_break_obstacle import markdown, obstacle_case, stored_checks, targets_met, validate
 
-    result = validate(out, spacing=spacing, t_end=t_end, overrides=list(set_), reuse=reuse, threads=threads)
+    set_ = list(set_) + device_overrides(device)
+    result = validate(out, spacing=spacing, t_end=t_end, overrides=set_, reuse=reuse, threads=threads)
     rows = stored_checks(result)
     _console().print(markdown(result, rows), markup=False, highlight=False)
     _console().print(f"figure and dam_break_obstacle.json in {out}/", markup=False, highlight=False)
@@ -265,12 +271,15 @@ def spheric_test2(
     threads: Annotated[int | None, typer.Option("--threads", help="Number of threads (default: all cores).")] = None,
     strict: Annotated[bool, typer.Option("--strict", help="Exit 1 when a target is missed (default: only a "
                                          "failed run exits non-zero).")] = False,
+    device: DeviceOption = None,
     json_out: JsonOption = None,
 ) -> None:
     """SPHERIC test 2 (MARIN dam break against a box): run, figures of H and P1-P4 against the experiment,
     errors against the targets."""
     from rbcsph.config.case_files import load_case
     from rbcsph.validation.spheric_test2 import report_lines, stored_checks, validate
+
+    overrides = list(overrides) + device_overrides(device)
 
     result = validate(out, spacing=spacing, from_run=from_run, t_end=t_end, threads=threads, overrides=overrides)
     console = _console()
@@ -454,6 +463,7 @@ def hydrostatic(
                                                   "instead of running it.")] = None,
     overrides: Annotated[list[str], typer.Option("--set", help="KEY=VALUE override of the case, repeatable.")] = [],
     threads: Annotated[int | None, typer.Option("--threads", help="Number of threads (default: all cores).")] = None,
+    device: DeviceOption = None,
     json_out: JsonOption = None,
 ) -> None:
     """Still water in the standard form (case hydrostatic, eq. 4, with a floor probe): the RMS pressure error
@@ -461,7 +471,8 @@ def hydrostatic(
     (1 %, 0.01 m/s, 1 %); exit status 1 if one is missed."""
     from rbcsph.validation.hydrostatic import checks, markdown, validate
 
-    case, numbers = validate(out, spacing=spacing, t_end=t_end, overrides=list(overrides), threads=threads,
+    overrides = list(overrides) + device_overrides(device)
+    case, numbers = validate(out, spacing=spacing, t_end=t_end, overrides=overrides, threads=threads,
                              from_run=from_run)
     rows = checks(numbers, rms_target)
     _console().print(markdown(numbers, rows), markup=False, highlight=False)

@@ -128,7 +128,10 @@ def validate_case(case: Case) -> None:
       step only (``solver.time_step = "adaptive"``: ``solver.dt`` is only the largest step, each step is
       chosen within the limits: :mod:`rbcsph.solver.time_step`);
     - moving walls (``motion``) only where supported (:func:`rbcsph.walls.refusals.check_motion_support`), each
-      motion table readable and at rest at t = 0.
+      motion table readable and at rest at t = 0;
+    - with ``solver.device = "cuda"``: only what the GPU step takes (the recipe "rbcsph"'s step for walls at
+      rest, no energy budget: :func:`rbcsph.gpu.support.check_device_support`), and a CUDA GPU with numba-cuda
+      (:func:`rbcsph.gpu.require_cuda`).
 
     A case that passes but was measured to fail, or whose physics is far from any fluid, is not refused: each
     line of :func:`case_warnings` is issued as a :class:`~rbcsph.errors.CaseWarning` (the CLI prints it as one
@@ -137,6 +140,8 @@ def validate_case(case: Case) -> None:
     from rbcsph.solver.setup import check_stability, derived_constants
 
     _check_finite(case.model_dump(), "")
+    if case.solver.device == "cuda":
+        _check_device(case)
     check_step_counts(case)
     _check_memory(case)
     solids = _solids(case)
@@ -157,6 +162,16 @@ def validate_case(case: Case) -> None:
     _check_motion(case)
     for line in case_warnings(case):
         warnings.warn(line, CaseWarning, stacklevel=2)
+
+
+def _check_device(case: Case) -> None:
+    """``solver.device = "cuda"``: the case's options the GPU step takes, then a GPU to take them (the package
+    rbcsph.gpu imports numba.cuda only here)."""
+    from rbcsph.gpu import require_cuda
+    from rbcsph.gpu.support import check_device_support
+
+    check_device_support(case)
+    require_cuda()
 
 
 def _check_adaptive_steps(case: Case, const) -> None:

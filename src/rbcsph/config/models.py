@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from typing import Literal, Optional
 
-from pydantic import Field, model_validator
+from pydantic import BaseModel, Field, model_validator
 
 from rbcsph.config.base import MAX_STEPS, MAX_STEPS_TEXT, Array, Frozen, Vec3
 from rbcsph.config.recipes import (DEFAULT_RECIPE, RECIPE_KEYS, RECIPES, UNSET_WORD, recipe_value,
@@ -254,7 +254,9 @@ class Output(Frozen):
     hdf5: bool = Field(True, description="write snapshots.h5 (also used by --resume)")
     figures: bool = Field(True, description="draw the case's figures at the end")
     energy: bool = Field(True, description="the energy budget in timeseries.csv (potential, internal, and the "
-                         "energy removed by each numerical term and stage) and energy.png (rbcsph.diagnostics.energy)")
+                         "energy removed by each numerical term and stage) and energy.png (rbcsph.diagnostics.energy). "
+                         "With solver.device = 'cuda' it defaults to false and true is refused (the budget hooks "
+                         "into the CPU step's stages)")
     energy_every: Optional[float] = Field(
         None, gt=0, description="interval between evaluations of the powers of the numerical terms [s] (each "
         "costs a few rate sweeps; integrated by the rectangle rule); default timeseries_every; solver.dt: "
@@ -323,6 +325,25 @@ class Case(Frozen):
     solver: Solver = Solver()
     output: Output = Output()
     probes: Probes = Probes()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _energy_default(cls, data):
+        """With ``solver.device = "cuda"`` an ``output.energy`` left out is false: the energy budget hooks into
+        the CPU step's stages (given true, :func:`rbcsph.gpu.support.check_device_support` refuses it)."""
+        if not isinstance(data, dict):
+            return data
+        solver = data.get("solver", {})
+        device = solver.device if isinstance(solver, BaseModel) else \
+            solver.get("device") if isinstance(solver, dict) else None
+        if device != "cuda":
+            return data
+        output = data.get("output", {})
+        if isinstance(output, BaseModel) and "energy" not in output.model_fields_set:
+            return {**data, "output": output.model_copy(update={"energy": False})}
+        if isinstance(output, dict) and "energy" not in output:
+            return {**data, "output": {**output, "energy": False}}
+        return data
 
     @model_validator(mode="after")
     def _one_spacing(self):

@@ -98,6 +98,12 @@ class Solver(Frozen):
         f"below, the kernel and h/dx, the density diffusion, the pair terms' scheme, the free-surface hold, the "
         f"shifting, the integrator and the time step): {recipes_text()}. Each of these keys not given takes its recipe's value; one given overrides it "
         "(a combination measured to fail is allowed, with a warning)")
+    device: Literal["cpu", "cuda"] = Field(
+        "cpu", description="which processor runs the step: 'cpu' (Numba's threads, every option of this "
+        "file) or 'cuda' (an NVIDIA GPU through numba-cuda, the package's extra 'cuda': the recipe \"rbcsph\"'s "
+        "step for walls at rest, the particles kept on the GPU between steps; the options it does not take "
+        "are refused when the case is loaded, and output.energy defaults to false there; "
+        "rbcsph.gpu, docs/architecture.md)")
     wall_model: Literal["collisions", "boundary-integral"] = Field(
         None, json_schema_extra={"from_recipe": True}, description="what the SPH sums know of the walls: "
         "'collisions' (the paper: the walls act only through the reflective collisions, the kernel support is "

@@ -23,6 +23,13 @@ compiled code are its own (:func:`run_worker`):
 - start-up: time from process start to the end of the first step, with the Numba cache warm (the tiny
   run included); compile time: the same with an empty cache directory (``NUMBA_CACHE_DIR``), measured once.
 
+On the GPU (``solver.device = "cuda"``, ``rbcsph bench --device cuda``) the same steps are timed; the wall time
+of a step is the device's, since :meth:`rbcsph.gpu.simulation.CudaSimulation.step` ends with a small
+device-to-host copy (a synchronisation). The memory per particle is then the device memory the simulation
+allocated (``device_bytes / N``), the phases and the neighbour-list builds (CPU stages) are not measured, and
+no CPU memory baseline is taken. The particle counts of the issue's GPU figures are ``--sizes 1000000 4000000
+16000000`` (:func:`spacing_for`: 1,000,188, 4,000,000 and 16,078,716 particles).
+
 Comparing (:func:`parse_compare`, :func:`comparison`): the variants A, B, ... (each a set of ``--set``
 overrides) run alternately, A, B, A, B, ..., ``repeat`` rounds, so that a change of the machine's load
 falls on all of them alike. Each run gives its median step time m; a variant's time is the median of its
@@ -145,36 +152,47 @@ def _worker(n: int | None, steps: int, warmup: int, threads: int | None, case_na
     from rbcsph.solver.simulation import Simulation
 
     used = set_threads(threads)
-    baseline_kb = _memory_baseline()
     case = _bench_case(case_name, overrides, n, spacing)
+    on_gpu = case.solver.device == "cuda"
+    baseline_kb = None if on_gpu else _memory_baseline()
     sim = Simulation.from_case(case)
     sim.step()
     startup = time.perf_counter() - t_proc
     for _ in range(max(0, warmup - 1)):
         sim.step()
-    before = sim.timers.as_dict()
-    builds0 = sim.neighbours.n_builds
+    before = None if on_gpu else sim.timers.as_dict()
+    builds0 = None if on_gpu else sim.neighbours.n_builds
     t_sim = sim.time
+    # on the GPU each step ends with a device-to-host copy (CudaSimulation.step), so its wall time is the
+    # device's: no further synchronisation is needed here
     times, cpu = _timed_steps(sim, steps)
     simulated = sim.time - t_sim
-    after = sim.timers.as_dict()
-    builds = _timed_builds(sim)
-    total = sum(times)
-    share = {k: (after[k] - before[k]) / total for k in after}
     med = statistics.median(times)
     peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return {"case": case_name, "overrides": list(overrides), "particles": sim.state.n,
+    n_sim = sim.state.n
+    if on_gpu:  # the CPU stages' timers and neighbour list are not the GPU's
+        share, builds, builds_done = None, None, None
+        device_bytes = getattr(sim, "device_bytes", None)
+        per_particle = device_bytes / n_sim if device_bytes is not None else None
+    else:
+        after = sim.timers.as_dict()
+        builds = _timed_builds(sim)
+        builds_done = sim.neighbours.n_builds - builds0 - len(builds)
+        share = {k: (after[k] - before[k]) / sum(times) for k in after}
+        per_particle = (peak_kb - baseline_kb) * 1024.0 / n_sim
+    return {"case": case_name, "overrides": list(overrides), "particles": n_sim, "device": case.solver.device,
             "wall_model": case.solver.wall_model, "spacing_m": sim.const.spacing, "dt_s": sim.dt,
             "threads": used, "steps": steps,
             "step_median_s": med, "step_min_s": min(times), "step_max_s": max(times),
             "step_cpu_median_s": statistics.median(cpu),
-            "particle_steps_per_s": sim.state.n / med, "phase_share": share,
+            "particle_steps_per_s": n_sim / med, "phase_share": share,
             "time_step": case.solver.time_step, "simulated_s": simulated,
             "steps_per_simulated_s": steps / simulated if simulated > 0 else None,
             "cost_per_simulated_s": med * steps / simulated if simulated > 0 else None,
-            "neighbour_builds": sim.neighbours.n_builds - builds0 - len(builds),
-            "neighbour_build_median_s": statistics.median(builds),
-            "peak_memory_MB": peak_kb / 1024.0, "bytes_per_particle": (peak_kb - baseline_kb) * 1024.0 / sim.state.n,
+            "neighbour_builds": builds_done,
+            "neighbour_build_median_s": statistics.median(builds) if builds else None,
+            "peak_memory_MB": peak_kb / 1024.0, "bytes_per_particle": per_particle,
+            "memory": "device" if on_gpu else "host",
             "startup_to_first_step_s": startup}
 
 

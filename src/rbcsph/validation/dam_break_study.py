@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from collections.abc import Sequence
 from pathlib import Path
 
 from rbcsph.config.case_files import load_case
@@ -41,8 +42,9 @@ def _run_dir(out: Path, name: str, dx: float) -> Path:
     return out / name / f"dx{dx * 1e4:.0f}"
 
 
-def _one(name: str, dx: float, out: Path, t_end: float | None, reuse: bool, progress: bool) -> dict:
-    case = with_spacing(load_case(name), dx)
+def _one(name: str, dx: float, out: Path, t_end: float | None, reuse: bool, progress: bool,
+         overrides: Sequence[str] = ()) -> dict:
+    case = with_spacing(load_case(name, overrides), dx)
     if t_end is not None:
         case = case.model_copy(update={"solver": case.solver.model_copy(update={"t_end": t_end})})
     run_dir = _run_dir(out, name, dx)
@@ -74,13 +76,14 @@ def _one(name: str, dx: float, out: Path, t_end: float | None, reuse: bool, prog
 
 
 def resolution_study(cases: list[str], spacings: list[float], out: Path, *, t_end: float | None = None,
-                     reuse: bool = True, progress: bool = True) -> list[dict]:
-    """Run the study (see the module docstring) and return one result dict per run."""
+                     reuse: bool = True, progress: bool = True, overrides: Sequence[str] = ()) -> list[dict]:
+    """Run the study (see the module docstring) and return one result dict per run; ``overrides`` (``--set``
+    strings, e.g. ``solver.device="cuda"``) apply to every option set."""
     from rbcsph.analysis.dam_break import plot_front_height, plot_resolution_study
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    results = [_one(name, dx, out, t_end, reuse, progress) for name in cases for dx in spacings]
+    results = [_one(name, dx, out, t_end, reuse, progress, overrides) for name in cases for dx in spacings]
     (out / "study.json").write_text(json.dumps(results, indent=2))
     (out / "study.md").write_text(_markdown(results))
     finest = []
