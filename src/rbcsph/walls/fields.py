@@ -3,6 +3,8 @@ gamma_a (the kernel's fraction inside the fluid), grad gamma_a and the hydrostat
 walls at rest (:func:`wall_fields`), of walls that move one by one (:func:`wall_fields_moving`, with the
 wall flux) and of a rigid body in its own frame (:func:`rigid_body_fields`); all three share one particle
 body (:func:`_body_fields`), each face of a box integrated as clipped by its neighbours (:func:`_box_faces`).
+The particle body of the walls at rest, :func:`wall_fields_particle`, allocates nothing: the CUDA kernel of
+:mod:`rbcsph.gpu.walls` calls it too.
 The walls as these loops take them (the tank box, the obstacles' union as signed boxes, per-face motion)
 are built in :mod:`rbcsph.walls.integral_walls`.
 """
@@ -82,6 +84,13 @@ def _box_faces(tab, x, h, lo, hi, sign, gvec, grad, hydro):
                      + sign * moment)
 
 
+@njit
+def face_gravity(tab, gvec):
+    """The gravity the faces' exact moment takes in :func:`wall_fields_particle`: ``gvec``, or zero (which
+    skips it) with the lattice moment (``tab.moment_s`` > 0), which replaces it."""
+    return gvec if tab.moment_s == 0.0 else np.zeros(3)
+
+
 @pnjit
 def wall_fields(pos, h, tank, boxes, signs, tab, gvec, gamma, grad, hydro):
     """For every particle: gamma_a, grad gamma_a [1/m] and the hydrostatic wall moment
@@ -99,16 +108,27 @@ def wall_fields(pos, h, tank, boxes, signs, tab, gvec, gamma, grad, hydro):
     """
     lo_t = tank[0:3]
     hi_t = tank[3:6]
-    # with the lattice moment the faces' exact moment is not needed: a zero gravity skips it
-    g_faces = gvec if tab.moment_s == 0.0 else np.zeros(3)
+    g_faces = face_gravity(tab, gvec)
     no_face, no_box = np.zeros((6, 3)), np.zeros((1, 6, 3))  # (no per-face motion)
     for a in prange(pos.shape[0]):
-        g, _, near = _body_fields(tab, pos[a], h[a], lo_t, hi_t, boxes, signs, g_faces, no_face, no_face, no_box,
-                                  no_box, False, grad[a], hydro[a])
-        gamma[a] = g
-        if tab.moment_s > 0.0 and near:
-            lattice_wall_moment(tab, pos[a], 1.0 / h[a], lo_t, hi_t, boxes, signs, tab.kappa * h[a], g, gvec,
-                                hydro[a])
+        wall_fields_particle(a, pos, h, lo_t, hi_t, boxes, signs, tab, gvec, g_faces, no_face, no_box, gamma, grad,
+                             hydro)
+
+
+@njit(inline="always")
+def wall_fields_particle(a, pos, h, lo_t, hi_t, boxes, signs, tab, gvec, g_faces, no_face, no_box, gamma, grad,
+                         hydro):
+    """The wall fields of particle ``a`` of the walls at rest (:func:`wall_fields`): gamma[a], grad[a],
+    hydro[a], of the tank box [lo_t, hi_t] less the signed ``boxes`` (``signs``), for the gravity ``gvec``;
+    ``g_faces`` = :func:`face_gravity`, ``no_face`` (6, 3) and ``no_box`` (1, 6, 3) zeros (no per-face
+    motion). Allocates nothing: the one per-particle body of the CPU loop and the CUDA kernel
+    (:mod:`rbcsph.gpu.walls`)."""
+    g, _, near = _body_fields(tab, pos[a], h[a], lo_t, hi_t, boxes, signs, g_faces, no_face, no_face, no_box,
+                              no_box, False, grad[a], hydro[a])
+    gamma[a] = g
+    if tab.moment_s > 0.0 and near:
+        lattice_wall_moment(tab, pos[a], 1.0 / h[a], lo_t, hi_t, boxes, signs, tab.kappa * h[a], g, gvec,
+                            hydro[a])
 
 
 @pnjit

@@ -125,30 +125,24 @@ def _w(kid, r):
     return kernel_sigma(kid) * kernel_shape(kid, r)
 
 
-@njit
-def _pieces(lo, hi, c2, breaks, kappa, out):
-    """Split [lo, hi] of a variable v with radius sqrt(c2 + v^2) at the kernel's piece radii and at the
-    support; the cut points (sorted, lo and hi included) go to ``out``; returns their count."""
-    out[0] = lo
-    n = 1
-    for i in range(breaks.shape[0] + 1):
-        q = breaks[i] if i < breaks.shape[0] else kappa
+@njit(inline="always")
+def _piece_end(p, lo, hi, c2, breaks, kappa):
+    """End point of piece ``p`` of [lo, hi] of a variable v with radius sqrt(c2 + v^2), [lo, hi] split at
+    the kernel's piece radii ``breaks`` (ascending, below the support) and at the support ``kappa``:
+    ``(True, v)`` for p <= len(breaks) where the radius breaks[p] (kappa for p = len(breaks)) falls inside,
+    v = sqrt(q^2 - c2) with lo < v < hi, ``(False, hi)`` where it does not, and ``(True, hi)`` for
+    p = len(breaks) + 1. The cut points come in ascending order (v grows with q), so a quadrature walks the
+    pieces as ``a = lo``, then for each p with ``(True, b)`` the piece [a, b] and ``a = b``: scalars only
+    (no work array), for the per-particle loops of both targets."""
+    nb = breaks.shape[0]
+    if p <= nb:
+        q = breaks[p] if p < nb else kappa
         if q * q > c2:
             v = math.sqrt(q * q - c2)
             if lo < v < hi:
-                out[n] = v
-                n += 1
-    out[n] = hi
-    n += 1
-    # insertion sort (at most 4 points)
-    for i in range(1, n):
-        x = out[i]
-        j = i - 1
-        while j >= 0 and out[j] > x:
-            out[j + 1] = out[j]
-            j -= 1
-        out[j + 1] = x
-    return n
+                return True, v
+        return False, hi
+    return True, hi
 
 
 @njit
@@ -157,15 +151,18 @@ def half_line_exact(kid, s, e, kappa, breaks, glx, glw):
     top2 = kappa * kappa - s * s
     if top2 <= e * e:
         return 0.0
-    cuts = np.empty(6)
-    n = _pieces(e, math.sqrt(top2), s * s, breaks, kappa, cuts)
+    top = math.sqrt(top2)
     total = 0.0
-    for p in range(n - 1):
-        a = cuts[p]
-        length = cuts[p + 1] - a
+    a = e
+    for p in range(breaks.shape[0] + 2):
+        cut, b = _piece_end(p, e, top, s * s, breaks, kappa)
+        if not cut:
+            continue
+        length = b - a
         for i in range(glx.shape[0]):
             w = a + length * glx[i]
             total += length * glw[i] * _w(kid, math.sqrt(s * s + w * w))
+        a = b
     return total
 
 
@@ -175,16 +172,19 @@ def half_plane_exact(kid, t, e, kappa, breaks, glx, glw):
     top2 = kappa * kappa - t * t
     if top2 <= e * e:
         return 0.0
-    cuts = np.empty(6)
-    n = _pieces(e, math.sqrt(top2), t * t, breaks, kappa, cuts)
+    top = math.sqrt(top2)
     total = 0.0
-    for p in range(n - 1):
-        a = cuts[p]
-        length = cuts[p + 1] - a
+    a = e
+    for p in range(breaks.shape[0] + 2):
+        cut, b = _piece_end(p, e, top, t * t, breaks, kappa)
+        if not cut:
+            continue
+        length = b - a
         for i in range(glx.shape[0]):
             v = a + length * glx[i]
             total += length * glw[i] * 2.0 * half_line_exact(kid, math.sqrt(t * t + v * v), 0.0, kappa, breaks,
                                                              glx, glw)
+        a = b
     return total
 
 
@@ -194,15 +194,18 @@ def quadrant_exact(kid, d1, d2, kappa, breaks, glx, glw):
     top2 = kappa * kappa - d2 * d2
     if top2 <= d1 * d1:
         return 0.0
-    cuts = np.empty(6)
-    n = _pieces(d1, math.sqrt(top2), d2 * d2, breaks, kappa, cuts)
+    top = math.sqrt(top2)
     total = 0.0
-    for p in range(n - 1):
-        a = cuts[p]
-        length = cuts[p + 1] - a
+    a = d1
+    for p in range(breaks.shape[0] + 2):
+        cut, b = _piece_end(p, d1, top, d2 * d2, breaks, kappa)
+        if not cut:
+            continue
+        length = b - a
         for i in range(glx.shape[0]):
             u = a + length * glx[i]
             total += length * glw[i] * half_plane_exact(kid, u, d2, kappa, breaks, glx, glw)
+        a = b
     return total
 
 
@@ -211,15 +214,17 @@ def _plane_exact(kid, t, kappa, breaks, glx, glw):
     """G_1(t) = 2 pi int_t^kappa W(r) r dr (t >= 0)."""
     if t >= kappa:
         return 0.0
-    cuts = np.empty(6)
-    n = _pieces(t, kappa, 0.0, breaks, kappa, cuts)
     total = 0.0
-    for p in range(n - 1):
-        a = cuts[p]
-        length = cuts[p + 1] - a
+    a = t
+    for p in range(breaks.shape[0] + 2):
+        cut, b = _piece_end(p, t, kappa, 0.0, breaks, kappa)
+        if not cut:
+            continue
+        length = b - a
         for i in range(glx.shape[0]):
             r = a + length * glx[i]
             total += length * glw[i] * 2.0 * math.pi * _w(kid, r) * r
+        a = b
     return total
 
 
@@ -229,15 +234,17 @@ def radial_moment_exact(kid, r, kappa, breaks, glx, glw):
     int_lo^hi v W(sqrt(c^2 + v^2)) dv = Phi(sqrt(c^2 + lo^2)) - Phi(sqrt(c^2 + hi^2)) for any lo, hi."""
     if r >= kappa:
         return 0.0
-    cuts = np.empty(6)
-    n = _pieces(r, kappa, 0.0, breaks, kappa, cuts)
     total = 0.0
-    for p in range(n - 1):
-        a = cuts[p]
-        length = cuts[p + 1] - a
+    a = r
+    for p in range(breaks.shape[0] + 2):
+        cut, b = _piece_end(p, r, kappa, 0.0, breaks, kappa)
+        if not cut:
+            continue
+        length = b - a
         for i in range(glx.shape[0]):
             q = a + length * glx[i]
             total += length * glw[i] * _w(kid, q) * q
+        a = b
     return total
 
 
@@ -247,15 +254,18 @@ def moment_line_exact(kid, s, e, kappa, breaks, glx, glw):
     top2 = kappa * kappa - s * s
     if top2 <= e * e:
         return 0.0
-    cuts = np.empty(6)
-    n = _pieces(e, math.sqrt(top2), s * s, breaks, kappa, cuts)
+    top = math.sqrt(top2)
     total = 0.0
-    for p in range(n - 1):
-        a = cuts[p]
-        length = cuts[p + 1] - a
+    a = e
+    for p in range(breaks.shape[0] + 2):
+        cut, b = _piece_end(p, e, top, s * s, breaks, kappa)
+        if not cut:
+            continue
+        length = b - a
         for i in range(glx.shape[0]):
             w = a + length * glx[i]
             total += length * glw[i] * radial_moment_exact(kid, math.sqrt(s * s + w * w), kappa, breaks, glx, glw)
+        a = b
     return total
 
 
@@ -264,16 +274,18 @@ def _halfspace_exact(kid, d, kappa, breaks, glx, glw):
     """A_1(d) = int_d^kappa G_1(t) dt = pi int_d^kappa W(r) r (r - d) ... by quadrature of G_1."""
     if d >= kappa:
         return 0.0
-    cuts = np.empty(6)
-    n = _pieces(d, kappa, 0.0, breaks, kappa, cuts)
     total = 0.0
-    for p in range(n - 1):
-        a = cuts[p]
-        length = cuts[p + 1] - a
+    a = d
+    for p in range(breaks.shape[0] + 2):
+        cut, b = _piece_end(p, d, kappa, 0.0, breaks, kappa)
+        if not cut:
+            continue
+        length = b - a
         for i in range(glx.shape[0]):
             # A_1(d) = 2 pi int_d^kappa W(r) r (r - d) dr (swap the order of the two integrals)
             r = a + length * glx[i]
             total += length * glw[i] * 2.0 * math.pi * _w(kid, r) * r * (r - d)
+        a = b
     return total
 
 
@@ -360,15 +372,18 @@ def quarter_plane(tab, t, e1, e2):
     top2 = kappa * kappa - c2
     if top2 <= e1 * e1:
         return 0.0
-    cuts = np.empty(6)
-    n = _pieces(e1, math.sqrt(top2), c2, tab.breaks, kappa, cuts)
+    top = math.sqrt(top2)
     total = 0.0
-    for p in range(n - 1):
-        a = cuts[p]
-        length = cuts[p + 1] - a
+    a = e1
+    for p in range(tab.breaks.shape[0] + 2):
+        cut, b = _piece_end(p, e1, top, c2, tab.breaks, kappa)
+        if not cut:
+            continue
+        length = b - a
         for i in range(tab.glx.shape[0]):
             v = a + length * tab.glx[i]
             total += length * tab.glw[i] * _lookup_2d(tab.m, kappa, math.sqrt(t * t + v * v), e2)
+        a = b
     return total
 
 
@@ -380,15 +395,18 @@ def octant(tab, d1, d2, d3):
     top2 = kappa * kappa - c2
     if top2 <= d1 * d1:
         return 0.0
-    cuts = np.empty(6)
-    n = _pieces(d1, math.sqrt(top2), c2, tab.breaks, kappa, cuts)
+    top = math.sqrt(top2)
     total = 0.0
-    for p in range(n - 1):
-        a = cuts[p]
-        length = cuts[p + 1] - a
+    a = d1
+    for p in range(tab.breaks.shape[0] + 2):
+        cut, b = _piece_end(p, d1, top, c2, tab.breaks, kappa)
+        if not cut:
+            continue
+        length = b - a
         for i in range(tab.glx.shape[0]):
             u = a + length * tab.glx[i]
             total += length * tab.glw[i] * quarter_plane(tab, u, d2, d3)
+        a = b
     return total
 
 
