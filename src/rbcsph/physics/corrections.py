@@ -32,6 +32,7 @@ from rbcsph.physics.free_surface import surface_correction_flags
 from rbcsph.walls.geometry import nearest_wall_distance
 from rbcsph.jit import njit, pnjit, prange
 from rbcsph.physics.kernels import kernel_w
+from rbcsph.solver.cells import LISTED_SPANS, neighbour_span
 
 # L is used only if det(L) / (trace(L)/3)^3 exceeds this (a scale-free measure of how far L is from
 # singular: 1 for L proportional to I, 0 for neighbours on a plane) and trace(L)/3 exceeds TRACE_MIN.
@@ -95,14 +96,50 @@ def shepard_filter(pos, rho, mass, h, offsets, indices, kid, support, rho_out):
         rho_out[a] = num / den
 
 
+@njit(inline="always")
+def hydrostatic_density(a, pos, rho0, b, gamma, gx, gy, gz, g_dot_xs):
+    r"""Particle a's :math:`\rho^H_a` (the body of :func:`hydrostatic_densities`)."""
+    p_hydro = rho0 * (gx * pos[a, 0] + gy * pos[a, 1] + gz * pos[a, 2] - g_dot_xs)
+    return rho0 * max(1.0 + p_hydro / b, 1e-6) ** (1.0 / gamma)
+
+
 @pnjit
 def hydrostatic_densities(pos, rho0, b, gamma, gx, gy, gz, g_dot_xs, rho_h):
     r""":math:`\rho^H_a = \rho_0 (1 + P^H_a/B)^{1/\gamma}`, :math:`P^H_a = \rho_0 (\mathbf{g}\cdot\mathbf{x}_a -
     \mathbf{g}\cdot\mathbf{x}_s)` (the hydrostatic density of the Fourtakas diffusion,
     :func:`rbcsph.physics.terms.dynamic_density`, base kept >= 1e-6) of every particle into ``rho_h``."""
     for a in prange(pos.shape[0]):
-        p_hydro = rho0 * (gx * pos[a, 0] + gy * pos[a, 1] + gz * pos[a, 2] - g_dot_xs)
-        rho_h[a] = rho0 * max(1.0 + p_hydro / b, 1e-6) ** (1.0 / gamma)
+        rho_h[a] = hydrostatic_density(a, pos, rho0, b, gamma, gx, gy, gz, g_dot_xs)
+
+
+@njit(inline="always")
+def shepard_dynamic_density(a, pos, rho, rho_h, mass, h, n_spans, offsets, indices, cell_start, cell_of, dims,
+                            kid, support):
+    r"""Particle a's density by the Shepard filter of its dynamic part (:func:`shepard_filter_dynamic`, the
+    loop that calls it; the device's :func:`rbcsph.gpu.stages.shepard_dynamic` too): the neighbours ``b`` are
+    those of the ``n_spans`` spans of :func:`rbcsph.solver.cells.neighbour_span` (a CSR list, ``dims`` empty:
+    one span, ``b = indices[k]``; cells: nine, ``b = k``), the self term first."""
+    listed = dims.shape[0] == 0
+    w0 = kernel_w(kid, 0.0, h[a])
+    num = mass[a] / rho[a] * w0 * (rho[a] - rho_h[a])
+    den = mass[a] / rho[a] * w0
+    for r in range(n_spans):
+        lo, hi = neighbour_span(a, r, offsets, cell_start, cell_of, dims)
+        for k in range(lo, hi):
+            b = indices[k] if listed else k
+            if b == a:  # (cells hold a itself: its term is the self term above; a list never does)
+                continue
+            dx = pos[a, 0] - pos[b, 0]
+            dy = pos[a, 1] - pos[b, 1]
+            dz = pos[a, 2] - pos[b, 2]
+            r2 = dx * dx + dy * dy + dz * dz
+            hab = 0.5 * (h[a] + h[b])
+            if r2 >= (support * hab) ** 2:
+                continue
+            vw = mass[b] / rho[b] * kernel_w(kid, math.sqrt(r2), hab)
+            num += vw * (rho[b] - rho_h[b])
+            den += vw
+    return rho_h[a] + num / den
 
 
 @pnjit
@@ -114,25 +151,12 @@ def shepard_filter_dynamic(pos, rho, rho_h, mass, h, offsets, indices, kid, supp
     hydrostatic density itself, which is linear in depth and so is biased where a wall or the surface cuts
     the support (the floor layer's average lies above it: its density, and pressure, drop by rho0 g times
     the kernel centroid's offset, about 2 % of rho0 g H at 10^3 every filter); this one smooths only the
-    dynamic part, and is the plain filter where rho^H = rho0."""
-    n = pos.shape[0]
-    for a in prange(n):
-        w0 = kernel_w(kid, 0.0, h[a])
-        num = mass[a] / rho[a] * w0 * (rho[a] - rho_h[a])
-        den = mass[a] / rho[a] * w0
-        for k in range(offsets[a], offsets[a + 1]):
-            b = indices[k]
-            dx = pos[a, 0] - pos[b, 0]
-            dy = pos[a, 1] - pos[b, 1]
-            dz = pos[a, 2] - pos[b, 2]
-            r2 = dx * dx + dy * dy + dz * dz
-            hab = 0.5 * (h[a] + h[b])
-            if r2 >= (support * hab) ** 2:
-                continue
-            vw = mass[b] / rho[b] * kernel_w(kid, math.sqrt(r2), hab)
-            num += vw * (rho[b] - rho_h[b])
-            den += vw
-        rho_out[a] = rho_h[a] + num / den
+    dynamic part, and is the plain filter where rho^H = rho0. ``offsets``, ``indices``: the CSR neighbour
+    list (:func:`shepard_dynamic_density` of each particle)."""
+    no_cells = np.empty(0, dtype=np.int64)
+    for a in prange(pos.shape[0]):
+        rho_out[a] = shepard_dynamic_density(a, pos, rho, rho_h, mass, h, LISTED_SPANS, offsets, indices,
+                                             no_cells, no_cells, no_cells, kid, support)
 
 
 def shepard_density(pos, rho, mass, h, offsets, indices, kid, support) -> np.ndarray:

@@ -87,6 +87,16 @@ def density_sweep_needs_correction(kernel_correction: str) -> bool:
     return kernel_correction != "free-surface"
 
 
+@njit(inline="always")
+def hold_particle_density(a, drho, dh, rho, rho_new, p_fixed):
+    """Particle a, if marked (``p_fixed[a] == HELD``): no density or h rate, ``rho_new[a] = rho[a]`` (the body
+    of :func:`hold_surface_density`)."""
+    if p_fixed[a] == HELD:
+        drho[a] = 0.0
+        dh[a] = 0.0
+        rho_new[a] = rho[a]
+
+
 @pnjit
 def hold_surface_density(drho, dh, rho, rho_new, p_fixed):
     """For the marked free-surface particles (pressure held at 0): no density or h rate, and
@@ -97,10 +107,7 @@ def hold_surface_density(drho, dh, rho, rho_new, p_fixed):
     density when the jet hit the far wall (t = 0.26 s, measured). It is therefore held at its initial value.
     """
     for a in prange(drho.shape[0]):
-        if p_fixed[a] == HELD:
-            drho[a] = 0.0
-            dh[a] = 0.0
-            rho_new[a] = rho[a]
+        hold_particle_density(a, drho, dh, rho, rho_new, p_fixed)
 
 
 #: ``p_fixed`` codes: free, held at P = 0

@@ -27,9 +27,21 @@ A new override (e.g. a shifting or a density clamp) belongs here, in its place i
 from __future__ import annotations
 
 from rbcsph.physics.eos import tait_pressure
-from rbcsph.physics.free_surface import hold_surface_density
-from rbcsph.jit import pnjit, prange
+from rbcsph.physics.free_surface import hold_particle_density, hold_surface_density
+from rbcsph.jit import njit, pnjit, prange
 from rbcsph.physics.tension import hold_at_tension_limit, limit_tension
+
+
+@njit(inline="always")
+def particle_pressure(a, rho, p_fixed, rho0, b, gamma, p_min, p):
+    """Particle a's pressure into ``p[a]``: Tait(rho_a), then 1a: 0 if it is a held free-surface particle
+    (``p_fixed[a] == 1``; none with ``solver.free_surface_zero_pressure`` off, where ``p_fixed`` is all 0),
+    1b: not below ``p_min`` (the body of :func:`update_pressure` and of its CUDA kernel
+    :func:`rbcsph.gpu.stages.pressure`)."""
+    if p_fixed[a] == 1:
+        p[a] = 0.0
+    else:
+        p[a] = limit_tension(tait_pressure(rho[a], rho0, b, gamma), p_min)
 
 
 @pnjit
@@ -37,10 +49,7 @@ def update_pressure(rho, p_fixed, rho0, b, gamma, p_min, p):
     """p = Tait(rho) (:func:`rbcsph.physics.eos.tait_pressure`), then 1a: 0 for the held free-surface particles,
     1b: not below ``p_min`` (-inf: no floor)."""
     for a in prange(rho.shape[0]):
-        if p_fixed[a] == 1:
-            p[a] = 0.0
-        else:
-            p[a] = limit_tension(tait_pressure(rho[a], rho0, b, gamma), p_min)
+        particle_pressure(a, rho, p_fixed, rho0, b, gamma, p_min, p)
 
 
 def modify_rates(drho, dh, rho, p_fixed, hold_surface: bool, rho_min: float) -> None:
@@ -55,3 +64,10 @@ def modify_rates(drho, dh, rho, p_fixed, hold_surface: bool, rho_min: float) -> 
 def modify_filtered_density(drho, dh, rho, rho_filtered, p_fixed) -> None:
     """Override 3: the marked free-surface particles keep ``rho`` in ``rho_filtered`` (and no rates)."""
     hold_surface_density(drho, dh, rho, rho_filtered, p_fixed)
+
+
+@njit(inline="always")
+def modify_filtered_particle(a, drho, dh, rho, rho_filtered, p_fixed):
+    """Override 3 for particle a (what :func:`modify_filtered_density` does to each; the device's Shepard
+    kernel, :func:`rbcsph.gpu.stages.shepard_dynamic`, calls it)."""
+    hold_particle_density(a, drho, dh, rho, rho_filtered, p_fixed)

@@ -20,29 +20,43 @@ updated anywhere else, so no particle can cross a wall.
 
 from __future__ import annotations
 
-from rbcsph.jit import pnjit, prange
+from rbcsph.jit import njit, pnjit, prange
+
+
+@njit(inline="always")
+def kick_particle(a, vel, rho, h, acc, drho, dh, dt):
+    """Particle a: v += dt a, rho += dt drho, h += dt dh (the body of :func:`kick`, and of its CUDA kernel
+    :func:`rbcsph.gpu.stages.kick`)."""
+    vel[a, 0] += dt * acc[a, 0]
+    vel[a, 1] += dt * acc[a, 1]
+    vel[a, 2] += dt * acc[a, 2]
+    rho[a] += dt * drho[a]
+    h[a] += dt * dh[a]
 
 
 @pnjit
 def kick(vel, rho, h, acc, drho, dh, dt):
     """v += dt a, rho += dt drho, h += dt dh (in place; dt may be a half step)."""
     for a in prange(vel.shape[0]):
-        vel[a, 0] += dt * acc[a, 0]
-        vel[a, 1] += dt * acc[a, 1]
-        vel[a, 2] += dt * acc[a, 2]
-        rho[a] += dt * drho[a]
-        h[a] += dt * dh[a]
+        kick_particle(a, vel, rho, h, acc, drho, dh, dt)
+
+
+@njit(inline="always")
+def predict_particle(a, vel, rho, h, acc, drho, dh, dt, vel_out, rho_out, h_out):
+    """Particle a: vel_out = vel + dt a, and likewise rho and h (the body of :func:`predict`, and of its
+    CUDA kernel :func:`rbcsph.gpu.stages.predict`)."""
+    vel_out[a, 0] = vel[a, 0] + dt * acc[a, 0]
+    vel_out[a, 1] = vel[a, 1] + dt * acc[a, 1]
+    vel_out[a, 2] = vel[a, 2] + dt * acc[a, 2]
+    rho_out[a] = rho[a] + dt * drho[a]
+    h_out[a] = h[a] + dt * dh[a]
 
 
 @pnjit
 def predict(vel, rho, h, acc, drho, dh, dt, vel_out, rho_out, h_out):
     """vel_out = vel + dt a, and likewise rho and h (the predictor of the symplectic scheme)."""
     for a in prange(vel.shape[0]):
-        vel_out[a, 0] = vel[a, 0] + dt * acc[a, 0]
-        vel_out[a, 1] = vel[a, 1] + dt * acc[a, 1]
-        vel_out[a, 2] = vel[a, 2] + dt * acc[a, 2]
-        rho_out[a] = rho[a] + dt * drho[a]
-        h_out[a] = h[a] + dt * dh[a]
+        predict_particle(a, vel, rho, h, acc, drho, dh, dt, vel_out, rho_out, h_out)
 
 
 @pnjit

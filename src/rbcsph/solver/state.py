@@ -11,7 +11,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from rbcsph.jit import pnjit, prange
+from rbcsph.jit import njit, pnjit, prange
 
 # fields saved in snapshots and restored on resume (in the solver's internal order)
 STATE_FIELDS = ("ids", "pos", "vel", "rho", "h", "mass", "p_fixed", "acc", "drho", "dh")
@@ -74,16 +74,28 @@ class ParticleState:
         return cls(**{name: np.ascontiguousarray(arrays[name]) for name in STATE_FIELDS})
 
 
+@njit(inline="always")
+def row_norm2(x, a):
+    """|x_a|^2 = x_a0^2 + x_a1^2 + x_a2^2 of row ``a`` of an (N, 3) array (a speed^2, an acceleration^2)."""
+    return x[a, 0] * x[a, 0] + x[a, 1] * x[a, 1] + x[a, 2] * x[a, 2]
+
+
+@njit(inline="always")
+def particle_valid(a, pos, vel, rho, h):
+    """Whether particle a's position, velocity, density and h are finite and its density and h positive
+    (the test of :func:`first_invalid`, and of the device check :func:`rbcsph.gpu.stages.limits_and_checks`)."""
+    return (math.isfinite(pos[a, 0]) and math.isfinite(pos[a, 1]) and math.isfinite(pos[a, 2])
+            and math.isfinite(vel[a, 0]) and math.isfinite(vel[a, 1]) and math.isfinite(vel[a, 2])
+            and math.isfinite(rho[a]) and rho[a] > 0.0 and math.isfinite(h[a]) and h[a] > 0.0)
+
+
 @pnjit
 def first_invalid(pos, vel, rho, h):
     """Index of the first particle with a non-finite value or a non-positive density or h; -1 if none."""
     n = pos.shape[0]
     first = n
     for a in prange(n):
-        ok = (math.isfinite(pos[a, 0]) and math.isfinite(pos[a, 1]) and math.isfinite(pos[a, 2])
-              and math.isfinite(vel[a, 0]) and math.isfinite(vel[a, 1]) and math.isfinite(vel[a, 2])
-              and math.isfinite(rho[a]) and rho[a] > 0.0 and math.isfinite(h[a]) and h[a] > 0.0)
-        first = min(first, n if ok else a)
+        first = min(first, n if particle_valid(a, pos, vel, rho, h) else a)
     return -1 if first == n else first
 
 
@@ -92,5 +104,5 @@ def fastest(vel):
     """Largest speed^2 of all particles (a reduction, no allocation)."""
     best = 0.0
     for a in prange(vel.shape[0]):
-        best = max(best, vel[a, 0] * vel[a, 0] + vel[a, 1] * vel[a, 1] + vel[a, 2] * vel[a, 2])
+        best = max(best, row_norm2(vel, a))
     return best

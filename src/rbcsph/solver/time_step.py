@@ -37,6 +37,7 @@ import numpy as np
 
 from rbcsph.jit import njit, pnjit, prange
 from rbcsph.physics.eos import local_sound_speed
+from rbcsph.solver.state import row_norm2
 
 #: A stop closer than this fraction of solver.dt to the present time counts as reached (the times k x
 #: interval of two outputs can differ by a rounding: 3 x 0.1 against 0.3).
@@ -70,15 +71,29 @@ def force_time(h, acc_norm):
     return math.inf
 
 
+@njit(inline="always")
+def particle_times(a, vel, acc, rho, h, rho0, c0, gamma):
+    """Particle a's ``(acoustic, force)`` times h / (c + |v|) and sqrt(h / |a|) (the body of
+    :func:`particle_limits` and of the device's :func:`rbcsph.gpu.stages.limits_and_checks`)."""
+    speed = math.sqrt(row_norm2(vel, a))
+    acc_norm = math.sqrt(row_norm2(acc, a))
+    return (acoustic_time(h[a], local_sound_speed(rho[a], rho0, c0, gamma), speed),
+            force_time(h[a], acc_norm))
+
+
 @pnjit
 def particle_limits(vel, acc, rho, h, rho0, c0, gamma, acoustic, force):
     """Each particle's acoustic time h / (c + |v|) and force time sqrt(h / |a|), into ``acoustic`` and
     ``force`` (gather: iteration a writes only entry a)."""
     for a in prange(h.shape[0]):
-        speed = math.sqrt(vel[a, 0] * vel[a, 0] + vel[a, 1] * vel[a, 1] + vel[a, 2] * vel[a, 2])
-        acc_norm = math.sqrt(acc[a, 0] * acc[a, 0] + acc[a, 1] * acc[a, 1] + acc[a, 2] * acc[a, 2])
-        acoustic[a] = acoustic_time(h[a], local_sound_speed(rho[a], rho0, c0, gamma), speed)
-        force[a] = force_time(h[a], acc_norm)
+        acoustic[a], force[a] = particle_times(a, vel, acc, rho, h, rho0, c0, gamma)
+
+
+def limits_of(acoustic_min: float, force_min: float, h_min: float, nu: float, cfl: float) -> StepLimits:
+    """The limits from the smallest acoustic time, force time and h of the particles (module docstring):
+    the first two times ``cfl``, the viscous one 0.125 h_min^2 / nu (inf for nu = 0)."""
+    viscous = VISCOUS_FACTOR * h_min ** 2 / nu if nu > 0.0 else math.inf
+    return StepLimits(cfl * acoustic_min, cfl * force_min, viscous)
 
 
 def step_limits(vel: np.ndarray, acc: np.ndarray, rho: np.ndarray, h: np.ndarray, rho0: float, c0: float,
@@ -90,8 +105,7 @@ def step_limits(vel: np.ndarray, acc: np.ndarray, rho: np.ndarray, h: np.ndarray
         return StepLimits(math.inf, math.inf, math.inf)
     acoustic, force = work if work is not None else (np.empty(n), np.empty(n))
     particle_limits(vel, acc, rho, h, rho0, c0, gamma, acoustic, force)
-    viscous = VISCOUS_FACTOR * float(np.min(h)) ** 2 / nu if nu > 0.0 else math.inf
-    return StepLimits(cfl * float(np.min(acoustic)), cfl * float(np.min(force)), viscous)
+    return limits_of(float(np.min(acoustic)), float(np.min(force)), float(np.min(h)), nu, cfl)
 
 
 def adaptive_dt(limits: StepLimits, dt_max: float) -> float:

@@ -85,8 +85,8 @@ from rbcsph.walls.geometry import (as_planes, box_depth, clearance_mask, make_bo
 from rbcsph.jit import njit, pnjit, prange
 
 __all__ = ["MAX_PASSES", "DIST_RTOL", "SIMULTANEOUS_TOL", "signed_distance", "reflect_point", "reflect_velocity",
-           "particle_step", "collide_particles", "clearance_violations", "step_particle", "trace_step",
-           "make_planes", "tank_planes", "make_boxes"]
+           "particle_step", "collide_particle", "collide_particles", "contact_offsets", "clearance_violations",
+           "step_particle", "trace_step", "make_planes", "tank_planes", "make_boxes"]
 
 MAX_PASSES = 64
 """Default bound on the number of collision passes for one particle in one step."""
@@ -378,6 +378,56 @@ def _may_enter_box(ax, ay, az, bx, by, bz, boxes, j, radius):
                 or max(az, bz) <= boxes[j, 2] - radius or min(az, bz) >= boxes[j, 5] + radius)
 
 
+@njit(inline="always")
+def contact_offsets(planes, radius, offset):
+    """``offset[k] = P.n + r`` of every plane row ``k``, so that ``d(X) = X.n - offset[k]`` (the planes of
+    :func:`collide_particles`, worked out once a step; the device's :class:`rbcsph.gpu.stages.RestingWalls`
+    keeps them)."""
+    for k in range(planes.shape[0]):
+        offset[k] = (planes[k, 0] * planes[k, 3] + planes[k, 1] * planes[k, 4]
+                     + planes[k, 2] * planes[k, 5] + radius)
+
+
+@njit(inline="always")
+def _moves_freely(pos, vel, ncoll, a, dt, radius, planes, offset, boxes):
+    """The fast path of row ``a`` (pass 1 of :func:`collide_particles`): if its free end point ``C1`` is in
+    front of every contact plane and its path cannot reach any expanded box, it moves to ``C1`` with no
+    collision and this is True; else nothing changes and it is False (the particle needs the rules)."""
+    x0, y0, z0, bx, by, bz = _free_path(pos, vel, a, dt)
+    d_min = np.inf
+    for k in range(planes.shape[0]):
+        d = bx * planes[k, 3] + by * planes[k, 4] + bz * planes[k, 5] - offset[k]
+        if d < d_min:
+            d_min = d
+    slow = d_min < 0.0  # (NaN positions stay NaN, on either path)
+    for j in range(boxes.shape[0]):
+        if _may_enter_box(x0, y0, z0, bx, by, bz, boxes, j, radius):
+            slow = True
+    if slow:
+        return False
+    _move_freely(pos, ncoll, a, bx, by, bz)
+    return True
+
+
+@njit(inline="always")
+def _collide_by_rules(pos, vel, ncoll, a, dt, radius, planes, boxes, cr, cf, max_passes, no_path):
+    """Row ``a`` through the collision rules (:func:`particle_step`, pass 2 of :func:`collide_particles`),
+    stored; 1 if it failed (``ncoll[a] = -1``), else 0. ``no_path``: an empty ``(0, 3)`` array."""
+    return _store(pos, vel, ncoll, a, particle_step(
+        pos[a, 0], pos[a, 1], pos[a, 2], vel[a, 0], vel[a, 1], vel[a, 2], dt, radius,
+        planes, boxes, cr, cf, max_passes, no_path))
+
+
+@njit
+def collide_particle(a, pos, vel, dt, radius, planes, offset, boxes, cr, cf, max_passes, ncoll, no_path):
+    """Row ``a``'s step with the collision rules, as :func:`collide_particles` does it (its two passes for
+    this one particle; the body of the device's :func:`rbcsph.gpu.stages.collide`): 1 if it failed, else 0.
+    ``offset``: :func:`contact_offsets` of ``planes``."""
+    if _moves_freely(pos, vel, ncoll, a, dt, radius, planes, offset, boxes):
+        return 0
+    return _collide_by_rules(pos, vel, ncoll, a, dt, radius, planes, boxes, cr, cf, max_passes, no_path)
+
+
 @pnjit
 def collide_particles(pos, vel, dt, radius, planes, boxes, cr, cf, max_passes, ncoll):
     """Move all particles one step with the collision rules, in place.
@@ -394,37 +444,19 @@ def collide_particles(pos, vel, dt, radius, planes, boxes, cr, cf, max_passes, n
     the others go through :func:`particle_step`.
     """
     n = pos.shape[0]
-    npl = planes.shape[0]
-    nbx = boxes.shape[0]
-    offset = np.empty(npl, dtype=np.float64)  # d(X) = X.n - (P.n + r)
-    for k in range(npl):
-        offset[k] = (planes[k, 0] * planes[k, 3] + planes[k, 1] * planes[k, 4]
-                     + planes[k, 2] * planes[k, 5] + radius)
+    offset = np.empty(planes.shape[0], dtype=np.float64)  # d(X) = X.n - (P.n + r)
+    contact_offsets(planes, radius, offset)
     # pass 1, a tight loop: free motion for the particles that cannot hit anything; mark the others
     for a in prange(n):
-        x0, y0, z0, bx, by, bz = _free_path(pos, vel, a, dt)
-        d_min = np.inf
-        for k in range(npl):
-            d = bx * planes[k, 3] + by * planes[k, 4] + bz * planes[k, 5] - offset[k]
-            if d < d_min:
-                d_min = d
-        slow = d_min < 0.0  # (NaN positions stay NaN, on either path)
-        for j in range(nbx):
-            if _may_enter_box(x0, y0, z0, bx, by, bz, boxes, j, radius):
-                slow = True
-        if slow:
+        if not _moves_freely(pos, vel, ncoll, a, dt, radius, planes, offset, boxes):
             ncoll[a] = _PENDING
-        else:
-            _move_freely(pos, ncoll, a, bx, by, bz)
     # pass 2: the collision rules for the marked particles
     no_path = np.empty((0, 3), dtype=np.float64)
     nbad = 0
     for a in prange(n):
         if ncoll[a] != _PENDING:
             continue
-        nbad += _store(pos, vel, ncoll, a, particle_step(
-            pos[a, 0], pos[a, 1], pos[a, 2], vel[a, 0], vel[a, 1], vel[a, 2], dt, radius,
-            planes, boxes, cr, cf, max_passes, no_path))
+        nbad += _collide_by_rules(pos, vel, ncoll, a, dt, radius, planes, boxes, cr, cf, max_passes, no_path)
     return _first_failure(ncoll, nbad)
 
 
