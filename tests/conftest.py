@@ -1,7 +1,15 @@
-"""Shared fixtures."""
+"""Shared fixtures.
 
-import numba
-import pytest
+The CUDA kernels (rbcsph.gpu) are tested in Numba's CUDA simulator: it is switched on here, before Numba is
+imported, unless NUMBA_ENABLE_CUDASIM is set (0 runs them on a real GPU).
+"""
+
+import os
+
+os.environ.setdefault("NUMBA_ENABLE_CUDASIM", "1")
+
+import numba  # noqa: E402
+import pytest  # noqa: E402
 
 
 @pytest.fixture

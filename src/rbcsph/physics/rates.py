@@ -90,13 +90,14 @@ from rbcsph.physics.eos import local_sound_speed
 from rbcsph.jit import njit, pnjit, prange
 from rbcsph.physics.kernels import kernel_f_fast, kernel_shape
 from rbcsph.physics.riemann import continuity_dissipation, dissipation_limiter, momentum_dissipation, wall_dissipation
+from rbcsph.solver.cells import LISTED_SPANS, neighbour_span
 from rbcsph.physics.terms import (WALL_CONTINUITY, add_wall_pressure, artificial_pressure, artificial_viscosity,
                           continuity_pair, difference_pressure, dynamic_density, fourtakas_diffusion,
                           laminar_viscosity, molteni_diffusion, smoothing_length_rate, symmetric_pressure,
                           wall_continuity)
 
 __all__ = ["WALL_CONTINUITY", "compute_rates", "rate_sums", "particle_terms", "RateParams", "Particles",
-           "Neighbours", "RateArrays", "PairCache", "WallFields", "TERM_NAMES", "ALL_TERMS",
+           "particle_rates", "Neighbours", "RateArrays", "PairCache", "WallFields", "TERM_NAMES", "ALL_TERMS",
            "CONTINUITY_TERM_NAMES", "MOLTENI", "FOURTAKAS"]
 
 STANDARD_SYMMETRIC = 0
@@ -247,6 +248,17 @@ def compute_rates(part: Particles, nbr, prm: RateParams, out: RateArrays, mode: 
     rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out)
 
 
+@njit(inline="always")
+def particle_term_row(a, rho, p, prm, terms):
+    """Row ``a`` of :func:`particle_terms` (the body of its loop and of the CUDA kernel, :mod:`rbcsph.gpu.rates`)."""
+    inv_rho = 1.0 / rho[a]
+    terms[a, P_OVER_RHO2] = p[a] * inv_rho * inv_rho
+    terms[a, NEIGHBOUR_P_OVER_RHO2] = terms[a, P_OVER_RHO2] if prm.enabled & PRESSURE_NEIGHBOURS_BIT else 0.0
+    terms[a, SOUND] = local_sound_speed(rho[a], prm.rho0, prm.c0, prm.gamma)
+    terms[a, AP_COEF] = artificial_pressure_coefficient(p[a], rho[a], prm.ap_epsilon)
+    terms[a, INV_RHO] = inv_rho
+
+
 @pnjit
 def particle_terms(rho, p, prm, terms):
     """Per-particle parts of the pair terms, from the density and pressure: P/rho^2, the sound speed
@@ -255,12 +267,7 @@ def particle_terms(rho, p, prm, terms):
     (NEIGHBOUR_P_OVER_RHO2: 0 when ``prm.enabled`` has the neighbours' pressure off, so that the pair loop
     needs no test for it)."""
     for a in prange(rho.shape[0]):
-        inv_rho = 1.0 / rho[a]
-        terms[a, P_OVER_RHO2] = p[a] * inv_rho * inv_rho
-        terms[a, NEIGHBOUR_P_OVER_RHO2] = terms[a, P_OVER_RHO2] if prm.enabled & PRESSURE_NEIGHBOURS_BIT else 0.0
-        terms[a, SOUND] = local_sound_speed(rho[a], prm.rho0, prm.c0, prm.gamma)
-        terms[a, AP_COEF] = artificial_pressure_coefficient(p[a], rho[a], prm.ap_epsilon)
-        terms[a, INV_RHO] = inv_rho
+        particle_term_row(a, rho, p, prm, terms)
 
 
 @pnjit
@@ -269,9 +276,15 @@ def dynamic_densities(pos, rho, prm, terms):
     every particle into the column DYNAMIC_RHO: read by the Fourtakas diffusion for a particle and its
     neighbours (one power per particle, not per pair)."""
     for a in prange(rho.shape[0]):
-        p_hydro = prm.rho0 * (prm.hydro_gx * pos[a, 0] + prm.hydro_gy * pos[a, 1] + prm.hydro_gz * pos[a, 2]
-                              - prm.hydro_ref)
-        terms[a, DYNAMIC_RHO] = dynamic_density(rho[a], prm.rho0, prm.tait_b, prm.gamma, p_hydro)
+        dynamic_density_row(a, pos, rho, prm, terms)
+
+
+@njit(inline="always")
+def dynamic_density_row(a, pos, rho, prm, terms):
+    """Row ``a`` of :func:`dynamic_densities` (its loop's body and the CUDA kernel's)."""
+    p_hydro = prm.rho0 * (prm.hydro_gx * pos[a, 0] + prm.hydro_gy * pos[a, 1] + prm.hydro_gz * pos[a, 2]
+                          - prm.hydro_ref)
+    terms[a, DYNAMIC_RHO] = dynamic_density(rho[a], prm.rho0, prm.tait_b, prm.gamma, p_hydro)
 
 
 @njit(inline="always")
@@ -298,31 +311,35 @@ def pair_kernel_values(kid, r2, hab, with_ap, ap_dp, ap_n):
 
 
 @njit
-def correction_matrix(a, pos, rho, mass, h, offsets, indices, kid, support):
+def correction_matrix(a, n_spans, offsets, indices, cell_start, cell_of, dims, pos, rho, mass, h, kid, support):
     """L_a^-1 (nine entries, row-major) and a flag (1.0 if L_a was inverted, 0.0 if the identity is used),
-    with L_a = sum_b V_b gradW_ab (x) (x_b - x_a) (:func:`rbcsph.physics.corrections.invert_correction`)."""
+    with L_a = sum_b V_b gradW_ab (x) (x_b - x_a) (:func:`rbcsph.physics.corrections.invert_correction`),
+    over the neighbour spans of :func:`rbcsph.solver.cells.neighbour_span`."""
     xa = pos[a, 0]
     ya = pos[a, 1]
     za = pos[a, 2]
     ha = h[a]
     l00 = l01 = l02 = l11 = l12 = l22 = 0.0
-    for k in range(offsets[a], offsets[a + 1]):
-        b = indices[k]
-        dx = xa - pos[b, 0]
-        dy = ya - pos[b, 1]
-        dz = za - pos[b, 2]
-        r2 = dx * dx + dy * dy + dz * dz
-        hab = 0.5 * (ha + h[b])
-        if r2 >= (support * hab) ** 2 or r2 == 0.0:
-            continue
-        # gradW = F x_ab and x_b - x_a = -x_ab, so L = -sum V_b F x_ab x_ab^T (symmetric)
-        f = -pair_kernel_values(kid, r2, hab, False, 1.0, 4.0)[0] * mass[b] / rho[b]
-        l00 += f * dx * dx
-        l01 += f * dx * dy
-        l02 += f * dx * dz
-        l11 += f * dy * dy
-        l12 += f * dy * dz
-        l22 += f * dz * dz
+    listed = dims.shape[0] == 0
+    for r in range(n_spans):
+        lo, hi = neighbour_span(a, r, offsets, cell_start, cell_of, dims)
+        for k in range(lo, hi):
+            b = indices[k] if listed else k
+            dx = xa - pos[b, 0]
+            dy = ya - pos[b, 1]
+            dz = za - pos[b, 2]
+            r2 = dx * dx + dy * dy + dz * dz
+            hab = 0.5 * (ha + h[b])
+            if r2 >= (support * hab) ** 2 or r2 == 0.0:
+                continue
+            # gradW = F x_ab and x_b - x_a = -x_ab, so L = -sum V_b F x_ab x_ab^T (symmetric)
+            f = -pair_kernel_values(kid, r2, hab, False, 1.0, 4.0)[0] * mass[b] / rho[b]
+            l00 += f * dx * dx
+            l01 += f * dx * dy
+            l02 += f * dx * dz
+            l11 += f * dy * dy
+            l12 += f * dy * dz
+            l22 += f * dz * dz
     return invert_correction(l00, l01, l02, l01, l11, l12, l02, l12, l22)
 
 
@@ -337,26 +354,18 @@ def apply_correction(m, gx, gy, gz):
     return gx, gy, gz
 
 
-@pnjit
-def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
-    """The rates of the particles ``rows`` (see :func:`compute_rates`); no allocation. For each particle:
-    1. its kernel correction, 2. its pair sums over its neighbours (the terms of :mod:`rbcsph.physics.terms`),
-    3. its per-particle terms (the wall terms and the division by gamma_a, the smoothing-length rate,
-    gravity).
-
-    Written as one loop on purpose: a function call per particle that passes the bundles of arrays costs
-    reference counts per array and call, and made the step 1.2-1.6 times dearer (measured); the terms are
-    functions of scalars, inlined. The loop runs over ``rows`` even in a step (the solver passes 0..N-1,
-    kept): with this body, looping over the particle index itself, ``prange(N)``, was miscompiled by
-    Numba 0.68's parfor lowering (wrong rates, found by comparing with the previous version bit for bit).
-    """
-    # the arrays out of their bundles before the parallel loop: written through a named tuple's field
-    # inside a prange body, the writes were lost (Numba 0.68 parfor lowering, measured)
-    pos, vel, rho, mass, h, p, correct = part.pos, part.vel, part.rho, part.mass, part.h, part.p, part.correct
-    offsets, indices = nbr.offsets, nbr.indices
-    cache_mode, cache_f, cache_ap = cache.mode, cache.f, cache.ap
-    gamma, grad_gamma, hydro = walls.gamma, walls.grad, walls.hydro
-    drho_out, acc_out, dh_out, corrected_out = out.drho, out.acc, out.dh, out.corrected
+@njit(inline="always")
+def particle_rates(a, n_spans, offsets, indices, cell_start, cell_of, dims, pos, vel, rho, mass, h, p, correct,
+                   terms, prm, mode, cache_mode, cache_f, cache_ap, gamma, grad_gamma, hydro, wall_flux, drho_out,
+                   acc_out, dh_out, corrected_out):
+    """The rates of particle ``a`` (see :func:`compute_rates` and the module docstring) into its entries of
+    ``drho_out``, ``acc_out``, ``dh_out``, ``corrected_out``: 1. its kernel correction, 2. its pair sums over
+    its neighbours (the terms of :mod:`rbcsph.physics.terms`), 3. its per-particle terms (the wall terms and
+    the division by gamma_a, the smoothing-length rate, gravity). The one body of the CPU loop
+    (:func:`rate_sums`) and of the CUDA kernel (:mod:`rbcsph.gpu.rates`): its neighbours are the ``n_spans``
+    spans of :func:`rbcsph.solver.cells.neighbour_span` (a neighbour list's row on the CPU, the nine rows of
+    cells of particles sorted by cell on the GPU). Arrays and scalars only (inlined into the loop: no call
+    per particle)."""
     momentum = mode != CONTINUITY
     continuity = mode != MOMENTUM
     # which terms are on (RateParams.enabled: all in a step, one in a column of the force budget)
@@ -384,43 +393,44 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
     av_on = av_on and not riemann
     diffusion_on = diffusion_on and not riemann
     impedance = prm.rho0 * prm.c0
-    wall_flux = walls.flux
     moving_walls = wall_flux.shape[0] > 0
-    for i in prange(rows.shape[0]):
-        a = rows[i]
-        # --- 1. kernel-gradient correction (identity where not asked, or where L is near singular)
-        m = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0)
-        if correct[a]:
-            m = correction_matrix(a, pos, rho, mass, h, offsets, indices, prm.kid, prm.support)
-        flag = m[9]
-        corrected_out[a] = 1 if flag > 0.0 else 0
-        gs = prm.grad_scale if flag == 0.0 else 1.0  # L^-1 normalises a corrected gradient already
-        symmetric = (prm.form == STANDARD_SYMMETRIC or prm.form == MODIFIED_SYMMETRIC
-                     or (prm.form == STANDARD_DIFFERENCE and flag == 0.0))
-        # --- 2. pair sums
-        xa = pos[a, 0]
-        ya = pos[a, 1]
-        za = pos[a, 2]
-        ha = h[a]
-        rhoa = rho[a]
-        vxa = vel[a, 0]
-        vya = vel[a, 1]
-        vza = vel[a, 2]
-        pa = pa_rho2 = ca = ra = inv_rhoa = 0.0
-        dyn_a = terms[a, DYNAMIC_RHO] if continuity and diffusion_on and fourtakas else 0.0
-        if momentum:
-            pa = p[a] if own_on else 0.0
-            pa_rho2 = terms[a, P_OVER_RHO2] if own_on else 0.0
-            ca = terms[a, SOUND]
-            ra = terms[a, AP_COEF]
-            inv_rhoa = terms[a, INV_RHO]
-        p_own = p[a]
-        sdrho = 0.0
-        sx = 0.0
-        sy = 0.0
-        sz = 0.0
-        for k in range(offsets[a], offsets[a + 1]):
-            b = indices[k]
+    # --- 1. kernel-gradient correction (identity where not asked, or where L is near singular)
+    m = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+    if correct[a]:
+        m = correction_matrix(a, n_spans, offsets, indices, cell_start, cell_of, dims, pos, rho, mass, h,
+                              prm.kid, prm.support)
+    flag = m[9]
+    corrected_out[a] = 1 if flag > 0.0 else 0
+    gs = prm.grad_scale if flag == 0.0 else 1.0  # L^-1 normalises a corrected gradient already
+    symmetric = (prm.form == STANDARD_SYMMETRIC or prm.form == MODIFIED_SYMMETRIC
+                 or (prm.form == STANDARD_DIFFERENCE and flag == 0.0))
+    # --- 2. pair sums
+    xa = pos[a, 0]
+    ya = pos[a, 1]
+    za = pos[a, 2]
+    ha = h[a]
+    rhoa = rho[a]
+    vxa = vel[a, 0]
+    vya = vel[a, 1]
+    vza = vel[a, 2]
+    pa = pa_rho2 = ca = ra = inv_rhoa = 0.0
+    dyn_a = terms[a, DYNAMIC_RHO] if continuity and diffusion_on and fourtakas else 0.0
+    if momentum:
+        pa = p[a] if own_on else 0.0
+        pa_rho2 = terms[a, P_OVER_RHO2] if own_on else 0.0
+        ca = terms[a, SOUND]
+        ra = terms[a, AP_COEF]
+        inv_rhoa = terms[a, INV_RHO]
+    p_own = p[a]
+    sdrho = 0.0
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    listed = dims.shape[0] == 0
+    for r in range(n_spans):
+        lo, hi = neighbour_span(a, r, offsets, cell_start, cell_of, dims)
+        for k in range(lo, hi):
+            b = indices[k] if listed else k
             dx = xa - pos[b, 0]
             dy = ya - pos[b, 1]
             dz = za - pos[b, 2]
@@ -484,43 +494,71 @@ def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
             sx += coef * gx + visc * vbx
             sy += coef * gy + visc * vby
             sz += coef * gz + visc * vbz
-        # --- 3. per-particle terms; a corrected particle (the free surface at P = 0) has its gradient
-        # completed by L^-1 instead of the wall terms
-        wall_terms = prm.wall_bi and flag == 0.0
-        inv_gamma = 1.0 / gamma[a] if wall_terms else 1.0
-        if continuity:
-            if wall_terms:
-                if wall_continuity_on:
-                    sdrho = sdrho + gs * wall_continuity(rhoa, vxa, vya, vza, grad_gamma[a])
-                sdrho = sdrho * inv_gamma
-            drho_out[a] = sdrho
-            dh_out[a] = smoothing_length_rate(ha, rhoa, sdrho) if prm.variable_h else 0.0
-        if not momentum:
-            continue
-        if wall_terms and riemann_p_on:  # the mirrored state's dissipation at the walls
-            ggx = grad_gamma[a, 0]
-            ggy = grad_gamma[a, 1]
-            ggz = grad_gamma[a, 2]
-            gg2 = ggx * ggx + ggy * ggy + ggz * ggz
-            if gg2 > 0.0:
-                v_dot_gg = vxa * ggx + vya * ggy + vza * ggz - (wall_flux[a] if moving_walls else 0.0)
-                wd = gs * wall_dissipation(-v_dot_gg / math.sqrt(gg2), prm.c0, prm.riemann_eta)
-                sx += wd * ggx
-                sy += wd * ggy
-                sz += wd * ggz
-        if wall_terms:  # the wall pressure (its own term), then every sum of the particle divided by gamma_a
-            own = 2.0 * gs * terms[a, P_OVER_RHO2] * rhoa if symmetric and wall_p_on else 0.0
-            hyd = gs if prm.form < MODIFIED and wall_p_on else 0.0
-            sx = add_wall_pressure(sx, own, grad_gamma[a, 0], hyd, hydro[a, 0]) * inv_gamma
-            sy = add_wall_pressure(sy, own, grad_gamma[a, 1], hyd, hydro[a, 1]) * inv_gamma
-            sz = add_wall_pressure(sz, own, grad_gamma[a, 2], hyd, hydro[a, 2]) * inv_gamma
-        if gravity_on:
-            sx += prm.gx
-            sy += prm.gy
-            sz += prm.gz
-        acc_out[a, 0] = sx
-        acc_out[a, 1] = sy
-        acc_out[a, 2] = sz
+    # --- 3. per-particle terms; a corrected particle (the free surface at P = 0) has its gradient
+    # completed by L^-1 instead of the wall terms
+    wall_terms = prm.wall_bi and flag == 0.0
+    inv_gamma = 1.0 / gamma[a] if wall_terms else 1.0
+    if continuity:
+        if wall_terms:
+            if wall_continuity_on:
+                sdrho = sdrho + gs * wall_continuity(rhoa, vxa, vya, vza, grad_gamma[a])
+            sdrho = sdrho * inv_gamma
+        drho_out[a] = sdrho
+        dh_out[a] = smoothing_length_rate(ha, rhoa, sdrho) if prm.variable_h else 0.0
+    if not momentum:
+        return
+    if wall_terms and riemann_p_on:  # the mirrored state's dissipation at the walls
+        ggx = grad_gamma[a, 0]
+        ggy = grad_gamma[a, 1]
+        ggz = grad_gamma[a, 2]
+        gg2 = ggx * ggx + ggy * ggy + ggz * ggz
+        if gg2 > 0.0:
+            v_dot_gg = vxa * ggx + vya * ggy + vza * ggz - (wall_flux[a] if moving_walls else 0.0)
+            wd = gs * wall_dissipation(-v_dot_gg / math.sqrt(gg2), prm.c0, prm.riemann_eta)
+            sx += wd * ggx
+            sy += wd * ggy
+            sz += wd * ggz
+    if wall_terms:  # the wall pressure (its own term), then every sum of the particle divided by gamma_a
+        own = 2.0 * gs * terms[a, P_OVER_RHO2] * rhoa if symmetric and wall_p_on else 0.0
+        hyd = gs if prm.form < MODIFIED and wall_p_on else 0.0
+        sx = add_wall_pressure(sx, own, grad_gamma[a, 0], hyd, hydro[a, 0]) * inv_gamma
+        sy = add_wall_pressure(sy, own, grad_gamma[a, 1], hyd, hydro[a, 1]) * inv_gamma
+        sz = add_wall_pressure(sz, own, grad_gamma[a, 2], hyd, hydro[a, 2]) * inv_gamma
+    if gravity_on:
+        sx += prm.gx
+        sy += prm.gy
+        sz += prm.gz
+    acc_out[a, 0] = sx
+    acc_out[a, 1] = sy
+    acc_out[a, 2] = sz
+
+
+@pnjit
+def rate_sums(rows, part, terms, nbr, prm, mode, cache, walls, out):
+    """The rates of the particles ``rows`` (see :func:`compute_rates`); no allocation. For each particle:
+    1. its kernel correction, 2. its pair sums over its neighbours (the terms of :mod:`rbcsph.physics.terms`),
+    3. its per-particle terms (the wall terms and the division by gamma_a, the smoothing-length rate,
+    gravity).
+
+    The body is :func:`particle_rates`, inlined: a function call per particle that passes the bundles of
+    arrays costs reference counts per array and call, and made the step 1.2-1.6 times dearer (measured), so
+    the bundles are opened here and the body takes arrays and scalars. The loop runs over ``rows`` even in a step (the solver passes 0..N-1,
+    kept): with this body, looping over the particle index itself, ``prange(N)``, was miscompiled by
+    Numba 0.68's parfor lowering (wrong rates, found by comparing with the previous version bit for bit).
+    """
+    # the arrays out of their bundles before the parallel loop: written through a named tuple's field
+    # inside a prange body, the writes were lost (Numba 0.68 parfor lowering, measured)
+    pos, vel, rho, mass, h, p, correct = part.pos, part.vel, part.rho, part.mass, part.h, part.p, part.correct
+    offsets, indices = nbr.offsets, nbr.indices
+    cache_mode, cache_f, cache_ap = cache.mode, cache.f, cache.ap
+    gamma, grad_gamma, hydro = walls.gamma, walls.grad, walls.hydro
+    drho_out, acc_out, dh_out, corrected_out = out.drho, out.acc, out.dh, out.corrected
+    wall_flux = walls.flux
+    no_cells = np.empty(0, dtype=np.int64)  # a neighbour list, not cells (neighbour_span)
+    for i in prange(rows.shape[0]):
+        particle_rates(rows[i], LISTED_SPANS, offsets, indices, no_cells, no_cells, no_cells, pos, vel, rho, mass,
+                       h, p, correct, terms, prm, mode, cache_mode, cache_f, cache_ap, gamma, grad_gamma, hydro,
+                       wall_flux, drho_out, acc_out, dh_out, corrected_out)
 
 
 def add_wall_flux(out: RateArrays, rho: np.ndarray, h: np.ndarray, gamma: np.ndarray, flux: np.ndarray,

@@ -49,6 +49,13 @@ def hold_at_tension_limit(drho, dh, rho, rho_min):
     droplet's equilibrium density rho0 then needs its particles much closer than their spacing, and it
     collapses on itself (docs/formulation.md, "Tension limit")."""
     for a in prange(drho.shape[0]):
-        if rho[a] <= rho_min and drho[a] < 0.0:
-            drho[a] = 0.0
-            dh[a] = 0.0
+        hold_particle_at_tension_limit(a, drho, dh, rho, rho_min)
+
+
+@njit(inline="always")
+def hold_particle_at_tension_limit(a, drho, dh, rho, rho_min):
+    """:func:`hold_at_tension_limit` for particle ``a`` (its loop's body, and the CUDA kernel's:
+    :mod:`rbcsph.gpu.rates`)."""
+    if rho[a] <= rho_min and drho[a] < 0.0:
+        drho[a] = 0.0
+        dh[a] = 0.0

@@ -170,3 +170,38 @@ def cell_order(pos, cell_size: float) -> np.ndarray:
     cell_start = np.empty(grid.n_cells + 1, dtype=np.int64)
     _counting_sort(cell, grid.n_cells, cell_start, order, False)
     return order
+
+
+# --------------------------------------------------------------------------------------------------
+# The neighbours of a particle as spans of a sorted array: one source for the CPU's list and the GPU's cells
+# --------------------------------------------------------------------------------------------------
+#: Spans of the neighbours of a particle: a neighbour list has one (its CSR row), a cell grid nine (the rows
+#: of three cells along x, ``cell_x - 1 .. cell_x + 1``, contiguous when the particles are sorted by cell id).
+LISTED_SPANS = 1
+CELL_SPANS = 9
+
+
+@njit(inline="always")
+def neighbour_span(a, r, offsets, cell_start, cell_of, dims):
+    """Span ``r`` of the neighbours of particle ``a``, ``(lo, hi)``: the candidates ``b`` are entries
+    ``lo <= k < hi`` (``b = indices[k]`` for a list, ``b = k`` for cells). With a neighbour list (``dims``
+    empty) span 0 is the CSR row ``offsets[a] .. offsets[a + 1]``. With the particles sorted by cell id
+    ``c = ix + nx (iy + ny iz)`` (``dims = [nx, ny, nz]``, ``cell_of[a]`` the cell of ``a``, ``cell_start[c]``
+    the first particle of cell c, ``cell_start[nx ny nz]`` = N), span ``r`` in 0..8 is the row of cells
+    ``ix - 1 .. ix + 1`` at ``iy + r % 3 - 1``, ``iz + r // 3 - 1`` (empty outside the grid): with cells at least
+    the support wide, the nine spans hold every neighbour of ``a``. Pure integer work, for both targets."""
+    if dims.shape[0] == 0:
+        return offsets[a], offsets[a + 1]
+    nx = dims[0]
+    ny = dims[1]
+    nz = dims[2]
+    c = cell_of[a]
+    ix = c % nx
+    iy = (c // nx) % ny
+    iz = c // (nx * ny)
+    jy = iy + r % 3 - 1
+    jz = iz + r // 3 - 1
+    if jy < 0 or jy >= ny or jz < 0 or jz >= nz:
+        return 0, 0
+    row = nx * (jy + ny * jz)
+    return cell_start[row + max(ix - 1, 0)], cell_start[row + min(ix + 1, nx - 1) + 1]
