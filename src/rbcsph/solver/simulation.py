@@ -124,6 +124,9 @@ class Simulation:
     def from_case(cls, case: Case) -> "Simulation":
         """Set up a case at t = 0 (refusing unstable time steps, particles outside the domain and moving walls
         this version cannot take)."""
+        if getattr(case.solver, "device", "cpu") == "cuda" and cls is Simulation:  # the step on a GPU
+            from rbcsph.gpu.simulation import CudaSimulation
+            return CudaSimulation.from_case(case)
         const = derived_constants(case)
         if case.solver.time_step != "adaptive":  # adaptive: solver.dt is only the largest step
             check_stability(case, const)
@@ -418,7 +421,6 @@ class Simulation:
     def _drift(self, dt: float, t1: float) -> None:
         """The drift over the step of ``dt`` from the present time to ``t1``, with the collisions."""
         st = self.state
-        s = self.case.solver
         if self.energy is not None:
             self.energy.before_drift(self)
         for observer in self.drift_observers:
@@ -429,10 +431,16 @@ class Simulation:
         for observer in self.drift_observers:
             observer.after_drift(self)
         if bad >= 0:
-            raise CollisionError(
-                f"particle {st.ids[bad]} needed more than {s.max_collision_passes} collision passes in step "
-                f"{self.step_count + 1} (t = {t1:.6g} s) at {st.pos[bad].tolist()}: "
-                "the step is too long for the domain (reduce solver.dt)")
+            raise self._collision_error(bad, t1)
+
+    def _collision_error(self, bad: int, t1: float) -> CollisionError:
+        """The error of particle ``bad`` (internal index) that needed too many collision passes in the step
+        about to end at ``t1``."""
+        st = self.state
+        return CollisionError(
+            f"particle {st.ids[bad]} needed more than {self.case.solver.max_collision_passes} collision passes in "
+            f"step {self.step_count + 1} (t = {t1:.6g} s) at {st.pos[bad].tolist()}: "
+            "the step is too long for the domain (reduce solver.dt)")
 
     def _check(self) -> None:
         st = self.state
@@ -470,8 +478,13 @@ class Simulation:
             return self.dt, (self.step_count + 1) * self.dt
         st = self.state
         work = (st.scratch("dt_acoustic", st.h), st.scratch("dt_force", st.h))
-        self.limits = step_limits(st.vel, st.acc, st.rho, st.h, self.case.physics.rho0, self.const.c0, s.gamma,
-                                  self.case.physics.nu, s.cfl, work)
+        return self._adaptive_step(step_limits(st.vel, st.acc, st.rho, st.h, self.case.physics.rho0, self.const.c0,
+                                               s.gamma, self.case.physics.nu, s.cfl, work), t_stop)
+
+    def _adaptive_step(self, limits: StepLimits, t_stop: float | None) -> tuple[float, float]:
+        """``(dt, t1)`` of the adaptive step the present state's ``limits`` allow (:meth:`_next_step`), kept."""
+        s = self.case.solver
+        self.limits = limits
         dt = adaptive_dt(self.limits, s.dt)
         bound = "dt_max" if dt == s.dt else min(self.limits._fields, key=lambda k: getattr(self.limits, k))
         t0 = self._time
