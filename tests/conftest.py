@@ -19,3 +19,19 @@ def one_thread():
     numba.set_num_threads(1)
     yield
     numba.set_num_threads(before)
+
+
+@pytest.fixture(autouse=True)
+def _simulator_switch_interval(request):
+    """In the CUDA simulator's tests (test_gpu_*), Python switches threads every 0.1 ms instead of 5 ms: the
+    simulator runs each GPU thread as a Python thread and polls them, so a step of the device's run takes 4
+    times less (measured: 1.05 -> 0.27 s a step of tests/test_gpu_step.py's column)."""
+    if not request.module.__name__.startswith("test_gpu_"):
+        yield
+        return
+    import sys
+
+    before = sys.getswitchinterval()
+    sys.setswitchinterval(1e-4)
+    yield
+    sys.setswitchinterval(before)

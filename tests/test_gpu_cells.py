@@ -100,11 +100,12 @@ def test_sort_is_the_stable_argsort_and_permutes_the_arrays():
 
 def test_scan_over_several_levels(monkeypatch):
     """Tiles of 4 cells (the simulator reads the tile size at each launch): 4 levels of tile sums, the same
-    code as more than SCAN_TILE**2 cells on a GPU; and two levels with the real tile."""
+    code as more than SCAN_TILE**2 cells on a GPU; and two levels or more with the real tile (8 in the
+    simulator, rbcsph.gpu.target.BLOCK)."""
     rng = np.random.default_rng(5)
     host = {"pos": particles(120, rng)["pos"]}
-    cells, out = sort_on_device(host, 0.1)  # 9 x 3 x 5 = 135 cells (each a bit over 0.1), two levels
-    assert gcells.SCAN_TILE < cells.n_cells + 1 <= gcells.SCAN_TILE**2
+    cells, out = sort_on_device(host, 0.1)  # 9 x 3 x 5 = 135 cells (each a bit over 0.1): two levels or more
+    assert len(gcells._scan_levels(cells.n_cells + 1)) >= 2
     check_sorted(host, cells, out, 0.1)
     monkeypatch.setattr(gcells, "SCAN_TILE", 4)
     cells, out = sort_on_device(host, 0.1)

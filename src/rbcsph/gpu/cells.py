@@ -59,16 +59,14 @@ def _axis_cell(x, lo, width, n):
 @cuda.jit
 def _fill(x, value):
     """``x[:] = value`` (1-D)."""
-    i = cuda.grid(1)
-    if i < x.shape[0]:
+    for i in range(cuda.grid(1), x.shape[0], cuda.gridsize(1)):
         x[i] = value
 
 
 @cuda.jit
 def _bin(pos, lox, loy, loz, sx, sy, sz, nx, ny, nz, cell, slot, counts):
     """Cell id of each particle into ``cell``; ``counts[c] += 1`` (atomic), the old count into ``slot``."""
-    i = cuda.grid(1)
-    if i < pos.shape[0]:
+    for i in range(cuda.grid(1), pos.shape[0], cuda.gridsize(1)):
         ix = _axis_cell(pos[i, 0], lox, sx, nx)
         iy = _axis_cell(pos[i, 1], loy, sy, ny)
         iz = _axis_cell(pos[i, 2], loz, sz, nz)
@@ -83,36 +81,37 @@ def _scan_tiles(x, out, tile_sums):
     total into ``tile_sums[tile]`` (Hillis-Steele scan in shared memory, one block a tile)."""
     s = cuda.shared.array(SCAN_TILE, int64)
     t = cuda.threadIdx.x
-    i = cuda.blockIdx.x * SCAN_TILE + t
-    v = x[i] if i < x.shape[0] else 0
-    s[t] = v
-    cuda.syncthreads()
-    d = 1
-    while d < SCAN_TILE:
-        w = s[t - d] if t >= d else 0
+    n_tiles = (x.shape[0] + SCAN_TILE - 1) // SCAN_TILE
+    for tile in range(cuda.blockIdx.x, n_tiles, cuda.gridDim.x):  # the same count for every thread of a block
+        i = tile * SCAN_TILE + t
+        v = x[i] if i < x.shape[0] else 0
+        s[t] = v
         cuda.syncthreads()
-        s[t] += w
+        d = 1
+        while d < SCAN_TILE:
+            w = s[t - d] if t >= d else 0
+            cuda.syncthreads()
+            s[t] += w
+            cuda.syncthreads()
+            d *= 2
+        if i < x.shape[0]:
+            out[i] = s[t] - v
+        if t == SCAN_TILE - 1:
+            tile_sums[tile] = s[t]
         cuda.syncthreads()
-        d *= 2
-    if i < x.shape[0]:
-        out[i] = s[t] - v
-    if t == SCAN_TILE - 1:
-        tile_sums[cuda.blockIdx.x] = s[t]
 
 
 @cuda.jit
 def _add_tile_offsets(out, tile_offsets):
     """``out[i] += tile_offsets[i // SCAN_TILE]``: the tiles' exclusive scans made global."""
-    i = cuda.grid(1)
-    if i < out.shape[0]:
+    for i in range(cuda.grid(1), out.shape[0], cuda.gridsize(1)):
         out[i] += tile_offsets[i // SCAN_TILE]
 
 
 @cuda.jit
 def _scatter(cell, slot, cell_start, order):
     """``order[cell_start[cell[i]] + slot[i]] = i``."""
-    i = cuda.grid(1)
-    if i < cell.shape[0]:
+    for i in range(cuda.grid(1), cell.shape[0], cuda.gridsize(1)):
         order[cell_start[cell[i]] + slot[i]] = i
 
 
@@ -120,8 +119,7 @@ def _scatter(cell, slot, cell_start, order):
 def _sort_cells(cell_start, n_cells, order):
     """Sort each cell's entries ``order[cell_start[c]:cell_start[c + 1]]`` ascending (insertion sort, one
     thread a cell): the atomic slots made deterministic, the stable order."""
-    c = cuda.grid(1)
-    if c < n_cells:
+    for c in range(cuda.grid(1), n_cells, cuda.gridsize(1)):
         first = cell_start[c]
         last = cell_start[c + 1]
         for k in range(first + 1, last):
@@ -136,16 +134,14 @@ def _sort_cells(cell_start, n_cells, order):
 @cuda.jit
 def _gather(src, order, dst):
     """``dst[k] = src[order[k]]`` (1-D)."""
-    k = cuda.grid(1)
-    if k < dst.shape[0]:
+    for k in range(cuda.grid(1), dst.shape[0], cuda.gridsize(1)):
         dst[k] = src[order[k]]
 
 
 @cuda.jit
 def _gather_rows(src, order, dst):
     """``dst[k, :] = src[order[k], :]`` (2-D)."""
-    k = cuda.grid(1)
-    if k < dst.shape[0]:
+    for k in range(cuda.grid(1), dst.shape[0], cuda.gridsize(1)):
         b = order[k]
         for j in range(dst.shape[1]):
             dst[k, j] = src[b, j]

@@ -109,22 +109,19 @@ class RestingWalls(NamedTuple):
 # --------------------------------------------------------------------------------------------------
 @cuda.jit
 def _kick_kernel(vel, rho, h, acc, drho, dh, dt):
-    a = cuda.grid(1)
-    if a < vel.shape[0]:
+    for a in range(cuda.grid(1), vel.shape[0], cuda.gridsize(1)):
         _kick(a, vel, rho, h, acc, drho, dh, dt)
 
 
 @cuda.jit
 def _predict_kernel(vel, rho, h, acc, drho, dh, dt, vel_out, rho_out, h_out):
-    a = cuda.grid(1)
-    if a < vel.shape[0]:
+    for a in range(cuda.grid(1), vel.shape[0], cuda.gridsize(1)):
         _predict(a, vel, rho, h, acc, drho, dh, dt, vel_out, rho_out, h_out)
 
 
 @cuda.jit
 def _pressure_kernel(rho, p_fixed, rho0, b, gamma, p_min, p):
-    a = cuda.grid(1)
-    if a < rho.shape[0]:
+    for a in range(cuda.grid(1), rho.shape[0], cuda.gridsize(1)):
         _pressure(a, rho, p_fixed, rho0, b, gamma, p_min, p)
 
 
@@ -179,21 +176,26 @@ def _limits_kernel(vel, acc, rho, h, pos, rho0, c0, gamma, real, ints):
     s_speed2 = cuda.shared.array(BLOCK, float64)
     s_first = cuda.shared.array(BLOCK, int64)
     t = cuda.threadIdx.x
-    a = cuda.grid(1)
     n = h.shape[0]
-    if a < n:
+    # each thread's share (grid-strided), then a tree per block
+    m_acoustic = math.inf
+    m_force = math.inf
+    m_h = math.inf
+    m_speed2 = 0.0
+    m_first = n
+    for a in range(cuda.grid(1), n, cuda.gridsize(1)):
         acoustic, force = _times(a, vel, acc, rho, h, rho0, c0, gamma)
-        s_acoustic[t] = acoustic
-        s_force[t] = force
-        s_h[t] = h[a]
-        s_speed2[t] = _norm2(vel, a)
-        s_first[t] = n if _valid(a, pos, vel, rho, h) else a
-    else:
-        s_acoustic[t] = math.inf
-        s_force[t] = math.inf
-        s_h[t] = math.inf
-        s_speed2[t] = 0.0
-        s_first[t] = n
+        m_acoustic = _min_nan(m_acoustic, acoustic)
+        m_force = _min_nan(m_force, force)
+        m_h = _min_nan(m_h, h[a])
+        m_speed2 = max(m_speed2, _norm2(vel, a))
+        if m_first == n and not _valid(a, pos, vel, rho, h):
+            m_first = a  # the first invalid of this thread's share (its indices ascend)
+    s_acoustic[t] = m_acoustic
+    s_force[t] = m_force
+    s_h[t] = m_h
+    s_speed2[t] = m_speed2
+    s_first[t] = m_first
     cuda.syncthreads()
     half = BLOCK // 2
     while half > 0:
@@ -249,16 +251,14 @@ def limits_and_checks(d_vel, d_acc, d_rho, d_h, d_pos, rho0: float, c0: float, g
 # --------------------------------------------------------------------------------------------------
 @cuda.jit
 def _hydrostatic_kernel(pos, rho0, b, gamma, gx, gy, gz, g_dot_xs, rho_h):
-    a = cuda.grid(1)
-    if a < pos.shape[0]:
+    for a in range(cuda.grid(1), pos.shape[0], cuda.gridsize(1)):
         rho_h[a] = _hydrostatic(a, pos, rho0, b, gamma, gx, gy, gz, g_dot_xs)
 
 
 @cuda.jit
 def _shepard_kernel(pos, rho, rho_h, mass, h, n_spans, offsets, indices, cell_start, cell_of, dims, kid,
                     support, drho, dh, p_fixed, rho_out):
-    a = cuda.grid(1)
-    if a < pos.shape[0]:
+    for a in range(cuda.grid(1), pos.shape[0], cuda.gridsize(1)):
         rho_out[a] = _shepard(a, pos, rho, rho_h, mass, h, n_spans, offsets, indices, cell_start, cell_of, dims,
                               kid, support)
         _hold(a, drho, dh, rho, rho_out, p_fixed)
@@ -295,8 +295,7 @@ def _reset_first(ints, n):
 
 @cuda.jit
 def _collide_kernel(pos, vel, dt, radius, planes, offsets, boxes, cr, cf, max_passes, ncoll, no_path, ints):
-    a = cuda.grid(1)
-    if a < pos.shape[0]:
+    for a in range(cuda.grid(1), pos.shape[0], cuda.gridsize(1)):
         if _collide(a, pos, vel, dt, radius, planes, offsets, boxes, cr, cf, max_passes, ncoll, no_path) != 0:
             cuda.atomic.min(ints, _FIRST, int64(a))
 

@@ -20,13 +20,20 @@ import os
 #: True when Numba's CUDA simulator stands in for a GPU (``NUMBA_ENABLE_CUDASIM=1`` before Numba is imported).
 SIMULATED = os.environ.get("NUMBA_ENABLE_CUDASIM", "0") not in ("0", "", "false", "no")
 
-#: Threads per block of every kernel (one thread a particle).
-BLOCK = 128
+#: Threads per block of every kernel: 128 on a GPU. Every kernel is a grid-stride loop (thread ``i`` takes
+#: particles ``i, i + threads, ...``), launched with a thread a particle on a GPU; in the simulator, which runs
+#: each thread as a Python thread, blocks of 8 and at most :data:`SIMULATED_BLOCKS` of them, whose threads stride
+#: over every particle (the block reductions and scans hold for any power of two).
+BLOCK = 8 if SIMULATED else 128
+#: The simulator's blocks a launch at most (two: what crosses blocks, atomics and scans, is exercised too).
+SIMULATED_BLOCKS = 2
 
 
 def blocks(n: int, block: int = BLOCK) -> int:
-    """The number of blocks that give ``n`` threads (at least one)."""
-    return max(1, (int(n) + block - 1) // block)
+    """The number of blocks of a launch over ``n`` items: enough for a thread an item (at least one), at most
+    :data:`SIMULATED_BLOCKS` in the simulator."""
+    count = max(1, (int(n) + block - 1) // block)
+    return min(count, SIMULATED_BLOCKS) if SIMULATED else count
 
 
 def _host(value):
@@ -52,3 +59,44 @@ def shared(fn):
     def call(*args):
         return fn(*(_host(a) for a in args))
     return call
+
+
+def _lock_simulator_shared_arrays() -> None:
+    """Make the simulator's ``cuda.shared.array`` safe for the threads of a block: numba-cuda 0.30's
+    ``FakeCUDAShared.array`` looks the block's array up by source line and creates it when missing, without a
+    lock, so two threads reaching the line together could each get an array of their own, and a block
+    reduction or scan then read the other thread's entries of an array that was never written (seen as a
+    wrong cell size, and a scan's garbage index, about once in a hundred steps with Python switching threads
+    every 0.1 ms). A GPU has one shared array a block; so has the simulator with this lock."""
+    import sys
+    import threading
+
+    import numpy as np
+    from numba.core import types
+    from numba.cuda.simulator import kernelapi
+    from numba.np import numpy_support
+
+    shared_array = kernelapi.FakeCUDAShared.array
+    if getattr(shared_array, "_rbcsph_locked", False):
+        return
+    lock = threading.Lock()
+
+    def array(self, shape, dtype, alignment=None):
+        if shape == 0 or alignment is not None:  # dynamic shared memory, alignment: the simulator's own answer
+            return shared_array(self, shape, dtype, alignment)
+        if isinstance(dtype, types.Type):
+            dtype = numpy_support.as_dtype(dtype)
+        frame = sys._getframe(1)  # the kernel's line: the array's key, as the simulator's
+        caller = (frame.f_code.co_filename, frame.f_lineno)
+        with lock:
+            res = self._allocations.get(caller)
+            if res is None:
+                res = self._allocations[caller] = np.empty(shape, dtype)
+        return res
+
+    array._rbcsph_locked = True
+    kernelapi.FakeCUDAShared.array = array
+
+
+if SIMULATED:
+    _lock_simulator_shared_arrays()

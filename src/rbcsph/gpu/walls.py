@@ -21,8 +21,7 @@ _wall_fields_particle = shared(wall_fields_particle)
 @cuda.jit
 def wall_fields_kernel(pos, h, lo_t, hi_t, boxes, signs, tab, gvec, g_faces, no_face, no_box, gamma, grad, hydro):
     """gamma[a], grad[a], hydro[a] of every particle a (:func:`rbcsph.walls.fields.wall_fields_particle`)."""
-    a = cuda.grid(1)
-    if a < pos.shape[0]:
+    for a in range(cuda.grid(1), pos.shape[0], cuda.gridsize(1)):
         _wall_fields_particle(a, pos, h, lo_t, hi_t, boxes, signs, tab, gvec, g_faces, no_face, no_box, gamma,
                               grad, hydro)
 
