@@ -124,7 +124,7 @@ class Simulation:
     def from_case(cls, case: Case) -> "Simulation":
         """Set up a case at t = 0 (refusing unstable time steps, particles outside the domain and moving walls
         this version cannot take)."""
-        if getattr(case.solver, "device", "cpu") == "cuda" and cls is Simulation:  # the step on a GPU
+        if case.solver.device == "cuda" and cls is Simulation:  # the step on a GPU (rbcsph.gpu.simulation)
             from rbcsph.gpu.simulation import CudaSimulation
             return CudaSimulation.from_case(case)
         const = derived_constants(case)
