@@ -28,14 +28,14 @@ _tension_hold = shared(hold_particle_at_tension_limit)
 
 @cuda.jit
 def term_kernel(rho, p, prm, terms):
-    """:func:`rbcsph.physics.rates.particle_terms`, a thread a particle."""
+    """:func:`rbcsph.physics.rates.particle_terms`, grid-strided over the particles."""
     for a in range(cuda.grid(1), rho.shape[0], cuda.gridsize(1)):
         _term_row(a, rho, p, prm, terms)
 
 
 @cuda.jit
 def dynamic_density_kernel(pos, rho, prm, terms):
-    """:func:`rbcsph.physics.rates.dynamic_densities`, a thread a particle."""
+    """:func:`rbcsph.physics.rates.dynamic_densities`, grid-strided over the particles."""
     for a in range(cuda.grid(1), rho.shape[0], cuda.gridsize(1)):
         _dynamic_row(a, pos, rho, prm, terms)
 
@@ -43,7 +43,7 @@ def dynamic_density_kernel(pos, rho, prm, terms):
 @cuda.jit
 def rate_kernel(no_list, cell_start, cell_of, dims, pos, vel, rho, mass, h, p, correct, terms, prm, mode, gamma,
                 grad_gamma, hydro, wall_flux, drho, acc, dh, corrected):
-    """:func:`rbcsph.physics.rates.rate_sums` for every particle (``rows`` all), a thread a particle, its
+    """:func:`rbcsph.physics.rates.rate_sums` for every particle (``rows`` all), grid-strided, its
     neighbours from the cells (``no_list``: an empty int64 array in place of the list's offsets and indices; no
     pair cache)."""
     for a in range(cuda.grid(1), rho.shape[0], cuda.gridsize(1)):
@@ -54,7 +54,7 @@ def rate_kernel(no_list, cell_start, cell_of, dims, pos, vel, rho, mass, h, p, c
 
 @cuda.jit
 def tension_hold_kernel(drho, dh, rho, rho_min):
-    """:func:`rbcsph.physics.tension.hold_at_tension_limit` (the rates' modifier 2b), a thread a particle."""
+    """:func:`rbcsph.physics.tension.hold_at_tension_limit` (the rates' modifier 2b), grid-strided over the particles."""
     for a in range(cuda.grid(1), rho.shape[0], cuda.gridsize(1)):
         _tension_hold(a, drho, dh, rho, rho_min)
 

@@ -12,8 +12,8 @@ Python API) whose :meth:`~CudaSimulation.step` runs on the device the stages of 
 4. pressure (Tait, tension floor), wall fields (:class:`rbcsph.gpu.walls.DeviceWalls`), the rates in one sweep
    (:func:`rbcsph.gpu.rates.device_rates`) and their tension hold;
 5. half kick; the dynamic Shepard filter every ``solver.shepard_every`` steps;
-6. the limits of the next step and the checks (NaN, blow-up): a few numbers copied back, the only transfer of a
-   step. The particles come back to the host only when something reads :attr:`CudaSimulation.state` (the
+6. the limits of the next step and the checks (NaN, blow-up), in one reduction. A step copies back only a few
+   numbers: the largest h (the cells' size), the collisions' failure index, these limits and checks. The particles come back to the host only when something reads :attr:`CudaSimulation.state` (the
    output, a probe, a test): the host state is then refreshed, and sent back before the next step.
 
 What the device path does not run (moving walls, the paper's Euler step, shifting, ...) is refused when the

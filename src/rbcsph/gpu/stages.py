@@ -1,6 +1,6 @@
 """The per-particle stages of the recipe's step on the GPU, each a kernel around the ``@njit`` function its CPU
-loop calls (one source, :mod:`rbcsph.gpu.target`): one thread a particle, thread ``a`` writes only particle
-``a``'s entries.
+loop calls (one source, :mod:`rbcsph.gpu.target`): grid-stride loops over the particles, the iteration of
+particle ``a`` writing only particle ``a``'s entries.
 
 ===========================  ==================================================  ====================================
 device function              per-particle body (the CPU loop that calls it)      writes

@@ -1,5 +1,5 @@
 """The wall fields of walls at rest on the device: gamma_a, grad gamma_a and the hydrostatic wall moment H_a of
-every particle from the analytic wall integrals, one thread a particle.
+every particle from the analytic wall integrals, grid-strided over the particles.
 
 The kernel calls :func:`rbcsph.walls.fields.wall_fields_particle`, the particle body of the CPU loop
 :func:`rbcsph.walls.fields.wall_fields` (through :func:`rbcsph.gpu.target.shared`), so both targets compute
